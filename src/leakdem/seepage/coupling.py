@@ -1,0 +1,425 @@
+"""Coupling between the particles (DEM) and the steady seepage field.
+
+The DEM hands over plain numpy arrays (centres ``x, z``, radii ``r`` in m and
+an ``alive`` mask) and receives a force per particle ``(fx, fz)`` in N per
+metre of thickness.  One update bins the particles into the fluid cells
+(porosity), maps porosity to Kozeny-Carman conductivity, solves the Darcy
+problem with FiPy, reconstructs the hydraulic gradient and applies the
+particle force law.
+
+Gradient felt by the particles
+------------------------------
+``i = -grad h`` is taken piecewise constant per cell, reconstructed from the
+scheme's own face normal gradients (``n_f . h.faceGrad``):
+``grad_P = (1/A_P) sum_f (x_f - x_P)(n_f . grad h)_f L_f``.  It is exact for
+a uniform gradient on any triangle, it uses the same face gradients that
+carry the (mass-conserving) fluxes, and no-flow walls enter with zero normal
+gradient, so no particle is pushed through a wall by a smeared gradient.
+FiPy's cell ``h.grad`` instead averages interpolated face values, which on a
+triangle mesh is off by a few per cent and leaks across walls.
+
+Force models
+------------
+``"paper"`` (default, the reproduction)
+    ``F = V_p gamma_w i`` with ``V_p = pi r^2 * 1 m`` (paper Eq. 9); no
+    buoyancy.
+``"buoyancy_drag"`` (physically consistent alternative, off by default)
+    ``F = V_p gamma_w [ i / (1 - n) + e_z ]``: buoyancy ``V_p gamma_w`` upward
+    plus the Darcy-consistent drag, the bulk seepage force ``gamma_w i`` per
+    unit volume carried by the solid fraction ``1 - n`` of the host cell.
+
+Particles whose centre is outside the fluid mesh (above the water table, in
+the pipe, or not alive) get zero force in both models.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field, fields
+from typing import Optional
+
+import numpy as np
+
+from .locate import TriangleLocator  # noqa: F401  (re-exported for users)
+from .permeability import kozeny_carman
+from .porosity import cell_porosity, disk_areas
+
+__all__ = ["SeepageParams", "SeepageCoupling", "SeepageParamError"]
+
+
+class SeepageParamError(ValueError):
+    """A seepage parameter is out of its allowed range."""
+
+
+def _num(name, value, unit=""):
+    return f"seepage.{name} = {value!r}{(' ' + unit) if unit else ''}"
+
+
+@dataclass(frozen=True)
+class SeepageParams:
+    """Parameters of the seepage model (SI units).
+
+    Geometry
+        width, height : box (m), default 8 x 4.
+        xc, zc, rp : pipe centre and outer radius (m), default (4, 1), 0.5.
+        defect_width : chord width W of the opening at the crown (m).
+        gwl : groundwater level above the box bottom (m).  At or below the
+            pipe crown ``zc + rp`` (including ``gwl <= 0``, no water) the
+            coupling is inactive: no mesh, no solve, zero forces.
+    Mesh
+        h_far, h_defect : element size far from / at the defect (m).
+            Defaults 0.10 m (about 20 disks per cell, enough for a binned
+            porosity) and 0.03 m (5 faces across W = 0.15 m).
+        refine_radius : distance over which the size grows (m).
+    Water and Kozeny-Carman
+        d_p : mean particle diameter (m); radii uniform in [6, 9] mm give
+            0.015 m.  C0 : Kozeny constant (5).  rho_w (kg/m^3), g (m/s^2),
+            mu (Pa s).
+    Porosity
+        n_min, n_max : bounds applied before Kozeny-Carman.  0.10 lies just
+            above the densest 2D packing of equal disks (0.093): lower values
+            are binning artefacts (a disk counted in a cell smaller than
+            itself).  0.90 keeps an emptied cell (cavity, n -> 1, K -> inf)
+            finite, at about 1e4 times the K of the 0.16 bed: such a cell is
+            then nearly equipotential, as free water is, while the matrix
+            stays well conditioned.
+        porosity_method : "centre" (paper) or "area" (see ``porosity``).
+    Force and coupling
+        force_model : "paper" or "buoyancy_drag".
+        coupling_interval : DEM steps between solves (200: at the paper-
+            style step of about 1.3e-5 s that is 2.6 ms, in which a particle
+            moving at 0.5 m/s travels 1.3 mm, under 5 % of the finest cell).
+        porosity_tol : re-solve early when the largest change of bounded
+            cell porosity since the last solve exceeds this (None: off).
+        porosity_check_interval : steps between such checks (binning costs
+            about as much as a few DEM steps).
+    Solver
+        solver : "lu" or "cg-amg"; tolerance : relative residual.
+    """
+
+    width: float = 8.0
+    height: float = 4.0
+    gwl: float = 4.0
+    xc: float = 4.0
+    zc: float = 1.0
+    rp: float = 0.5
+    defect_width: float = 0.15
+    h_far: float = 0.10
+    h_defect: float = 0.03
+    refine_radius: float = 1.0
+    d_p: float = 0.015
+    C0: float = 5.0
+    rho_w: float = 1000.0
+    g: float = 9.81
+    mu: float = 1e-3
+    n_min: float = 0.10
+    n_max: float = 0.90
+    porosity_method: str = "centre"
+    force_model: str = "paper"
+    coupling_interval: int = 200
+    porosity_tol: Optional[float] = 0.05
+    porosity_check_interval: int = 20
+    solver: str = "lu"
+    tolerance: float = 1e-10
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.type in ("float", float) and not (isinstance(v, (int, float))
+                                                    and math.isfinite(v)):
+                raise SeepageParamError(f"{_num(f.name, v)} must be a finite number")
+        pos = ["width", "height", "rp", "defect_width", "h_far", "h_defect",
+               "d_p", "C0", "rho_w", "g", "mu", "tolerance"]
+        for k in pos:
+            if getattr(self, k) <= 0:
+                raise SeepageParamError(f"{_num(k, getattr(self, k))} must be > 0")
+        if self.refine_radius < 0:
+            raise SeepageParamError(f"{_num('refine_radius', self.refine_radius, 'm')} must be >= 0")
+        if not (self.rp < self.xc < self.width - self.rp):
+            raise SeepageParamError(
+                f"{_num('xc', self.xc, 'm')} puts the pipe (radius {self.rp} m) outside "
+                f"the box: allowed {self.rp} < xc < {self.width - self.rp}")
+        if not (self.rp < self.zc < self.height - self.rp):
+            raise SeepageParamError(
+                f"{_num('zc', self.zc, 'm')} puts the pipe (radius {self.rp} m) outside "
+                f"the box: allowed {self.rp} < zc < {self.height - self.rp}")
+        if self.defect_width >= 2 * self.rp:
+            raise SeepageParamError(
+                f"{_num('defect_width', self.defect_width, 'm')} must be below the pipe "
+                f"diameter {2 * self.rp} m")
+        if self.gwl > self.height:
+            raise SeepageParamError(
+                f"{_num('gwl', self.gwl, 'm')} is above the box height {self.height} m")
+        crown = self.zc + self.rp
+        if crown < self.gwl < crown + self.h_defect:
+            raise SeepageParamError(
+                f"{_num('gwl', self.gwl, 'm')} leaves a saturated layer above the crown "
+                f"({crown} m) thinner than h_defect = {self.h_defect} m: use gwl <= {crown} "
+                f"(inactive) or gwl >= {crown + self.h_defect}")
+        if self.h_defect > self.h_far:
+            raise SeepageParamError(
+                f"{_num('h_defect', self.h_defect, 'm')} must not exceed h_far = {self.h_far} m")
+        if not (0.0 < self.n_min < self.n_max < 1.0):
+            raise SeepageParamError(
+                f"seepage.n_min = {self.n_min}, seepage.n_max = {self.n_max}: "
+                "need 0 < n_min < n_max < 1")
+        if self.porosity_method not in ("centre", "area"):
+            raise SeepageParamError(
+                f"{_num('porosity_method', self.porosity_method)}; allowed: 'centre', 'area'")
+        if self.force_model not in ("paper", "buoyancy_drag"):
+            raise SeepageParamError(
+                f"{_num('force_model', self.force_model)}; allowed: 'paper', 'buoyancy_drag'")
+        if self.solver not in ("lu", "cg-amg"):
+            raise SeepageParamError(f"{_num('solver', self.solver)}; allowed: 'lu', 'cg-amg'")
+        for k in ("coupling_interval", "porosity_check_interval"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise SeepageParamError(f"{_num(k, v, 'steps')} must be an integer >= 1")
+        if self.porosity_tol is not None and not (
+                isinstance(self.porosity_tol, (int, float)) and 0 < self.porosity_tol < 1):
+            raise SeepageParamError(
+                f"{_num('porosity_tol', self.porosity_tol)} must be None or in (0, 1)")
+        if self.tolerance > 1e-4:
+            raise SeepageParamError(f"{_num('tolerance', self.tolerance)} must be <= 1e-4")
+
+    @property
+    def active(self) -> bool:
+        """True when water stands above the pipe crown (a flow to solve)."""
+        return self.gwl > self.zc + self.rp
+
+    @property
+    def gamma_w(self) -> float:
+        """Unit weight of water (N/m^3)."""
+        return self.rho_w * self.g
+
+    def mesh_geometry(self):
+        from .mesh import MeshGeometry
+        return MeshGeometry(width=float(self.width), z_top=float(min(self.gwl, self.height)),
+                            xc=float(self.xc), zc=float(self.zc), rp=float(self.rp),
+                            defect_width=float(self.defect_width), h_far=float(self.h_far),
+                            h_defect=float(self.h_defect),
+                            refine_radius=float(self.refine_radius))
+
+
+class SeepageCoupling:
+    """Seepage field and particle forces for a DEM run.
+
+    Parameters
+    ----------
+    params : SeepageParams
+    cache_dir : path-like
+        Where gmsh meshes are cached (by a hash of their geometry).
+
+    Notes
+    -----
+    Usage in a DEM loop::
+
+        cpl = SeepageCoupling(SeepageParams(gwl=4.0), "results/mesh")
+        for step in range(n_steps):
+            if cpl.should_update(step, x, z, r, alive):
+                fx, fz = cpl.update(x, z, r, alive, step=step)
+            ...
+
+    When ``params.active`` is False nothing is meshed or imported and every
+    update returns zero forces.
+    """
+
+    def __init__(self, params: SeepageParams, cache_dir):
+        self.params = params
+        self.cache_dir = os.fspath(cache_dir)
+        self.fluid = None
+        self.solver = None
+        self.mesh_path = None
+        self.last_solve_step = None
+        self.n_solves = 0
+        self.timings = {}
+        self._head = self._grad = self._n = self._n_raw = self._K = None
+        if params.active:
+            self._build()
+
+    # ------------------------------------------------------------------ setup
+    @property
+    def active(self) -> bool:
+        return self.params.active
+
+    def _build(self):
+        from .darcy import DarcySolver, load_fluid_mesh
+        from .mesh import build_mesh_file
+
+        p = self.params
+        geom = p.mesh_geometry()
+        self.mesh_path = build_mesh_file(geom, self.cache_dir)
+        self.fluid = load_fluid_mesh(self.mesh_path)
+        self.defect_elevation = geom.defect_elevation
+        self.z_top = geom.z_top
+        self.solver = DarcySolver(
+            self.fluid, {"top": float(p.gwl), "defect": float(geom.defect_elevation)},
+            solver=p.solver, tolerance=p.tolerance)
+
+    # ------------------------------------------------------------- scheduling
+    def should_update(self, step, x=None, z=None, r=None, alive=None) -> bool:
+        """Whether to re-solve at DEM step ``step``.
+
+        True on the first call, every ``coupling_interval`` steps, and (when
+        particle arrays are given and ``porosity_tol`` is set) at every
+        ``porosity_check_interval``-th step on which the largest cell
+        porosity change since the last solve exceeds ``porosity_tol``.
+        Always False when inactive after the first update.
+        """
+        p = self.params
+        if self.last_solve_step is None:
+            return True
+        if not self.active:
+            return False
+        since = step - self.last_solve_step
+        if since >= p.coupling_interval:
+            return True
+        if (p.porosity_tol is not None and x is not None
+                and since % p.porosity_check_interval == 0 and since > 0):
+            n, _ = self._bounded_porosity(x, z, r, alive)
+            return bool(np.max(np.abs(n - self._n)) > p.porosity_tol)
+        return False
+
+    # ----------------------------------------------------------------- update
+    def _bounded_porosity(self, x, z, r, alive):
+        n_raw, host = cell_porosity(self.fluid.locator, self.fluid.cell_areas,
+                                    x, z, r, alive, method=self.params.porosity_method)
+        return np.clip(n_raw, self.params.n_min, self.params.n_max), (n_raw, host)
+
+    def update(self, x, z, r, alive=None, step=None):
+        """Re-solve the seepage field for the packing and return the forces.
+
+        Parameters
+        ----------
+        x, z, r : (np,) array_like
+            Particle centres and radii (m).
+        alive : (np,) bool array_like, optional
+            Particles still in the model (default: all).
+        step : int, optional
+            DEM step, recorded for :meth:`should_update`.
+
+        Returns
+        -------
+        fx, fz : (np,) ndarray
+            Force per particle (N per m of thickness).
+        """
+        x = np.asarray(x, dtype=float)
+        self.last_solve_step = 0 if step is None else int(step)
+        if not self.active:
+            self.timings = {}
+            return np.zeros_like(x), np.zeros_like(x)
+        p = self.params
+        t0 = time.perf_counter()
+        n, (n_raw, host) = self._bounded_porosity(x, z, r, alive)
+        t1 = time.perf_counter()
+        K = kozeny_carman(n, p.d_p, C0=p.C0, rho_w=p.rho_w, g=p.g, mu=p.mu)
+        t2 = time.perf_counter()
+        self._head = self.solver.solve(K)
+        t3 = time.perf_counter()
+        self._grad = self.fluid.cell_gradient(self.solver.face_normal_gradient())
+        self._n, self._n_raw, self._K = n, n_raw, K
+        fx, fz = self._forces(host, r)
+        t4 = time.perf_counter()
+        self.n_solves += 1
+        self.timings = {"porosity": t1 - t0, "permeability": t2 - t1,
+                        "solve": t3 - t2, "gradient_forces": t4 - t3, "total": t4 - t0}
+        return fx, fz
+
+    def forces(self, x, z, r, alive=None):
+        """Forces on the current positions from the last solved field."""
+        x = np.asarray(x, dtype=float)
+        if not self.active or self._grad is None:
+            return np.zeros_like(x), np.zeros_like(x)
+        from .porosity import host_cells
+        return self._forces(host_cells(self.fluid.locator, x, z, alive), r)
+
+    def _forces(self, host, r):
+        p = self.params
+        inside = host >= 0
+        weight = disk_areas(r) * p.gamma_w          # V_p gamma_w (N/m)
+        fx = np.zeros(host.shape[0])
+        fz = np.zeros(host.shape[0])
+        hc = host[inside]
+        ix, iz = -self._grad[hc, 0], -self._grad[hc, 1]
+        w = weight[inside]
+        if p.force_model == "paper":
+            fx[inside] = w * ix
+            fz[inside] = w * iz
+        else:  # buoyancy_drag
+            s = 1.0 / (1.0 - self._n[hc])
+            fx[inside] = w * ix * s
+            fz[inside] = w * (iz * s + 1.0)
+        return fx, fz
+
+    # -------------------------------------------------------------- accessors
+    @property
+    def head(self):
+        """Cell heads of the last solve (m), or None."""
+        return self._head
+
+    @property
+    def hydraulic_gradient(self):
+        """Cell hydraulic gradient ``i = -grad h`` (nc, 2), or None."""
+        return None if self._grad is None else -self._grad
+
+    @property
+    def porosity(self):
+        """Bounded cell porosity used in the last solve (-)."""
+        return self._n
+
+    @property
+    def porosity_raw(self):
+        """Unbounded binned cell porosity of the last solve (-)."""
+        return self._n_raw
+
+    @property
+    def conductivity(self):
+        """Cell Kozeny-Carman K of the last solve (m/s)."""
+        return self._K
+
+    @property
+    def cell_centres(self):
+        return None if self.fluid is None else self.fluid.cell_centres
+
+    @property
+    def triangles(self):
+        return None if self.fluid is None else self.fluid.triangles
+
+    @property
+    def vertices(self):
+        return None if self.fluid is None else self.fluid.vertices
+
+    @property
+    def n_cells(self) -> int:
+        return 0 if self.fluid is None else self.fluid.n_cells
+
+    def darcy_flux(self):
+        """Cell Darcy flux ``q = K i`` (nc, 2) in m/s."""
+        return None if self._grad is None else -self._K[:, None] * self._grad
+
+    def seepage_velocity(self):
+        """Cell seepage (pore) velocity ``v = q / n`` (nc, 2) in m/s."""
+        q = self.darcy_flux()
+        return None if q is None else q / self._n[:, None]
+
+    def boundary_fluxes(self):
+        """Volumetric fluxes of the last solve (m^3/s per m of thickness).
+
+        Returns
+        -------
+        dict
+            ``inflow_top`` (into the domain through the water table),
+            ``outflow_defect`` (out through the opening), ``walls`` and
+            ``pipe`` (outward, zero up to round-off), and
+            ``imbalance`` = (inflow_top - outflow_defect) / outflow_defect.
+        """
+        if not self.active or self._head is None:
+            return {"inflow_top": 0.0, "outflow_defect": 0.0, "walls": 0.0,
+                    "pipe": 0.0, "imbalance": 0.0}
+        s = self.solver
+        qin = -s.boundary_flux("top")
+        qout = s.boundary_flux("defect")
+        return {"inflow_top": qin, "outflow_defect": qout,
+                "walls": s.boundary_flux("walls"), "pipe": s.boundary_flux("pipe"),
+                "imbalance": (qin - qout) / qout if qout != 0 else float("nan")}
