@@ -165,9 +165,10 @@ class FluidMesh:
         For a cell P with faces f (length L_f, unit normal n_f, midpoint x_f),
         ``grad_P = (1/A_P) sum_f (x_f - x_P) (n_f . grad h)_f L_f``, which is
         exact for a uniform gradient on any polygon because
-        ``sum_f (x_f - x_P) n_f^T L_f = A_P I``.  The sign of ``n_f`` cancels
-        (it appears twice), so both neighbours use FiPy's face orientation.
-        No-flow faces carry a zero normal gradient and so honour the wall.
+        ``sum_f (x_f - x_P) n_f^T L_f = A_P I`` with ``n_f`` the normal out of
+        P.  FiPy orients ``n_f`` from cell 0 to cell 1, so the cell-1 side
+        takes a minus sign.  No-flow faces carry a zero normal gradient and
+        so honour the wall.
         """
         rows, cols, vals_x, vals_z = [], [], [], []
         faces = np.arange(self.face_cells.shape[0])
@@ -176,7 +177,7 @@ class FluidMesh:
             ok = cell >= 0
             f = faces[ok]
             c = cell[ok]
-            w = self.face_lengths[f] / self.cell_areas[c]
+            w = (1.0 - 2.0 * side) * self.face_lengths[f] / self.cell_areas[c]
             d = self.face_centres[f] - self.cell_centres[c]
             rows.append(c)
             cols.append(f)
