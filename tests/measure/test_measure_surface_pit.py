@@ -89,3 +89,13 @@ def test_bad_arguments():
         flank_angles([0.0, 1.0], [1.0, 0.0], lo=0.9, hi=0.5)
     with pytest.raises(ValueError, match="top_k"):
         surface_profile([0.0], [0.0], [0.1], x_range=(0, 1), bin_width=0.1, top_k=0)
+
+
+def test_pit_outline():
+    from leakdem.measure import pit_outline
+    x = np.linspace(0, 8, 81)
+    h = 4 - np.clip(1 - np.abs(x - 4) / 2, 0, None)
+    pm = pit_metrics(x, 4 - h, fraction=0.5)
+    xo, ho = pit_outline(x, h, pm.x_left, pm.x_right)
+    assert xo[0] == pytest.approx(3.0) and xo[-1] == pytest.approx(5.0) and ho.min() == 3.0
+    assert pit_outline(x, h, np.nan, 1.0)[0].size == 0

@@ -18,7 +18,7 @@ from .displacement import (DisplacementField, PeakDisplacement, displacement_gri
 from .fabric import (FabricChange, angle_histogram, contact_angles, fabric_change,
                      fabric_tensor, retention, sector_bins, sector_means)
 from .network import KineticEnergy, contact_counts, coordination_number, kinetic_energy
-from .pit import Flank, PitFlanks, fit_line_tls, flank_angles
+from .pit import Flank, PitFlanks, fit_line_tls, flank_angles, pit_outline
 from .stages import (LeadTime, Stages, SurgeSummary, collapse_time, detect_stages,
                      first_crossing, lead_time, onset_time, settlement_rate, surge_summary,
                      surge_time)
@@ -32,7 +32,7 @@ __all__ = [
     "FabricChange", "angle_histogram", "contact_angles", "fabric_change", "fabric_tensor",
     "retention", "sector_bins", "sector_means",
     "KineticEnergy", "contact_counts", "coordination_number", "kinetic_energy",
-    "Flank", "PitFlanks", "fit_line_tls", "flank_angles",
+    "Flank", "PitFlanks", "fit_line_tls", "flank_angles", "pit_outline",
     "LeadTime", "Stages", "SurgeSummary", "collapse_time", "detect_stages", "first_crossing",
     "lead_time", "onset_time", "settlement_rate", "surge_summary", "surge_time",
     "Grid", "Peak", "Shoulders", "StressField", "make_grid", "peak_stress", "shoulder_peaks",

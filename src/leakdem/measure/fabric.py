@@ -170,7 +170,9 @@ def retention(counts, counts0):
     n = np.asarray(counts, dtype=float)
     n0 = np.asarray(counts0, dtype=float)
     if n.shape != n0.shape:
-        raise ValueError(f"counts and counts0 must have the same shape; got {n.shape} and {n0.shape}")
+        raise ValueError(
+            f"counts and counts0 must have the same shape; got {n.shape} and {n0.shape}"
+        )
     out = np.full(n.shape, np.nan)
     ok = n0 > 0
     out[ok] = n[ok] / n0[ok]

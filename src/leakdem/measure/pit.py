@@ -26,7 +26,7 @@ import numpy as np
 
 from . import _checks as ck
 
-__all__ = ["Flank", "PitFlanks", "fit_line_tls", "flank_angles"]
+__all__ = ["Flank", "PitFlanks", "fit_line_tls", "flank_angles", "pit_outline"]
 
 
 class Flank(NamedTuple):
@@ -186,3 +186,30 @@ def flank_angles(x, h, *, h_ref=None, lo=0.2, hi=0.8, x_axis=None, axis_window=N
     angles = [a for a in (left.angle, right.angle) if np.isfinite(a)]
     mean = float(np.mean(angles)) if angles else np.nan
     return PitFlanks(left, right, mean, float(x[ib]), hmin, float(dl), float(dr))
+
+
+def pit_outline(x, h, x_left, x_right):
+    """Surface points forming the pit outline between its two edges.
+
+    Parameters
+    ----------
+    x, h : array_like, shape (nb,)
+        Surface profile (m), e.g. from :func:`leakdem.measure.surface.surface_profile`.
+    x_left, x_right : float
+        Pit edges (m), e.g. ``PitMetrics.x_left`` / ``x_right``.
+
+    Returns
+    -------
+    xo, ho : ndarray
+        Bin centres inside ``[x_left, x_right]`` with a finite height, and the
+        heights (m); empty when the edges are NaN.
+    """
+    x = ck.as_1d("x", x)
+    h = ck.as_1d("h", h, size=x.size)
+    xl, xr = float(x_left), float(x_right)
+    if not (np.isfinite(xl) and np.isfinite(xr)):
+        return np.empty(0), np.empty(0)
+    if xl > xr:
+        raise ValueError(f"x_left must be <= x_right; got {x_left!r} > {x_right!r}")
+    sel = (x >= xl) & (x <= xr) & np.isfinite(h)
+    return x[sel], h[sel]

@@ -214,12 +214,19 @@ def _branch_split(xs, zs, lx, lz, vxx, vzz, vxz, x0, z0, dx, dz, nx, nz, out):
                 if 0.0 < t < 1.0:
                     buf[m] = t
                     m += 1
-        ts = np.sort(buf[:m])
+        # insertion sort: only a handful of crossings per branch
+        for a_ in range(1, m):
+            key = buf[a_]
+            b_ = a_ - 1
+            while b_ >= 0 and buf[b_] > key:
+                buf[b_ + 1] = buf[b_]
+                b_ -= 1
+            buf[b_ + 1] = key
         for q in range(m - 1):
-            w = ts[q + 1] - ts[q]
+            w = buf[q + 1] - buf[q]
             if w <= 0.0:
                 continue
-            tm = 0.5 * (ts[q] + ts[q + 1])
+            tm = 0.5 * (buf[q] + buf[q + 1])
             ix = int(np.floor((px + tm * ax - x0) / dx))
             iz = int(np.floor((pz + tm * az - z0) / dz))
             if 0 <= ix < nx and 0 <= iz < nz:
