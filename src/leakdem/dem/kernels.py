@@ -1,0 +1,284 @@
+"""The compiled time-stepping kernel: contact forces, wall forces, integration.
+
+Everything here is a numba function of arrays and scalars. One call advances up to
+``n_steps`` steps and returns early when the neighbour list must be rebuilt (some
+particle or wall moved more than half the skin) or when the state goes unstable.
+
+Determinism: every parallel loop writes only memory owned by its iteration (a contact
+slot, a particle) and every sum runs in a fixed order, so the result is bit-identical for
+any thread count. Contacts use a half neighbour list; each contact is evaluated once into
+its slot, and each particle then gathers its slots (as first body) and its reverse slots
+(as second body): no write races and no atomics.
+
+Integration is PFC's centred finite difference: ``v(t + dt/2) = v(t - dt/2) + a(t) dt``,
+``x(t + dt) = x(t) + v(t + dt/2) dt``. Local damping (PFC) acts per degree of freedom
+against the velocity with magnitude ``alpha |F_unbalanced|``.
+"""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .geometry import closest_point
+from .law import ball_ball_constants, ball_wall_constants, linear_rolling_force
+
+# Return codes of ``advance``.
+DONE = 0
+NEEDS_REBUILD = 1
+UNSTABLE = 2
+
+# Per-particle status codes written on instability.
+BAD_OVERLAP = 1
+BAD_NONFINITE = 2
+
+
+@nb.njit(parallel=True, cache=True, fastmath=False)
+def _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist_fs, hist_mr,
+                 out_fx, out_fz, out_ta, out_tb, status, flags,
+                 e_star, kappa, beta_n, beta_s, mu, mu_r, dashpot_mode, dt, max_overlap_ratio):
+    n = x.shape[0]
+    for a in nb.prange(n):
+        if not alive[a]:
+            for k in range(nb_start[a], nb_start[a + 1]):
+                hist_fs[k] = 0.0
+                hist_mr[k] = 0.0
+                out_fx[k] = 0.0
+                out_fz[k] = 0.0
+                out_ta[k] = 0.0
+                out_tb[k] = 0.0
+            continue
+        xa = x[a]
+        za = z[a]
+        ra = r[a]
+        for k in range(nb_start[a], nb_start[a + 1]):
+            b = nb_j[k]
+            dx = x[b] - xa
+            dz = z[b] - za
+            rsum = ra + r[b]
+            d2 = dx * dx + dz * dz
+            if d2 >= rsum * rsum or not alive[b]:
+                hist_fs[k] = 0.0
+                hist_mr[k] = 0.0
+                out_fx[k] = 0.0
+                out_fz[k] = 0.0
+                out_ta[k] = 0.0
+                out_tb[k] = 0.0
+                continue
+            dist = math.sqrt(d2)
+            nx = dx / dist
+            nz = dz / dist
+            ov = rsum - dist
+            rb = r[b]
+            if ov > max_overlap_ratio * min(ra, rb):
+                status[a] = BAD_OVERLAP
+                flags[0] = 1
+            # Contact point in the middle of the overlap (PFC).
+            da = ra - 0.5 * ov
+            db = rb - 0.5 * ov
+            dvx = vx[b] - vx[a]
+            dvz = vz[b] - vz[a]
+            vn = dvx * nx + dvz * nz
+            vs = -dvx * nz + dvz * nx - (db * w[b] + da * w[a])
+            kn, ks, kr, cn, cs, rbar = ball_ball_constants(ra, rb, m[a], m[b], e_star, kappa,
+                                                           beta_n, beta_s)
+            fn, fs, mr, fs_new, mr_new = linear_rolling_force(
+                ov, vn, vs, w[b] - w[a], kn, ks, kr, cn, cs, mu, mu_r, rbar,
+                hist_fs[k], hist_mr[k], dt, dashpot_mode)
+            hist_fs[k] = fs_new
+            hist_mr[k] = mr_new
+            out_fx[k] = fn * nx - fs * nz
+            out_fz[k] = fn * nz + fs * nx
+            # Torque of the shear force about each centre, plus the rolling moment.
+            out_ta[k] = -da * fs - mr
+            out_tb[k] = -db * fs + mr
+
+
+@nb.njit(parallel=True, cache=True)
+def _wall_forces(x, z, vx, vz, w, r, m, alive, ws_start, ws_wall, ws_fs, ws_mr, ws_fx, ws_fz,
+                 ws_tq, wkind, wgeom, wvel, wmu, wmur, status, flags,
+                 e_star, kappa, beta_n, beta_s, dashpot_mode, dt, max_overlap_ratio):
+    n = x.shape[0]
+    for p in nb.prange(n):
+        for k in range(ws_start[p], ws_start[p + 1]):
+            iw = ws_wall[k]
+            cx, cz = closest_point(wkind[iw], wgeom[iw], x[p], z[p])
+            dx = x[p] - cx
+            dz = z[p] - cz
+            d2 = dx * dx + dz * dz
+            rp = r[p]
+            if (not alive[p]) or d2 >= rp * rp or d2 == 0.0:
+                ws_fs[k] = 0.0
+                ws_mr[k] = 0.0
+                ws_fx[k] = 0.0
+                ws_fz[k] = 0.0
+                ws_tq[k] = 0.0
+                continue
+            dist = math.sqrt(d2)
+            nx = dx / dist
+            nz = dz / dist
+            ov = rp - dist
+            if ov > max_overlap_ratio * rp:
+                status[p] = BAD_OVERLAP
+                flags[0] = 1
+            dp = dist  # lever arm: the contact point lies on the wall surface
+            dvx = vx[p] - wvel[iw, 0]
+            dvz = vz[p] - wvel[iw, 1]
+            vn = dvx * nx + dvz * nz
+            vs = -dvx * nz + dvz * nx - dp * w[p]
+            kn, ks, kr, cn, cs, rbar = ball_wall_constants(rp, m[p], e_star, kappa, beta_n, beta_s)
+            fn, fs, mr, fs_new, mr_new = linear_rolling_force(
+                ov, vn, vs, w[p], kn, ks, kr, cn, cs, wmu[iw], wmur[iw], rbar,
+                ws_fs[k], ws_mr[k], dt, dashpot_mode)
+            ws_fs[k] = fs_new
+            ws_mr[k] = mr_new
+            ws_fx[k] = fn * nx - fs * nz
+            ws_fz[k] = fn * nz + fs * nx
+            ws_tq[k] = -dp * fs + mr
+
+
+@nb.njit(parallel=True, cache=True)
+def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq, fcon,
+               xref, zref, removed_step, status, flags,
+               nb_start, out_fx, out_fz, out_ta, out_tb, rv_start, rv_k, ws_start, ws_fx, ws_fz,
+               ws_tq, gx, gz, alpha, dt, half_skin2, pipe, domain, step):
+    n = x.shape[0]
+    for i in nb.prange(n):
+        if not alive[i]:
+            continue
+        sfx = 0.0
+        sfz = 0.0
+        stq = 0.0
+        smag = 0.0
+        # As first body: the slot stores the force on the second body.
+        for k in range(nb_start[i], nb_start[i + 1]):
+            sfx -= out_fx[k]
+            sfz -= out_fz[k]
+            stq += out_ta[k]
+            smag += math.sqrt(out_fx[k] ** 2 + out_fz[k] ** 2)
+        for q in range(rv_start[i], rv_start[i + 1]):
+            k = rv_k[q]
+            sfx += out_fx[k]
+            sfz += out_fz[k]
+            stq += out_tb[k]
+            smag += math.sqrt(out_fx[k] ** 2 + out_fz[k] ** 2)
+        for k in range(ws_start[i], ws_start[i + 1]):
+            sfx += ws_fx[k]
+            sfz += ws_fz[k]
+            stq += ws_tq[k]
+            smag += math.sqrt(ws_fx[k] ** 2 + ws_fz[k] ** 2)
+        mi = m[i]
+        sfx += mi * gx + ext_fx[i]
+        sfz += mi * gz + ext_fz[i]
+        fx[i] = sfx
+        fz[i] = sfz
+        tq[i] = stq
+        fcon[i] = smag
+        if alpha > 0.0:
+            # PFC local damping: -alpha |F| sign(v) on each degree of freedom.
+            sfx -= alpha * abs(sfx) * np.sign(vx[i])
+            sfz -= alpha * abs(sfz) * np.sign(vz[i])
+            stq -= alpha * abs(stq) * np.sign(w[i])
+        nvx = vx[i] + sfx / mi * dt
+        nvz = vz[i] + sfz / mi * dt
+        nw = w[i] + stq / inertia[i] * dt
+        nx_ = x[i] + nvx * dt
+        nz_ = z[i] + nvz * dt
+        if not (math.isfinite(nx_) and math.isfinite(nz_) and math.isfinite(nw)):
+            status[i] = BAD_NONFINITE
+            flags[0] = 1
+            continue
+        vx[i] = nvx
+        vz[i] = nvz
+        w[i] = nw
+        x[i] = nx_
+        z[i] = nz_
+        ddx = nx_ - xref[i]
+        ddz = nz_ - zref[i]
+        if ddx * ddx + ddz * ddz > half_skin2:
+            flags[1] = 1  # benign race: every writer stores the same value
+        if pipe[2] > 0.0:
+            # A particle whose centre enters the pipe through its opening is removed.
+            px = nx_ - pipe[0]
+            pz = nz_ - pipe[1]
+            if px * px + pz * pz < pipe[2] * pipe[2]:
+                alive[i] = False
+                removed_step[i] = step
+        if nx_ < domain[0] or nx_ > domain[1] or nz_ < domain[2] or nz_ > domain[3]:
+            alive[i] = False
+            removed_step[i] = -step - 1  # escaped the domain, not eroded
+
+
+@nb.njit(cache=True)
+def _update_walls(ws_start, ws_wall, ws_fx, ws_fz, wforce, wkind, wgeom, wvel, wdisp,
+                  servo_target, servo_dir, servo_gain, servo_vmax, dt):
+    nw = wforce.shape[0]
+    for iw in range(nw):
+        wforce[iw, 0] = 0.0
+        wforce[iw, 1] = 0.0
+    # Serial and in slot order: the wall totals are deterministic.
+    for k in range(ws_start[ws_start.shape[0] - 1]):
+        iw = ws_wall[k]
+        wforce[iw, 0] -= ws_fx[k]
+        wforce[iw, 1] -= ws_fz[k]
+    for iw in range(nw):
+        if servo_gain[iw] > 0.0:
+            # PFC-style servo: wall speed along its direction proportional to the force
+            # error; the wall advances while it pushes less than the target.
+            f_along = -(wforce[iw, 0] * servo_dir[iw, 0] + wforce[iw, 1] * servo_dir[iw, 1])
+            v = servo_gain[iw] * (servo_target[iw] - f_along)
+            v = min(servo_vmax[iw], max(-servo_vmax[iw], v))
+            wvel[iw, 0] = v * servo_dir[iw, 0]
+            wvel[iw, 1] = v * servo_dir[iw, 1]
+        ux = wvel[iw, 0] * dt
+        uz = wvel[iw, 1] * dt
+        if ux != 0.0 or uz != 0.0:
+            wgeom[iw, 0] += ux
+            wgeom[iw, 1] += uz
+            if wkind[iw] == 0:
+                wgeom[iw, 2] += ux
+                wgeom[iw, 3] += uz
+            wdisp[iw] += math.sqrt(ux * ux + uz * uz)
+
+
+@nb.njit(cache=True)
+def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz,
+            fx, fz, tq, fcon, xref, zref, removed_step, status, flags,
+            nb_start, nb_j, hist_fs, hist_mr, out_fx, out_fz, out_ta, out_tb, rv_start, rv_k,
+            ws_start, ws_wall, ws_fs, ws_mr, ws_fx, ws_fz, ws_tq,
+            wkind, wgeom, wvel, wmu, wmur, wforce, wdisp,
+            servo_target, servo_dir, servo_gain, servo_vmax, pipe, domain,
+            e_star, kappa, beta_n, beta_s, mu, mu_r, dashpot_mode, dt,
+            gx, gz, alpha, half_skin, max_overlap_ratio):
+    """Advance up to ``n_steps`` steps; return ``(steps_done, code)``.
+
+    ``code`` is ``DONE``, ``NEEDS_REBUILD`` (after the step that moved something beyond
+    half the skin) or ``UNSTABLE`` (the step that went bad is not counted, and the per
+    particle ``status`` says which particle and why).
+    """
+    half_skin2 = half_skin * half_skin
+    for s in range(n_steps):
+        step = step0 + s + 1
+        _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist_fs, hist_mr,
+                     out_fx, out_fz, out_ta, out_tb, status, flags,
+                     e_star, kappa, beta_n, beta_s, mu, mu_r, dashpot_mode, dt, max_overlap_ratio)
+        _wall_forces(x, z, vx, vz, w, r, m, alive, ws_start, ws_wall, ws_fs, ws_mr, ws_fx, ws_fz,
+                     ws_tq, wkind, wgeom, wvel, wmu, wmur, status, flags,
+                     e_star, kappa, beta_n, beta_s, dashpot_mode, dt, max_overlap_ratio)
+        if flags[0] != 0:
+            return s, UNSTABLE
+        _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq, fcon,
+                   xref, zref, removed_step, status, flags,
+                   nb_start, out_fx, out_fz, out_ta, out_tb, rv_start, rv_k, ws_start, ws_fx,
+                   ws_fz, ws_tq, gx, gz, alpha, dt, half_skin2, pipe, domain, step)
+        if flags[0] != 0:
+            return s, UNSTABLE
+        _update_walls(ws_start, ws_wall, ws_fx, ws_fz, wforce, wkind, wgeom, wvel, wdisp,
+                      servo_target, servo_dir, servo_gain, servo_vmax, dt)
+        if flags[1] != 0:
+            return s + 1, NEEDS_REBUILD
+        for iw in range(wdisp.shape[0]):
+            if wdisp[iw] > half_skin:
+                return s + 1, NEEDS_REBUILD
+    return n_steps, DONE

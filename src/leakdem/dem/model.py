@@ -1,0 +1,249 @@
+"""Typed inputs of the DEM: the contact model, the particles and the walls.
+
+The contact model is a frozen, validated dataclass whose keywords are resolved to the
+integer codes the kernels use once, before any run. Particles and walls are structs of
+arrays (SI units, plane strain, unit thickness t = 1 m).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ConfigError
+from . import geometry, law
+
+THICKNESS = 1.0  # m: a disk is a cylinder of unit length (plane strain)
+
+DASHPOT_MODES = {
+    "full": law.DASHPOT_FULL,
+    "no_tension": law.DASHPOT_NO_TENSION,
+    "slip_off": law.DASHPOT_SLIP_OFF,
+    "no_tension_slip_off": law.DASHPOT_NO_TENSION_SLIP_OFF,
+}
+
+
+def _check_range(key, value, lo, hi, lo_open=False, hi_open=False):
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+        raise ConfigError(key, value, f"a finite number in {'(' if lo_open else '['}{lo}, {hi}{')' if hi_open else ']'}")
+    bad_lo = value <= lo if lo_open else value < lo
+    bad_hi = value >= hi if hi_open else value > hi
+    if bad_lo or bad_hi:
+        raise ConfigError(key, value, f"a number in {'(' if lo_open else '['}{lo}, {hi}{')' if hi_open else ']'}")
+
+
+@dataclass(frozen=True)
+class ContactModel:
+    """PFC ``linear`` model with ``rrlinear`` rolling resistance (paper Table 2 defaults).
+
+    Attributes
+    ----------
+    e_star : float
+        Effective modulus E* (Pa); ``kn = A E* / L``.
+    stiffness_ratio : float
+        ``kn / ks`` (-).
+    friction : float
+        Sliding friction coefficient mu (-).
+    rolling_friction : float
+        Rolling resistance coefficient mu_r (-).
+    normal_damping, shear_damping : float
+        Critical damping ratios beta_n, beta_s of the contact dashpots (-).
+    dashpot_mode : str
+        PFC ``dp_mode``: ``full`` (0, PFC's default), ``no_tension`` (1), ``slip_off`` (2),
+        ``no_tension_slip_off`` (3).
+    """
+
+    e_star: float = 5.0e7
+    stiffness_ratio: float = 2.0
+    friction: float = 0.3
+    rolling_friction: float = 0.3
+    normal_damping: float = 0.2
+    shear_damping: float = 0.2
+    dashpot_mode: str = "full"
+
+    def __post_init__(self):
+        _check_range("contact.e_star", self.e_star, 0.0, math.inf, lo_open=True, hi_open=True)
+        _check_range("contact.stiffness_ratio", self.stiffness_ratio, 0.0, math.inf, lo_open=True, hi_open=True)
+        _check_range("contact.friction", self.friction, 0.0, math.inf, hi_open=True)
+        _check_range("contact.rolling_friction", self.rolling_friction, 0.0, math.inf, hi_open=True)
+        _check_range("contact.normal_damping", self.normal_damping, 0.0, 1.0, hi_open=True)
+        _check_range("contact.shear_damping", self.shear_damping, 0.0, 1.0, hi_open=True)
+        if self.dashpot_mode not in DASHPOT_MODES:
+            raise ConfigError("contact.dashpot_mode", self.dashpot_mode, f"one of {sorted(DASHPOT_MODES)}")
+
+    @property
+    def dashpot_code(self) -> int:
+        return DASHPOT_MODES[self.dashpot_mode]
+
+    @property
+    def restitution(self) -> float:
+        """Normal restitution of a linear spring-dashpot: ``exp(-pi b / sqrt(1 - b^2))``."""
+        b = self.normal_damping
+        return math.exp(-math.pi * b / math.sqrt(1.0 - b * b))
+
+
+def disk_mass(r: np.ndarray, density: float) -> np.ndarray:
+    """Mass (kg) of disks of radius ``r`` (m): ``rho pi R^2 t``."""
+    return density * np.pi * np.asarray(r, float) ** 2 * THICKNESS
+
+
+@dataclass
+class Particles:
+    """Per-particle arrays, length N, reordered together at every neighbour rebuild.
+
+    x, z : centre (m); vx, vz : velocity (m/s); w : angular velocity (rad/s, ccw);
+    r : radius (m); m : mass (kg); inertia : moment of inertia m R^2 / 2 (kg m^2);
+    ids : persistent identity (int64); alive : bool; ext_fx, ext_fz : external force
+    (N, e.g. seepage); x0, z0 : reference position for displacements (m);
+    layer : colour index for pictures. The remaining arrays are engine work space:
+    fx, fz, tq : last unbalanced force (N) and torque (N m); fcon : sum of contact force
+    magnitudes (N); xref, zref : positions at the last rebuild; removed_step : step of
+    removal (>0 eroded into the pipe, <0 left the domain); status : instability code.
+    """
+
+    x: np.ndarray
+    z: np.ndarray
+    vx: np.ndarray
+    vz: np.ndarray
+    w: np.ndarray
+    r: np.ndarray
+    m: np.ndarray
+    inertia: np.ndarray
+    ids: np.ndarray
+    alive: np.ndarray
+    ext_fx: np.ndarray
+    ext_fz: np.ndarray
+    x0: np.ndarray
+    z0: np.ndarray
+    layer: np.ndarray
+    fx: np.ndarray
+    fz: np.ndarray
+    tq: np.ndarray
+    fcon: np.ndarray
+    xref: np.ndarray
+    zref: np.ndarray
+    removed_step: np.ndarray
+    status: np.ndarray
+
+    FIELDS = ("x", "z", "vx", "vz", "w", "r", "m", "inertia", "ids", "alive", "ext_fx",
+              "ext_fz", "x0", "z0", "layer", "fx", "fz", "tq", "fcon", "xref", "zref",
+              "removed_step", "status")
+
+    @classmethod
+    def create(cls, x, z, r, density, vx=None, vz=None, w=None, ids=None, layer=None):
+        x = np.ascontiguousarray(x, float)
+        z = np.ascontiguousarray(z, float)
+        r = np.ascontiguousarray(r, float)
+        n = x.shape[0]
+        if z.shape != (n,) or r.shape != (n,):
+            raise ConfigError("particles", f"shapes x{x.shape} z{z.shape} r{r.shape}", "three arrays of equal length")
+        if n and (not np.all(np.isfinite(r)) or r.min() <= 0.0):
+            raise ConfigError("particles.radius", float(np.nanmin(r)), "radii > 0")
+        _check_range("particles.density", density, 0.0, math.inf, lo_open=True, hi_open=True)
+        m = disk_mass(r, density)
+        zeros = lambda: np.zeros(n)  # noqa: E731
+        return cls(
+            x=x.copy(), z=z.copy(),
+            vx=zeros() if vx is None else np.array(vx, float),
+            vz=zeros() if vz is None else np.array(vz, float),
+            w=zeros() if w is None else np.array(w, float),
+            r=r.copy(), m=m, inertia=0.5 * m * r * r,
+            ids=np.arange(n, dtype=np.int64) if ids is None else np.asarray(ids, np.int64).copy(),
+            alive=np.ones(n, np.bool_), ext_fx=zeros(), ext_fz=zeros(),
+            x0=x.copy(), z0=z.copy(),
+            layer=np.zeros(n, np.int16) if layer is None else np.asarray(layer, np.int16).copy(),
+            fx=zeros(), fz=zeros(), tq=zeros(), fcon=zeros(), xref=x.copy(), zref=z.copy(),
+            removed_step=np.zeros(n, np.int64), status=np.zeros(n, np.int8),
+        )
+
+    def __len__(self):
+        return self.x.shape[0]
+
+    def permute(self, order: np.ndarray) -> None:
+        """Keep only ``order`` (new -> old index), in that order, in every array."""
+        for name in self.FIELDS:
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+
+
+@dataclass
+class Walls:
+    """Rigid walls: straight segments and circular arcs, each with a name.
+
+    Each wall has a velocity (m/s, translation only), friction coefficients for its
+    contacts, and optionally a servo that sets its velocity along ``servo_dir`` so that
+    the force the particles exert on it along ``-servo_dir`` tends to ``servo_target``.
+    ``force`` (N) is the total force of the particles on each wall, updated every step.
+    """
+
+    names: list = field(default_factory=list)
+    kind: list = field(default_factory=list)
+    geom: list = field(default_factory=list)
+    vel: list = field(default_factory=list)
+    mu: list = field(default_factory=list)
+    mu_r: list = field(default_factory=list)
+    pipe: tuple | None = None  # (xc, zc, R) of the removal circle
+
+    def _add(self, name, kind, geom, velocity, friction, rolling_friction):
+        if name in self.names:
+            raise ConfigError("walls.name", name, "a name not used by another wall")
+        self.names.append(name)
+        self.kind.append(kind)
+        self.geom.append(list(geom) + [0.0] * (6 - len(geom)))
+        self.vel.append(list(velocity))
+        self.mu.append(np.nan if friction is None else float(friction))
+        self.mu_r.append(np.nan if rolling_friction is None else float(rolling_friction))
+        return len(self.names) - 1
+
+    def add_segment(self, name, x0, z0, x1, z1, velocity=(0.0, 0.0), friction=None,
+                    rolling_friction=None):
+        """A straight wall from (x0, z0) to (x1, z1) (m). Friction ``None``: the model's."""
+        if (x0, z0) == (x1, z1):
+            raise ConfigError(f"walls.{name}", (x0, z0, x1, z1), "two distinct end points")
+        return self._add(name, geometry.SEGMENT, (x0, z0, x1, z1), velocity, friction, rolling_friction)
+
+    def add_arc(self, name, xc, zc, radius, theta0, span, velocity=(0.0, 0.0), friction=None,
+                rolling_friction=None):
+        """The arc of the circle (xc, zc, radius) from ``theta0`` ccw over ``span`` (rad)."""
+        if not radius > 0.0:
+            raise ConfigError(f"walls.{name}.radius", radius, "a radius > 0")
+        if not 0.0 < span <= geometry.TWO_PI:
+            raise ConfigError(f"walls.{name}.span", span, "an angle in (0, 2 pi]")
+        return self._add(name, geometry.ARC, (xc, zc, radius, theta0, span), velocity, friction,
+                         rolling_friction)
+
+    def add_pipe(self, name, xc, zc, radius, opening_width=0.0, friction=None,
+                 rolling_friction=None, remove_inside=True):
+        """The pipe's outer surface with an opening of chord ``opening_width`` at its crown.
+
+        The opening's two edges are rigid corners (the arc's end points). With
+        ``remove_inside`` a particle whose centre enters the circle is removed and logged.
+        """
+        if not 0.0 <= opening_width < 2.0 * radius:
+            raise ConfigError(f"walls.{name}.opening_width", opening_width,
+                              f"a width in [0, {2.0 * radius}) m (the pipe's outer diameter)")
+        half = math.asin(opening_width / (2.0 * radius))
+        theta0 = 0.5 * math.pi + half
+        span = geometry.TWO_PI - 2.0 * half
+        idx = self.add_arc(name, xc, zc, radius, theta0, span, friction=friction,
+                           rolling_friction=rolling_friction)
+        if remove_inside:
+            self.pipe = (float(xc), float(zc), float(radius))
+        return idx
+
+    def index(self, name) -> int:
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise ConfigError("wall", name, f"one of {self.names}") from None
+
+    def arrays(self, model: ContactModel):
+        """Kernel arrays: kind, geom, vel, mu, mu_r (wall friction defaults to the model's)."""
+        n = len(self.names)
+        mu = np.array(self.mu, float) if n else np.zeros(0)
+        mur = np.array(self.mu_r, float) if n else np.zeros(0)
+        mu = np.where(np.isnan(mu), model.friction, mu)
+        mur = np.where(np.isnan(mur), model.rolling_friction, mur)
+        return (np.array(self.kind, np.int32).reshape(n),
+                np.array(self.geom, float).reshape(n, 6),
+                np.array(self.vel, float).reshape(n, 2), mu, mur)

@@ -1,0 +1,565 @@
+"""The DEM engine's Python layer: set up, advance with observers, read contacts, checkpoint.
+
+A ``Simulation`` owns particles, walls and the neighbour lists. ``run`` advances in
+chunks between observer calls; a chunk ends early when the neighbour list must be
+rebuilt, which happens lazily at the start of the next chunk so that contact outputs
+always match the current list. All physics is in ``kernels``; this layer only moves
+arrays in and out and keeps the removal log.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+
+import h5py
+import numba as nb
+import numpy as np
+
+from ..errors import ConfigError, InstabilityError
+from . import kernels, partition
+from .geometry import closest_point
+from .model import ContactModel, Particles, Walls
+
+CHECKPOINT_FORMAT = "leakdem-dem-checkpoint-1"
+REMOVED_ERODED = 1
+REMOVED_ESCAPED = 2
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """Active contacts at the current step (forces in N per metre of thickness).
+
+    Ball-ball rows: ``i, j`` (current particle indices), ``id_i, id_j`` (persistent ids),
+    ``cx, cz`` contact point (m), ``nx, nz`` unit normal from i to j, ``fn`` normal force
+    (compression positive), ``fs`` shear force along ``t = (-nz, nx)``, ``fx, fz`` force on
+    j from i, ``lx, lz`` branch vector centre_j - centre_i (m). Wall rows: ``wall_p``
+    (particle index), ``wall_id`` (wall index), ``wall_cx, wall_cz``, ``wall_nx, wall_nz``
+    (from wall to particle), ``wall_fn``, ``wall_fs``, ``wall_fx, wall_fz`` (on the particle).
+    """
+
+    i: np.ndarray
+    j: np.ndarray
+    id_i: np.ndarray
+    id_j: np.ndarray
+    cx: np.ndarray
+    cz: np.ndarray
+    nx: np.ndarray
+    nz: np.ndarray
+    fn: np.ndarray
+    fs: np.ndarray
+    fx: np.ndarray
+    fz: np.ndarray
+    lx: np.ndarray
+    lz: np.ndarray
+    wall_p: np.ndarray
+    wall_id: np.ndarray
+    wall_cx: np.ndarray
+    wall_cz: np.ndarray
+    wall_nx: np.ndarray
+    wall_nz: np.ndarray
+    wall_fn: np.ndarray
+    wall_fs: np.ndarray
+    wall_fx: np.ndarray
+    wall_fz: np.ndarray
+
+    def __len__(self):
+        return self.i.shape[0]
+
+
+def critical_timestep(particles: Particles, model: ContactModel, contacts: Contacts | None = None,
+                      coordination: float = 4.0) -> float:
+    """PFC-style critical timestep (s): ``min over bodies of sqrt(m / k_tran), sqrt(I / k_rot)``.
+
+    ``k_tran`` sums ``kn + ks`` and ``k_rot`` sums ``ks d^2 + kr`` over a body's contacts,
+    as PFC does. Because the set of contacts changes, each body is credited with at least
+    ``coordination`` contacts with an equal neighbour (``kn = E* t``), so the estimate is
+    valid before contacts form and stays conservative while they do.
+    """
+    alive = particles.alive
+    m = particles.m[alive]
+    inertia = particles.inertia[alive]
+    r = particles.r[alive]
+    if m.size == 0:
+        return math.inf
+    kn0 = model.e_star
+    ks0 = kn0 / model.stiffness_ratio
+    k_tran = np.full(m.shape, coordination * (kn0 + ks0))
+    k_rot = coordination * (ks0 * r * r + ks0 * (0.5 * r) ** 2)
+    if contacts is not None and len(contacts) + contacts.wall_p.shape[0] > 0:
+        idx = np.cumsum(alive) - 1  # all-particle index -> alive index
+        kt = np.zeros(m.shape)
+        kr_ = np.zeros(m.shape)
+        ra = particles.r[contacts.i]
+        rb = particles.r[contacts.j]
+        kn = 2.0 * np.minimum(ra, rb) * model.e_star / (ra + rb)
+        ks = kn / model.stiffness_ratio
+        rbar = ra * rb / (ra + rb)
+        for body, rad in ((contacts.i, ra), (contacts.j, rb)):
+            np.add.at(kt, idx[body], kn + ks)
+            np.add.at(kr_, idx[body], ks * rad * rad + ks * rbar * rbar)
+        rw = particles.r[contacts.wall_p]
+        knw = 2.0 * model.e_star
+        ksw = knw / model.stiffness_ratio
+        np.add.at(kt, idx[contacts.wall_p], knw + ksw)
+        np.add.at(kr_, idx[contacts.wall_p], ksw * rw * rw * 2.0)
+        k_tran = np.maximum(k_tran, kt)
+        k_rot = np.maximum(k_rot, kr_)
+    return float(min(np.sqrt(m / k_tran).min(), np.sqrt(inertia / k_rot).min()))
+
+
+class Simulation:
+    """A 2D DEM scene: particles, walls, a contact model, gravity and local damping.
+
+    Parameters
+    ----------
+    particles : Particles
+    walls : Walls
+    model : ContactModel
+    dt : float, optional
+        Timestep (s). Refused if above the critical estimate; default
+        ``timestep_safety * critical_timestep``.
+    timestep_safety : float
+        Fraction of the critical step used when ``dt`` is not given (PFC's default 0.8).
+    gravity : (float, float)
+        Acceleration (m/s^2).
+    local_damping : float
+        PFC local damping coefficient alpha in [0, 1); 0 switches it off.
+    skin : float, optional
+        Verlet skin (m); default 0.5 x the mean radius.
+    domain : (xmin, xmax, zmin, zmax), optional
+        A particle whose centre leaves it is removed and logged as escaped. Default: the
+        walls' and particles' bounding box grown by 1 m.
+    max_overlap_ratio : float
+        Overlap / smaller radius beyond which the run stops as unstable.
+    """
+
+    def __init__(self, particles: Particles, walls: Walls, model: ContactModel, dt=None,
+                 timestep_safety=0.8, gravity=(0.0, -9.81), local_damping=0.0, skin=None,
+                 domain=None, max_overlap_ratio=0.5, energy_check_interval=1000):
+        self.p = particles
+        self.walls = walls
+        self.model = model
+        if not 0.0 < timestep_safety <= 1.0:
+            raise ConfigError("dem.timestep_safety", timestep_safety, "a fraction in (0, 1]")
+        self.timestep_safety = float(timestep_safety)
+        self.gravity = (float(gravity[0]), float(gravity[1]))
+        self.set_local_damping(local_damping)
+        rmean = float(particles.r.mean()) if len(particles) else 1.0
+        self.skin = 0.5 * rmean if skin is None else float(skin)
+        if not self.skin > 0.0:
+            raise ConfigError("dem.skin", skin, "a length > 0 m")
+        if not 0.0 < max_overlap_ratio <= 1.0:
+            raise ConfigError("dem.max_overlap_ratio", max_overlap_ratio, "a fraction in (0, 1]")
+        self.max_overlap_ratio = float(max_overlap_ratio)
+        self.energy_check_interval = int(energy_check_interval)
+        (self.wkind, self.wgeom, self.wvel, self.wmu, self.wmur) = walls.arrays(model)
+        nw = len(walls.names)
+        self.wforce = np.zeros((nw, 2))
+        self.wdisp = np.zeros(nw)
+        self.servo_target = np.zeros(nw)
+        self.servo_dir = np.zeros((nw, 2))
+        self.servo_gain = np.zeros(nw)
+        self.servo_vmax = np.zeros(nw)
+        self.pipe = np.array(walls.pipe if walls.pipe is not None else (0.0, 0.0, 0.0), float)
+        self.domain = np.array(domain if domain is not None else self._default_domain(), float)
+        self.rmax = float(particles.r.max()) if len(particles) else 1.0
+        self.step = 0
+        self.time = 0.0
+        self.flags = np.zeros(3, np.int64)
+        self.removed = {k: [] for k in ("id", "step", "time", "mass", "x", "z", "kind")}
+        self._lists_valid = False
+        self.n_rebuilds = 0
+        empty_i = np.zeros(1, np.int64)
+        self.nb_start, self.nb_j = empty_i, np.zeros(0, np.int32)
+        self.hist_fs = self.hist_mr = np.zeros(0)
+        self.ws_start, self.ws_wall = empty_i, np.zeros(0, np.int32)
+        self.ws_fs = self.ws_mr = np.zeros(0)
+        self.rebuild()
+        self._resolve_dt(dt)
+
+    # ------------------------------------------------------------------ set-up
+    def _default_domain(self):
+        xs, zs = [], []
+        for k, g in zip(self.wkind, self.wgeom):
+            if k == 0:
+                xs += [g[0], g[2]]
+                zs += [g[1], g[3]]
+            else:
+                xs += [g[0] - g[2], g[0] + g[2]]
+                zs += [g[1] - g[2], g[1] + g[2]]
+        if len(self.p):
+            xs += [self.p.x.min(), self.p.x.max()]
+            zs += [self.p.z.min(), self.p.z.max()]
+        if not xs:
+            return (-1.0, 1.0, -1.0, 1.0)
+        return (min(xs) - 1.0, max(xs) + 1.0, min(zs) - 1.0, max(zs) + 1.0)
+
+    def _resolve_dt(self, dt):
+        crit = critical_timestep(self.p, self.model, self.contacts())
+        self.dt_critical = crit
+        if dt is None:
+            self.dt = self.timestep_safety * crit
+        else:
+            if not (isinstance(dt, (int, float)) and dt > 0.0 and math.isfinite(dt)):
+                raise ConfigError("dem.dt", dt, "a timestep > 0 s")
+            if dt > crit:
+                raise ConfigError("dem.dt", dt, f"a timestep <= the critical estimate {crit:.4g} s")
+            self.dt = float(dt)
+
+    def set_local_damping(self, alpha: float) -> None:
+        """PFC local damping coefficient; use during generation/equilibration only."""
+        if not 0.0 <= alpha < 1.0:
+            raise ConfigError("dem.local_damping", alpha, "a coefficient in [0, 1)")
+        self.local_damping = float(alpha)
+
+    def set_wall_velocity(self, name, vx, vz) -> None:
+        iw = self.walls.index(name)
+        self.servo_gain[iw] = 0.0
+        self.wvel[iw] = (vx, vz)
+
+    def set_servo(self, name, target_force, direction, gain, vmax) -> None:
+        """Drive wall ``name`` along unit ``direction`` so that the particles push on it
+        along ``-direction`` with ``target_force`` (N); speed ``gain * error`` (m/s per N),
+        capped at ``vmax`` (m/s)."""
+        iw = self.walls.index(name)
+        d = np.asarray(direction, float)
+        d = d / np.linalg.norm(d)
+        if not (target_force > 0 and gain > 0 and vmax > 0):
+            raise ConfigError(f"servo.{name}", (target_force, gain, vmax), "target, gain and vmax > 0")
+        self.servo_target[iw] = target_force
+        self.servo_dir[iw] = d
+        self.servo_gain[iw] = gain
+        self.servo_vmax[iw] = vmax
+
+    def clear_servo(self, name) -> None:
+        iw = self.walls.index(name)
+        self.servo_gain[iw] = 0.0
+        self.wvel[iw] = 0.0
+
+    def wall_force(self, name) -> np.ndarray:
+        """Force (N) of the particles on wall ``name`` at the last step."""
+        return self.wforce[self.walls.index(name)].copy()
+
+    def set_timestep(self, dt) -> None:
+        self._resolve_dt(dt)
+
+    # ------------------------------------------------------------------ lists
+    def rebuild(self) -> None:
+        """Compact, spatially sort and rebuild the neighbour and wall lists."""
+        p = self.p
+        cell = 2.0 * self.rmax + self.skin
+        xmin, xmax, zmin, zmax = self.domain
+        ncx = max(1, int(math.ceil((xmax - xmin) / cell)))
+        ncz = max(1, int(math.ceil((zmax - zmin) / cell)))
+        order, cell_start, cell_of = partition.cell_sort(p.x, p.z, p.alive, xmin, zmin, cell, ncx, ncz)
+        old = (self.nb_start, self.nb_j, self.hist_fs, self.hist_mr,
+               self.ws_start, self.ws_wall, self.ws_fs, self.ws_mr)
+        n_old = len(p)
+        p.permute(order)
+        self.nb_start, self.nb_j = partition.build_pairs(p.x, p.z, p.r, cell_of, cell_start,
+                                                         ncx, ncz, self.skin)
+        self.hist_fs, self.hist_mr = partition.transfer_pair_history(
+            order, self.nb_start, self.nb_j, _sized_csr(old[0], n_old), old[1], old[2], old[3])
+        self.rv_start, self.rv_k = partition.reverse_index(len(p), self.nb_j)
+        self.ws_start, self.ws_wall, self.ws_fs, self.ws_mr = partition.build_wall_pairs(
+            p.x, p.z, p.r, self.wkind, self.wgeom, self.skin, order, _sized_csr(old[4], n_old),
+            old[5], old[6], old[7])
+        nslot = self.nb_j.shape[0]
+        self.out_fx = np.zeros(nslot)
+        self.out_fz = np.zeros(nslot)
+        self.out_ta = np.zeros(nslot)
+        self.out_tb = np.zeros(nslot)
+        nws = self.ws_wall.shape[0]
+        self.ws_fx = np.zeros(nws)
+        self.ws_fz = np.zeros(nws)
+        self.ws_tq = np.zeros(nws)
+        p.xref = p.x.copy()
+        p.zref = p.z.copy()
+        self.wdisp[:] = 0.0
+        self.flags[1] = 0
+        self.n_rebuilds += 1
+        self._lists_valid = True
+        # Forces for the new list at the current positions (no motion): keeps contact
+        # queries valid right after a rebuild.
+        self._evaluate_forces()
+
+    def _evaluate_forces(self) -> None:
+        """Contact outputs at the current state without advancing (history untouched)."""
+        p = self.p
+        hist = (self.hist_fs.copy(), self.hist_mr.copy(), self.ws_fs.copy(), self.ws_mr.copy())
+        status = p.status.copy()
+        flags = self.flags.copy()
+        m = self.model
+        kernels._pair_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, self.nb_start,
+                             self.nb_j, hist[0], hist[1], self.out_fx, self.out_fz, self.out_ta,
+                             self.out_tb, status, flags, m.e_star, m.stiffness_ratio,
+                             m.normal_damping, m.shear_damping, m.friction, m.rolling_friction,
+                             m.dashpot_code, 0.0, 1.0)
+        kernels._wall_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, self.ws_start,
+                             self.ws_wall, hist[2], hist[3], self.ws_fx, self.ws_fz, self.ws_tq,
+                             self.wkind, self.wgeom, self.wvel, self.wmu, self.wmur, status, flags,
+                             m.e_star, m.stiffness_ratio, m.normal_damping, m.shear_damping,
+                             m.dashpot_code, 0.0, 1.0)
+
+    # ------------------------------------------------------------------ running
+    def run(self, n_steps: int, observers=(), progress=None) -> None:
+        """Advance ``n_steps`` steps.
+
+        ``observers`` is a sequence of ``(interval, callable)``; each callable gets the
+        simulation after every step whose global index is a multiple of its interval.
+        ``progress``, if given, is called with the number of steps just done.
+        """
+        n_steps = int(n_steps)
+        if n_steps < 0:
+            raise ConfigError("steps", n_steps, "a number of steps >= 0")
+        target = self.step + n_steps
+        next_energy = self.step + self.energy_check_interval
+        while self.step < target:
+            stop = target
+            for interval, _ in observers:
+                stop = min(stop, (self.step // interval + 1) * interval)
+            while self.step < stop:
+                if not self._lists_valid:
+                    self.rebuild()
+                done = self._advance(stop - self.step)
+                if progress is not None and done:
+                    progress(done)
+            if self.step >= next_energy:
+                self._check_energy()
+                next_energy = self.step + self.energy_check_interval
+            for interval, fn in observers:
+                if self.step % interval == 0:
+                    fn(self)
+
+    def _advance(self, n: int) -> int:
+        p = self.p
+        m = self.model
+        before = self.step
+        done, code = kernels.advance(
+            n, self.step, p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.inertia, p.alive, p.ext_fx,
+            p.ext_fz, p.fx, p.fz, p.tq, p.fcon, p.xref, p.zref, p.removed_step, p.status,
+            self.flags, self.nb_start, self.nb_j, self.hist_fs, self.hist_mr, self.out_fx,
+            self.out_fz, self.out_ta, self.out_tb, self.rv_start, self.rv_k, self.ws_start,
+            self.ws_wall, self.ws_fs, self.ws_mr, self.ws_fx, self.ws_fz, self.ws_tq,
+            self.wkind, self.wgeom, self.wvel, self.wmu, self.wmur, self.wforce, self.wdisp,
+            self.servo_target, self.servo_dir, self.servo_gain, self.servo_vmax, self.pipe,
+            self.domain, m.e_star, m.stiffness_ratio, m.normal_damping, m.shear_damping,
+            m.friction, m.rolling_friction, m.dashpot_code, self.dt, self.gravity[0],
+            self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio)
+        self.step += done
+        self.time += done * self.dt
+        self._log_removals(before)
+        if code == kernels.UNSTABLE:
+            self._raise_instability()
+        if code == kernels.NEEDS_REBUILD:
+            self._lists_valid = False
+        return done
+
+    def _log_removals(self, before: int) -> None:
+        p = self.p
+        new = (~p.alive) & ((p.removed_step > before) | (p.removed_step < -before - 1))
+        if not new.any():
+            return
+        idx = np.nonzero(new)[0]
+        step = p.removed_step[idx]
+        eroded = step > 0
+        s = np.where(eroded, step, -step - 1)
+        log = self.removed
+        log["id"].extend(p.ids[idx].tolist())
+        log["step"].extend(s.tolist())
+        log["time"].extend((self.time - (self.step - s) * self.dt).tolist())
+        log["mass"].extend(p.m[idx].tolist())
+        log["x"].extend(p.x[idx].tolist())
+        log["z"].extend(p.z[idx].tolist())
+        log["kind"].extend(np.where(eroded, REMOVED_ERODED, REMOVED_ESCAPED).tolist())
+
+    def _raise_instability(self):
+        p = self.p
+        bad = np.nonzero(p.status)[0]
+        i = int(bad[0]) if bad.size else -1
+        code = int(p.status[i]) if bad.size else 0
+        what = {kernels.BAD_OVERLAP: f"overlap above {self.max_overlap_ratio} x radius",
+                kernels.BAD_NONFINITE: "non-finite position or velocity"}.get(code, "unknown")
+        pid = int(p.ids[i]) if bad.size else None
+        raise InstabilityError(
+            f"simulation unstable at step {self.step + 1}: particle id {pid} "
+            f"(x = {p.x[i]:.4g} m, z = {p.z[i]:.4g} m): {what}; dt = {self.dt:.3g} s, "
+            f"critical estimate {self.dt_critical:.3g} s", step=self.step + 1, particle_id=pid,
+            quantity=what)
+
+    def _check_energy(self):
+        ke = self.kinetic_energy()
+        alive = self.p.alive
+        height = self.domain[3] - self.domain[2]
+        g = math.hypot(*self.gravity) or 9.81
+        # No passive granular process can turn more than the whole potential energy in
+        # the domain into motion; ten times that is a blow-up.
+        bound = 10.0 * float(self.p.m[alive].sum()) * g * height + 1e-12
+        if not math.isfinite(ke) or ke > bound:
+            raise InstabilityError(
+                f"simulation unstable at step {self.step}: kinetic energy {ke:.4g} J/m exceeds "
+                f"{bound:.4g} J/m (10 x the potential energy of the domain)", step=self.step,
+                quantity="kinetic energy")
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def n_alive(self) -> int:
+        return int(self.p.alive.sum())
+
+    def kinetic_energy(self) -> float:
+        p = self.p
+        a = p.alive
+        return float(0.5 * np.sum(p.m[a] * (p.vx[a] ** 2 + p.vz[a] ** 2))
+                     + 0.5 * np.sum(p.inertia[a] * p.w[a] ** 2))
+
+    def unbalanced_force_ratio(self) -> float:
+        """PFC mean ratio: mean unbalanced force / mean contact force over living bodies."""
+        p = self.p
+        a = p.alive
+        fcon = p.fcon[a]
+        if fcon.size == 0 or fcon.mean() == 0.0:
+            return math.inf
+        return float(np.mean(np.hypot(p.fx[a], p.fz[a])) / np.mean(fcon))
+
+    def removed_log(self) -> dict:
+        """Removal log as arrays: id, step, time (s), mass (kg), x, z (m), kind."""
+        return {k: np.asarray(v) for k, v in self.removed.items()}
+
+    def contacts(self) -> Contacts:
+        """The active contacts (overlap > 0) with their forces from the last step."""
+        p = self.p
+        counts = np.diff(self.nb_start)
+        a = np.repeat(np.arange(len(p)), counts)
+        b = self.nb_j.astype(np.int64)
+        lx = p.x[b] - p.x[a]
+        lz = p.z[b] - p.z[a]
+        d = np.hypot(lx, lz)
+        act = (d < p.r[a] + p.r[b]) & p.alive[a] & p.alive[b] & (d > 0)
+        a, b, lx, lz, d = a[act], b[act], lx[act], lz[act], d[act]
+        fx = self.out_fx[act]
+        fz = self.out_fz[act]
+        nx = lx / d
+        nz = lz / d
+        ov = p.r[a] + p.r[b] - d
+        ca = p.r[a] - 0.5 * ov
+        wp = np.repeat(np.arange(len(p)), np.diff(self.ws_start))
+        wfx, wfz = self.ws_fx, self.ws_fz
+        wact = ((wfx != 0.0) | (wfz != 0.0)) & p.alive[wp]
+        wp = wp[wact]
+        wid = self.ws_wall[wact].astype(np.int64)
+        wfx, wfz = wfx[wact], wfz[wact]
+        cpx = np.empty(wp.shape)
+        cpz = np.empty(wp.shape)
+        for k in range(wp.shape[0]):
+            cpx[k], cpz[k] = _closest(self.wkind[wid[k]], self.wgeom[wid[k]], p.x[wp[k]], p.z[wp[k]])
+        wdx = p.x[wp] - cpx
+        wdz = p.z[wp] - cpz
+        wd = np.hypot(wdx, wdz)
+        wd[wd == 0] = 1.0
+        wnx, wnz = wdx / wd, wdz / wd
+        return Contacts(
+            i=a, j=b, id_i=p.ids[a], id_j=p.ids[b], cx=p.x[a] + ca * nx, cz=p.z[a] + ca * nz,
+            nx=nx, nz=nz, fn=fx * nx + fz * nz, fs=-fx * nz + fz * nx, fx=fx, fz=fz, lx=lx, lz=lz,
+            wall_p=wp, wall_id=wid, wall_cx=cpx, wall_cz=cpz, wall_nx=wnx, wall_nz=wnz,
+            wall_fn=wfx * wnx + wfz * wnz, wall_fs=-wfx * wnz + wfz * wnx, wall_fx=wfx, wall_fz=wfz)
+
+    # ------------------------------------------------------------------ checkpoints
+    _STATE_ARRAYS = ("nb_start", "nb_j", "hist_fs", "hist_mr", "out_fx", "out_fz", "out_ta",
+                     "out_tb", "rv_start", "rv_k", "ws_start", "ws_wall", "ws_fs", "ws_mr",
+                     "ws_fx", "ws_fz", "ws_tq", "wkind", "wgeom", "wvel", "wmu", "wmur",
+                     "wforce", "wdisp", "servo_target", "servo_dir", "servo_gain", "servo_vmax",
+                     "pipe", "domain", "flags")
+    _STATE_SCALARS = ("step", "time", "dt", "dt_critical", "skin", "local_damping",
+                      "max_overlap_ratio", "timestep_safety", "rmax", "n_rebuilds",
+                      "energy_check_interval")
+
+    def save_checkpoint(self, path, attrs: dict | None = None) -> None:
+        """Write the complete state to HDF5 (atomically: temp file then rename).
+
+        The file holds every array the kernels touch, so a run loaded from it continues
+        bit-identically to one that never stopped.
+        """
+        path = os.fspath(path)
+        folder = os.path.dirname(os.path.abspath(path))
+        os.makedirs(folder, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(suffix=".h5.tmp", dir=folder)
+        os.close(fd)
+        try:
+            with h5py.File(tmp, "w") as f:
+                f.attrs["format"] = CHECKPOINT_FORMAT
+                for k, v in (attrs or {}).items():
+                    f.attrs[k] = v
+                g = f.create_group("particles")
+                for name in Particles.FIELDS:
+                    g.create_dataset(name, data=getattr(self.p, name))
+                s = f.create_group("engine")
+                for name in self._STATE_ARRAYS:
+                    s.create_dataset(name, data=getattr(self, name))
+                for name in self._STATE_SCALARS:
+                    s.attrs[name] = getattr(self, name)
+                s.attrs["gravity"] = self.gravity
+                s.attrs["lists_valid"] = self._lists_valid
+                m = f.create_group("model")
+                for k, v in self.model.__dict__.items():
+                    m.attrs[k] = v
+                w = f.create_group("walls")
+                w.attrs["names"] = np.array(self.walls.names, dtype="S")
+                w.attrs["pipe"] = self.walls.pipe if self.walls.pipe is not None else ()
+                r = f.create_group("removed")
+                for k, v in self.removed.items():
+                    r.create_dataset(k, data=np.asarray(v, float if k in ("time", "mass", "x", "z") else np.int64))
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+            raise
+
+    @classmethod
+    def load_checkpoint(cls, path) -> "Simulation":
+        """Rebuild a ``Simulation`` exactly as it was saved."""
+        try:
+            f = h5py.File(path, "r")
+        except OSError as exc:
+            raise ConfigError("checkpoint", os.fspath(path), f"a readable HDF5 checkpoint ({exc})") from None
+        with f:
+            if f.attrs.get("format") != CHECKPOINT_FORMAT:
+                raise ConfigError("checkpoint", os.fspath(path), f"a file of format {CHECKPOINT_FORMAT}")
+            p = Particles(**{name: f["particles"][name][()] for name in Particles.FIELDS})
+            model = ContactModel(**{k: (v.item() if hasattr(v, "item") else v)
+                                    for k, v in f["model"].attrs.items()})
+            walls = Walls()
+            walls.names = [n.decode() for n in f["walls"].attrs["names"]]
+            pipe = f["walls"].attrs["pipe"]
+            walls.pipe = tuple(float(v) for v in pipe) if len(pipe) else None
+            sim = cls.__new__(cls)
+            sim.p, sim.walls, sim.model = p, walls, model
+            s = f["engine"]
+            for name in cls._STATE_ARRAYS:
+                setattr(sim, name, s[name][()])
+            for name in cls._STATE_SCALARS:
+                v = s.attrs[name]
+                setattr(sim, name, v.item() if hasattr(v, "item") else v)
+            sim.step = int(sim.step)
+            sim.n_rebuilds = int(sim.n_rebuilds)
+            sim.energy_check_interval = int(sim.energy_check_interval)
+            sim.gravity = tuple(float(v) for v in s.attrs["gravity"])
+            sim._lists_valid = bool(s.attrs["lists_valid"])
+            walls.kind = sim.wkind.tolist()
+            walls.geom = sim.wgeom.tolist()
+            walls.vel = sim.wvel.tolist()
+            walls.mu = sim.wmu.tolist()
+            walls.mu_r = sim.wmur.tolist()
+            sim.removed = {k: f["removed"][k][()].tolist() for k in f["removed"]}
+        return sim
+
+
+def _sized_csr(start: np.ndarray, n: int) -> np.ndarray:
+    """``start`` if it is a CSR over ``n`` rows, else an empty CSR over ``n`` rows (first build)."""
+    return start if start.shape[0] == n + 1 else np.zeros(n + 1, np.int64)
+
+
+@nb.njit(cache=True)
+def _closest(kind, g, px, pz):
+    return closest_point(kind, g, px, pz)
