@@ -23,3 +23,9 @@ def hex_packing(width=8.0, height=4.0, xc=4.0, zc=1.0, rp=0.5, seed=0):
     x = x + rng.uniform(-5e-4, 5e-4, x.size)
     z = z + rng.uniform(-5e-4, 5e-4, x.size)
     return x, z, r
+
+
+@pytest.fixture(scope="session")
+def packing():
+    """The default jittered hexagonal packing of the case box (x, z, r)."""
+    return hex_packing()

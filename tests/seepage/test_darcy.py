@@ -24,13 +24,9 @@ def test_linear_head_between_two_fixed_heads(mesh_cache):
     # solution is h = 1 + z everywhere.  Graded mesh (refined at the defect).
     fl = load_fluid_mesh(build_mesh_file(box_geometry(0.15, 0.04), mesh_cache))
     fc = fl.face_centres
-    bottom = fl.boundary["walls"] & (fc[:, 1] < 1e-9)
     exact_f = 1.0 + fc[:, 1]
-    s = DarcySolver(fl, {"top": 3.0, bottom: None} if False else
-                    {"top": 3.0, "pipe": exact_f, "defect": exact_f},
-                    tolerance=1e-12)
-    # the bottom is a face mask, not a named group: add it to the boundary set
-    fl.boundary["bottom"] = bottom
+    # the bottom is part of "walls": register it as a boundary of its own
+    fl.boundary["bottom"] = fl.boundary["walls"] & (fc[:, 1] < 1e-9)
     s = DarcySolver(fl, {"top": 3.0, "bottom": 1.0, "pipe": exact_f, "defect": exact_f},
                     tolerance=1e-12)
     h = s.solve(np.full(fl.n_cells, 2.5e-3))
@@ -86,6 +82,7 @@ def test_potential_flow_gradient_at_particles(meshes):
     gz = -(-0.25 * 2 * X * Z / r2**2)
     err = np.hypot(g[:, 0] - gx, g[:, 1] - gz)
     # the peak |grad h| is 2 i0 at the cylinder flanks
+    print("gradient error: mean", err.mean(), "p99", np.percentile(err, 99))
     assert np.percentile(err, 99) < 0.05 * 2.0
     assert np.mean(err) < 0.01
 
@@ -113,6 +110,7 @@ def test_mass_balance_real_case_heterogeneous(mesh_cache):
         assert h.min() >= g.defect_elevation - 1e-9 and h.max() <= 4.0 + 1e-9
 
 
+@pytest.mark.filterwarnings("ignore::UserWarning")
 def test_failed_solve_raises(meshes):
     fl = meshes[0.1]
     s = DarcySolver(fl, {"top": 1.0, "defect": 0.0}, solver="cg-amg",
