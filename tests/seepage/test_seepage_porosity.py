@@ -38,6 +38,9 @@ def test_locator_matches_brute_force():
     # points on shared edges may go to either neighbour: compare by containment
     same = got[inside] == ref[inside]
     assert same.mean() > 0.999
+    # a hint (right, wrong or -1) never changes the answer off shared edges
+    hint = np.where(rng.random(x.size) < 0.5, ref, rng.integers(-1, len(t), x.size))
+    assert np.mean(loc.locate(x, z, hint=hint)[inside] == ref[inside]) > 0.999
 
 
 def test_locator_speed_100k_points():

@@ -8,7 +8,8 @@ coupling (no water above the pipe crown) never loads them.
 from . import _fipy_env  # noqa: F401
 from .permeability import kozeny_carman
 from .porosity import cell_porosity, disk_areas
-from .coupling import SeepageParams, SeepageCoupling
+from .coupling import SeepageCoupling, SeepageParamError, SeepageParams
+from .plot import plot_flow_field
 
-__all__ = ["SeepageParams", "SeepageCoupling", "kozeny_carman",
-           "cell_porosity", "disk_areas"]
+__all__ = ["SeepageParams", "SeepageParamError", "SeepageCoupling", "kozeny_carman",
+           "cell_porosity", "disk_areas", "plot_flow_field"]

@@ -87,9 +87,12 @@ class SeepageParams:
         porosity_method : "centre" (paper) or "area" (see ``porosity``).
     Force and coupling
         force_model : "paper" or "buoyancy_drag".
-        coupling_interval : DEM steps between solves (200: at the paper-
-            style step of about 1.3e-5 s that is 2.6 ms, in which a particle
-            moving at 0.5 m/s travels 1.3 mm, under 5 % of the finest cell).
+        coupling_interval : DEM steps between solves.  Default 100: at a
+            paper-style step of about 1.3e-5 s (0.2 sqrt(m_min/kn) for a 6 mm
+            disk) that is 1.3 ms, in which a particle moving at 0.5 m/s
+            travels 0.65 mm, about 2 % of the finest cell, while an update
+            (about 0.06 s measured, 146k particles) costs about 4 % of the
+            run at 1e7 particle-steps/s.
         porosity_tol : re-solve early when the largest change of bounded
             cell porosity since the last solve exceeds this (None: off).
         porosity_check_interval : steps between such checks (binning costs
@@ -117,7 +120,7 @@ class SeepageParams:
     n_max: float = 0.90
     porosity_method: str = "centre"
     force_model: str = "paper"
-    coupling_interval: int = 200
+    coupling_interval: int = 100
     porosity_tol: Optional[float] = 0.05
     porosity_check_interval: int = 20
     solver: str = "lu"

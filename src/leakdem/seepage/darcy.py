@@ -22,11 +22,14 @@ Face conductivity is the harmonic mean of the two cell values (FiPy's
 Linear solver (chosen by measurement, ``benchmarks/bench_seepage.py``)
 ----------------------------------------------------------------------
 Default ``"lu"``: scipy's sparse direct LU (SuperLU) through FiPy's
-``LinearLUSolver``.  On the 8 m x 4 m case mesh with heterogeneous
-Kozeny-Carman K (contrast up to 1e4) it is robust to the contrast and was
-the faster of the two measured; ``"cg-amg"`` (FiPy's ``LinearCGSolver``
-preconditioned by pyamg smoothed aggregation) is offered as the alternative
-for much larger meshes.  Either way the solve is checked: FiPy only warns on
+``LinearLUSolver``.  On the 8 m x 4 m case mesh (8,294 cells, binned
+Kozeny-Carman K of 146,000 particles) the solve took 0.028-0.036 s with a
+relative residual of 1e-16 and a mass imbalance of 2e-11; ``"cg-amg"``
+(FiPy's ``LinearCGSolver`` preconditioned by pyamg smoothed aggregation,
+warm-started from the previous head) took 0.067-0.071 s in 40 iterations to
+a residual of 7e-11 (mass imbalance 3e-6).  LU is also indifferent to the
+K contrast (up to 1e4 between n_min and n_max).  ``"cg-amg"`` remains the
+choice for meshes of several 1e5 cells, where LU fill-in grows.  Either way the solve is checked: FiPy only warns on
 failure, so the true relative residual ``|b - A h| / |b|`` is recomputed and a
 :class:`SeepageSolveError` raised above the tolerance.
 """

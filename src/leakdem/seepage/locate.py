@@ -38,11 +38,29 @@ def _fill_bins(tri_bbox_bins, nbx, offsets):
     return items
 
 
+@nb.njit(cache=True, inline="always")
+def _inside(t, x, z, tx, tz, eps):
+    ax = tx[t, 0]; az = tz[t, 0]
+    e1x = tx[t, 1] - ax; e1z = tz[t, 1] - az
+    e2x = tx[t, 2] - ax; e2z = tz[t, 2] - az
+    det = e1x * e2z - e1z * e2x
+    dx = x - ax; dz = z - az
+    l1 = (dx * e2z - dz * e2x) / det
+    l2 = (e1x * dz - e1z * dx) / det
+    return l1 >= -eps and l2 >= -eps and l1 + l2 <= 1.0 + eps
+
+
 @nb.njit(cache=True, parallel=True)
-def _locate(px, pz, x0, z0, inv_dx, nbx, nby, offsets, items, tx, tz, eps):
+def _locate(px, pz, hint, x0, z0, inv_dx, nbx, nby, offsets, items, tx, tz, eps):
     n = px.shape[0]
     out = np.full(n, -1, dtype=np.int64)
+    nh = hint.shape[0]
     for k in nb.prange(n):
+        if nh > 0:
+            h = hint[k % nh]
+            if h >= 0 and _inside(h, px[k], pz[k], tx, tz, eps):
+                out[k] = h
+                continue
         fi = (px[k] - x0) * inv_dx
         fj = (pz[k] - z0) * inv_dx
         if not (fi >= 0.0 and fj >= 0.0 and fi < nbx and fj < nby):
@@ -50,14 +68,7 @@ def _locate(px, pz, x0, z0, inv_dx, nbx, nby, offsets, items, tx, tz, eps):
         b = int(fj) * nbx + int(fi)
         for s in range(offsets[b], offsets[b + 1]):
             t = items[s]
-            ax = tx[t, 0]; az = tz[t, 0]
-            e1x = tx[t, 1] - ax; e1z = tz[t, 1] - az
-            e2x = tx[t, 2] - ax; e2z = tz[t, 2] - az
-            det = e1x * e2z - e1z * e2x
-            dx = px[k] - ax; dz = pz[k] - az
-            l1 = (dx * e2z - dz * e2x) / det
-            l2 = (e1x * dz - e1z * dx) / det
-            if l1 >= -eps and l2 >= -eps and l1 + l2 <= 1.0 + eps:
+            if _inside(t, px[k], pz[k], tx, tz, eps):
                 out[k] = t
                 break
     return out
@@ -102,7 +113,7 @@ class TriangleLocator:
         self.offsets = np.cumsum(_count_bins(bb, self.nbx, self.nby))
         self.items = _fill_bins(bb, self.nbx, self.offsets)
 
-    def locate(self, x, z, eps=1e-12):
+    def locate(self, x, z, eps=1e-12, hint=None):
         """Index of the triangle holding each point, -1 outside the mesh.
 
         Parameters
@@ -119,5 +130,7 @@ class TriangleLocator:
         """
         x = np.ascontiguousarray(x, dtype=np.float64)
         z = np.ascontiguousarray(z, dtype=np.float64)
-        return _locate(x, z, self.x0, self.z0, self.inv_dx, self.nbx, self.nby,
+        hint = (np.empty(0, dtype=np.int64) if hint is None
+                else np.ascontiguousarray(hint, dtype=np.int64))
+        return _locate(x, z, hint, self.x0, self.z0, self.inv_dx, self.nbx, self.nby,
                        self.offsets, self.items, self.tx, self.tz, eps)

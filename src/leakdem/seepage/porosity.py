@@ -15,7 +15,8 @@ Two estimates:
     whole disk; error only from parts straddling a cell edge.  A part whose
     point falls outside the fluid mesh goes to the cell of the disk centre,
     so no solid area is lost while the centre is in the mesh.  Costs seven
-    locations per particle.
+    locations per particle (each tried first in the disk's host cell):
+    0.085 s for 146,000 particles against 0.011 s for ``"centre"``.
 """
 from __future__ import annotations
 
@@ -90,7 +91,7 @@ def cell_porosity(locator, cell_areas, x, z, r, alive=None, method="centre",
         xi, zi, ri, hi = x[inside], z[inside], np.asarray(r, float)[inside], host[inside]
         px = (xi[None, :] + DISK_PARTS[:, 0:1] * ri[None, :]).ravel()
         pz = (zi[None, :] + DISK_PARTS[:, 1:2] * ri[None, :]).ravel()
-        cell = locator.locate(px, pz)
+        cell = locator.locate(px, pz, hint=hi)
         cell = np.where(cell >= 0, cell, np.tile(hi, 7))
         w = np.tile(area[inside] / 7.0, 7)
         solid = np.bincount(cell, weights=w, minlength=nc)
