@@ -1,7 +1,6 @@
 import time
 
 import numpy as np
-import pytest
 
 from leakdem.seepage.locate import TriangleLocator
 from leakdem.seepage.porosity import cell_porosity

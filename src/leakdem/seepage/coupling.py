@@ -36,12 +36,11 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from typing import Optional
 
 import numpy as np
 
-from .locate import TriangleLocator  # noqa: F401  (re-exported for users)
 from .permeability import kozeny_carman
 from .porosity import cell_porosity, disk_areas
 
