@@ -82,8 +82,7 @@ def test_contact_history_survives_rebuild_and_reordering():
             sim.run(20)
             if every:
                 if drop:
-                    sim.hist_fs[:] = 0.0
-                    sim.hist_mr[:] = 0.0
+                    sim.hist[:] = 0.0
                 sim.rebuild()
         order = np.argsort(sim.p.ids)
         return sim.p.x[order], sim.p.z[order], ids0
@@ -152,7 +151,7 @@ def test_checkpoint_resume_is_bit_identical(tmp_path):
     assert resumed.step == whole.step
     for name in ("x", "z", "vx", "vz", "w", "ids"):
         assert np.array_equal(getattr(resumed.p, name), getattr(whole.p, name)), name
-    assert np.array_equal(resumed.hist_fs, whole.hist_fs)
+    assert np.array_equal(resumed.hist, whole.hist)
 
 
 def test_identical_output_for_one_and_two_threads():

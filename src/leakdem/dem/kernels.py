@@ -34,21 +34,14 @@ BAD_OVERLAP = 1
 BAD_NONFINITE = 2
 
 
-@nb.njit(parallel=True, cache=True, fastmath=False)
-def _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist_fs, hist_mr,
-                 out_fx, out_fz, out_ta, out_tb, status, flags,
+@nb.njit(parallel=True, cache=True)
+def _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist, out, status, flags,
                  e_star, kappa, beta_n, beta_s, mu, mu_r, dashpot_mode, dt, max_overlap_ratio):
+    """Ball-ball contacts: one slot per half-list pair; ``out[k]`` = (fx, fz) on the
+    second body, torque on the first, torque on the second; ``hist[k]`` = (fs, mr)."""
     n = x.shape[0]
     for a in nb.prange(n):
-        if not alive[a]:
-            for k in range(nb_start[a], nb_start[a + 1]):
-                hist_fs[k] = 0.0
-                hist_mr[k] = 0.0
-                out_fx[k] = 0.0
-                out_fz[k] = 0.0
-                out_ta[k] = 0.0
-                out_tb[k] = 0.0
-            continue
+        alive_a = alive[a]
         xa = x[a]
         za = z[a]
         ra = r[a]
@@ -58,13 +51,15 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist_fs, hist_mr,
             dz = z[b] - za
             rsum = ra + r[b]
             d2 = dx * dx + dz * dz
-            if d2 >= rsum * rsum or not alive[b]:
-                hist_fs[k] = 0.0
-                hist_mr[k] = 0.0
-                out_fx[k] = 0.0
-                out_fz[k] = 0.0
-                out_ta[k] = 0.0
-                out_tb[k] = 0.0
+            if d2 >= rsum * rsum or not (alive_a and alive[b]):
+                # Separated: clear only what is set, so idle slots cost a read, not writes.
+                if out[k, 0] != 0.0 or out[k, 1] != 0.0 or hist[k, 0] != 0.0 or hist[k, 1] != 0.0:
+                    hist[k, 0] = 0.0
+                    hist[k, 1] = 0.0
+                    out[k, 0] = 0.0
+                    out[k, 1] = 0.0
+                    out[k, 2] = 0.0
+                    out[k, 3] = 0.0
                 continue
             dist = math.sqrt(d2)
             nx = dx / dist
@@ -85,64 +80,65 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist_fs, hist_mr,
                                                            beta_n, beta_s)
             fn, fs, mr, fs_new, mr_new = linear_rolling_force(
                 ov, vn, vs, w[b] - w[a], kn, ks, kr, cn, cs, mu, mu_r, rbar,
-                hist_fs[k], hist_mr[k], dt, dashpot_mode)
-            hist_fs[k] = fs_new
-            hist_mr[k] = mr_new
-            out_fx[k] = fn * nx - fs * nz
-            out_fz[k] = fn * nz + fs * nx
+                hist[k, 0], hist[k, 1], dt, dashpot_mode)
+            hist[k, 0] = fs_new
+            hist[k, 1] = mr_new
+            out[k, 0] = fn * nx - fs * nz
+            out[k, 1] = fn * nz + fs * nx
             # Torque of the shear force about each centre, plus the rolling moment.
-            out_ta[k] = -da * fs - mr
-            out_tb[k] = -db * fs + mr
+            out[k, 2] = -da * fs - mr
+            out[k, 3] = -db * fs + mr
 
 
 @nb.njit(parallel=True, cache=True)
-def _wall_forces(x, z, vx, vz, w, r, m, alive, ws_start, ws_wall, ws_fs, ws_mr, ws_fx, ws_fz,
-                 ws_tq, wkind, wgeom, wvel, wmu, wmur, status, flags,
+def _wall_forces(x, z, vx, vz, w, r, m, alive, ws_p, ws_wall, ws_hist, ws_out,
+                 wkind, wgeom, wvel, wmu, wmur, status, flags,
                  e_star, kappa, beta_n, beta_s, dashpot_mode, dt, max_overlap_ratio):
-    n = x.shape[0]
-    for p in nb.prange(n):
-        for k in range(ws_start[p], ws_start[p + 1]):
-            iw = ws_wall[k]
-            cx, cz = closest_point(wkind[iw], wgeom[iw], x[p], z[p])
-            dx = x[p] - cx
-            dz = z[p] - cz
-            d2 = dx * dx + dz * dz
-            rp = r[p]
-            if (not alive[p]) or d2 >= rp * rp or d2 == 0.0:
-                ws_fs[k] = 0.0
-                ws_mr[k] = 0.0
-                ws_fx[k] = 0.0
-                ws_fz[k] = 0.0
-                ws_tq[k] = 0.0
-                continue
-            dist = math.sqrt(d2)
-            nx = dx / dist
-            nz = dz / dist
-            ov = rp - dist
-            if ov > max_overlap_ratio * rp:
-                status[p] = BAD_OVERLAP
-                flags[0] = 1
-            dp = dist  # lever arm: the contact point lies on the wall surface
-            dvx = vx[p] - wvel[iw, 0]
-            dvz = vz[p] - wvel[iw, 1]
-            vn = dvx * nx + dvz * nz
-            vs = -dvx * nz + dvz * nx - dp * w[p]
-            kn, ks, kr, cn, cs, rbar = ball_wall_constants(rp, m[p], e_star, kappa, beta_n, beta_s)
-            fn, fs, mr, fs_new, mr_new = linear_rolling_force(
-                ov, vn, vs, w[p], kn, ks, kr, cn, cs, wmu[iw], wmur[iw], rbar,
-                ws_fs[k], ws_mr[k], dt, dashpot_mode)
-            ws_fs[k] = fs_new
-            ws_mr[k] = mr_new
-            ws_fx[k] = fn * nx - fs * nz
-            ws_fz[k] = fn * nz + fs * nx
-            ws_tq[k] = -dp * fs + mr
+    """Ball-wall contacts, one slot per candidate pair; ``ws_out[k]`` = (fx, fz, torque)
+    on the particle, ``ws_hist[k]`` = (fs, mr)."""
+    for k in nb.prange(ws_p.shape[0]):
+        p = ws_p[k]
+        iw = ws_wall[k]
+        cx, cz = closest_point(wkind[iw], wgeom[iw], x[p], z[p])
+        dx = x[p] - cx
+        dz = z[p] - cz
+        d2 = dx * dx + dz * dz
+        rp = r[p]
+        if (not alive[p]) or d2 >= rp * rp or d2 == 0.0:
+            ws_hist[k, 0] = 0.0
+            ws_hist[k, 1] = 0.0
+            ws_out[k, 0] = 0.0
+            ws_out[k, 1] = 0.0
+            ws_out[k, 2] = 0.0
+            continue
+        dist = math.sqrt(d2)
+        nx = dx / dist
+        nz = dz / dist
+        ov = rp - dist
+        if ov > max_overlap_ratio * rp:
+            status[p] = BAD_OVERLAP
+            flags[0] = 1
+        dp = dist  # lever arm: the contact point lies on the wall surface
+        dvx = vx[p] - wvel[iw, 0]
+        dvz = vz[p] - wvel[iw, 1]
+        vn = dvx * nx + dvz * nz
+        vs = -dvx * nz + dvz * nx - dp * w[p]
+        kn, ks, kr, cn, cs, rbar = ball_wall_constants(rp, m[p], e_star, kappa, beta_n, beta_s)
+        fn, fs, mr, fs_new, mr_new = linear_rolling_force(
+            ov, vn, vs, w[p], kn, ks, kr, cn, cs, wmu[iw], wmur[iw], rbar,
+            ws_hist[k, 0], ws_hist[k, 1], dt, dashpot_mode)
+        ws_hist[k, 0] = fs_new
+        ws_hist[k, 1] = mr_new
+        ws_out[k, 0] = fn * nx - fs * nz
+        ws_out[k, 1] = fn * nz + fs * nx
+        ws_out[k, 2] = -dp * fs + mr
 
 
 @nb.njit(parallel=True, cache=True)
-def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq, fcon,
+def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq,
                xref, zref, removed_step, status, flags,
-               nb_start, out_fx, out_fz, out_ta, out_tb, rv_start, rv_k, ws_start, ws_fx, ws_fz,
-               ws_tq, gx, gz, alpha, dt, half_skin2, pipe, domain, step):
+               nb_start, out, rv_start, rv_k, ws_start, ws_out,
+               gx, gz, alpha, dt, half_skin2, pipe, domain, step):
     n = x.shape[0]
     for i in nb.prange(n):
         if not alive[i]:
@@ -150,31 +146,26 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
         sfx = 0.0
         sfz = 0.0
         stq = 0.0
-        smag = 0.0
         # As first body: the slot stores the force on the second body.
         for k in range(nb_start[i], nb_start[i + 1]):
-            sfx -= out_fx[k]
-            sfz -= out_fz[k]
-            stq += out_ta[k]
-            smag += math.sqrt(out_fx[k] ** 2 + out_fz[k] ** 2)
+            sfx -= out[k, 0]
+            sfz -= out[k, 1]
+            stq += out[k, 2]
         for q in range(rv_start[i], rv_start[i + 1]):
             k = rv_k[q]
-            sfx += out_fx[k]
-            sfz += out_fz[k]
-            stq += out_tb[k]
-            smag += math.sqrt(out_fx[k] ** 2 + out_fz[k] ** 2)
+            sfx += out[k, 0]
+            sfz += out[k, 1]
+            stq += out[k, 3]
         for k in range(ws_start[i], ws_start[i + 1]):
-            sfx += ws_fx[k]
-            sfz += ws_fz[k]
-            stq += ws_tq[k]
-            smag += math.sqrt(ws_fx[k] ** 2 + ws_fz[k] ** 2)
+            sfx += ws_out[k, 0]
+            sfz += ws_out[k, 1]
+            stq += ws_out[k, 2]
         mi = m[i]
         sfx += mi * gx + ext_fx[i]
         sfz += mi * gz + ext_fz[i]
         fx[i] = sfx
         fz[i] = sfz
         tq[i] = stq
-        fcon[i] = smag
         if alpha > 0.0:
             # PFC local damping: -alpha |F| sign(v) on each degree of freedom.
             sfx -= alpha * abs(sfx) * np.sign(vx[i])
@@ -210,18 +201,35 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
             removed_step[i] = -step - 1  # escaped the domain, not eroded
 
 
+@nb.njit(parallel=True, cache=True)
+def contact_force_sums(n, nb_start, out, rv_start, rv_k, ws_start, ws_out):
+    """Sum of contact-force magnitudes on each particle (N), for the unbalanced ratio."""
+    res = np.zeros(n)
+    for i in nb.prange(n):
+        s = 0.0
+        for k in range(nb_start[i], nb_start[i + 1]):
+            s += math.sqrt(out[k, 0] ** 2 + out[k, 1] ** 2)
+        for q in range(rv_start[i], rv_start[i + 1]):
+            k = rv_k[q]
+            s += math.sqrt(out[k, 0] ** 2 + out[k, 1] ** 2)
+        for k in range(ws_start[i], ws_start[i + 1]):
+            s += math.sqrt(ws_out[k, 0] ** 2 + ws_out[k, 1] ** 2)
+        res[i] = s
+    return res
+
+
 @nb.njit(cache=True)
-def _update_walls(ws_start, ws_wall, ws_fx, ws_fz, wforce, wkind, wgeom, wvel, wdisp,
+def _update_walls(ws_wall, ws_out, wforce, wkind, wgeom, wvel, wdisp,
                   servo_target, servo_dir, servo_gain, servo_vmax, dt):
     nw = wforce.shape[0]
     for iw in range(nw):
         wforce[iw, 0] = 0.0
         wforce[iw, 1] = 0.0
     # Serial and in slot order: the wall totals are deterministic.
-    for k in range(ws_start[ws_start.shape[0] - 1]):
+    for k in range(ws_wall.shape[0]):
         iw = ws_wall[k]
-        wforce[iw, 0] -= ws_fx[k]
-        wforce[iw, 1] -= ws_fz[k]
+        wforce[iw, 0] -= ws_out[k, 0]
+        wforce[iw, 1] -= ws_out[k, 1]
     for iw in range(nw):
         if servo_gain[iw] > 0.0:
             # PFC-style servo: wall speed along its direction proportional to the force
@@ -229,8 +237,11 @@ def _update_walls(ws_start, ws_wall, ws_fx, ws_fz, wforce, wkind, wgeom, wvel, w
             f_along = -(wforce[iw, 0] * servo_dir[iw, 0] + wforce[iw, 1] * servo_dir[iw, 1])
             v = servo_gain[iw] * (servo_target[iw] - f_along)
             v = min(servo_vmax[iw], max(-servo_vmax[iw], v))
-            wvel[iw, 0] = v * servo_dir[iw, 0]
-            wvel[iw, 1] = v * servo_dir[iw, 1]
+            # Only the component along the servo direction is controlled; a prescribed
+            # motion across it (the shear box's top plate) is kept.
+            dv = v - (wvel[iw, 0] * servo_dir[iw, 0] + wvel[iw, 1] * servo_dir[iw, 1])
+            wvel[iw, 0] += dv * servo_dir[iw, 0]
+            wvel[iw, 1] += dv * servo_dir[iw, 1]
         ux = wvel[iw, 0] * dt
         uz = wvel[iw, 1] * dt
         if ux != 0.0 or uz != 0.0:
@@ -244,9 +255,9 @@ def _update_walls(ws_start, ws_wall, ws_fx, ws_fz, wforce, wkind, wgeom, wvel, w
 
 @nb.njit(cache=True)
 def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz,
-            fx, fz, tq, fcon, xref, zref, removed_step, status, flags,
-            nb_start, nb_j, hist_fs, hist_mr, out_fx, out_fz, out_ta, out_tb, rv_start, rv_k,
-            ws_start, ws_wall, ws_fs, ws_mr, ws_fx, ws_fz, ws_tq,
+            fx, fz, tq, xref, zref, removed_step, status, flags,
+            nb_start, nb_j, hist, out, rv_start, rv_k,
+            ws_start, ws_p, ws_wall, ws_hist, ws_out,
             wkind, wgeom, wvel, wmu, wmur, wforce, wdisp,
             servo_target, servo_dir, servo_gain, servo_vmax, pipe, domain,
             e_star, kappa, beta_n, beta_s, mu, mu_r, dashpot_mode, dt,
@@ -260,21 +271,20 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
     half_skin2 = half_skin * half_skin
     for s in range(n_steps):
         step = step0 + s + 1
-        _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist_fs, hist_mr,
-                     out_fx, out_fz, out_ta, out_tb, status, flags,
+        _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist, out, status, flags,
                      e_star, kappa, beta_n, beta_s, mu, mu_r, dashpot_mode, dt, max_overlap_ratio)
-        _wall_forces(x, z, vx, vz, w, r, m, alive, ws_start, ws_wall, ws_fs, ws_mr, ws_fx, ws_fz,
-                     ws_tq, wkind, wgeom, wvel, wmu, wmur, status, flags,
+        _wall_forces(x, z, vx, vz, w, r, m, alive, ws_p, ws_wall, ws_hist, ws_out,
+                     wkind, wgeom, wvel, wmu, wmur, status, flags,
                      e_star, kappa, beta_n, beta_s, dashpot_mode, dt, max_overlap_ratio)
         if flags[0] != 0:
             return s, UNSTABLE
-        _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq, fcon,
+        _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq,
                    xref, zref, removed_step, status, flags,
-                   nb_start, out_fx, out_fz, out_ta, out_tb, rv_start, rv_k, ws_start, ws_fx,
-                   ws_fz, ws_tq, gx, gz, alpha, dt, half_skin2, pipe, domain, step)
+                   nb_start, out, rv_start, rv_k, ws_start, ws_out,
+                   gx, gz, alpha, dt, half_skin2, pipe, domain, step)
         if flags[0] != 0:
             return s, UNSTABLE
-        _update_walls(ws_start, ws_wall, ws_fx, ws_fz, wforce, wkind, wgeom, wvel, wdisp,
+        _update_walls(ws_wall, ws_out, wforce, wkind, wgeom, wvel, wdisp,
                       servo_target, servo_dir, servo_gain, servo_vmax, dt)
         if flags[1] != 0:
             return s + 1, NEEDS_REBUILD

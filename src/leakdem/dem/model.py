@@ -97,8 +97,7 @@ class Particles:
     ids : persistent identity (int64); alive : bool; ext_fx, ext_fz : external force
     (N, e.g. seepage); x0, z0 : reference position for displacements (m);
     layer : colour index for pictures. The remaining arrays are engine work space:
-    fx, fz, tq : last unbalanced force (N) and torque (N m); fcon : sum of contact force
-    magnitudes (N); xref, zref : positions at the last rebuild; removed_step : step of
+    fx, fz, tq : last unbalanced force (N) and torque (N m); xref, zref : positions at the last rebuild; removed_step : step of
     removal (>0 eroded into the pipe, <0 left the domain); status : instability code.
     """
 
@@ -120,14 +119,13 @@ class Particles:
     fx: np.ndarray
     fz: np.ndarray
     tq: np.ndarray
-    fcon: np.ndarray
     xref: np.ndarray
     zref: np.ndarray
     removed_step: np.ndarray
     status: np.ndarray
 
     FIELDS = ("x", "z", "vx", "vz", "w", "r", "m", "inertia", "ids", "alive", "ext_fx",
-              "ext_fz", "x0", "z0", "layer", "fx", "fz", "tq", "fcon", "xref", "zref",
+              "ext_fz", "x0", "z0", "layer", "fx", "fz", "tq", "xref", "zref",
               "removed_step", "status")
 
     @classmethod
@@ -153,7 +151,7 @@ class Particles:
             alive=np.ones(n, np.bool_), ext_fx=zeros(), ext_fz=zeros(),
             x0=x.copy(), z0=z.copy(),
             layer=np.zeros(n, np.int16) if layer is None else np.asarray(layer, np.int16).copy(),
-            fx=zeros(), fz=zeros(), tq=zeros(), fcon=zeros(), xref=x.copy(), zref=z.copy(),
+            fx=zeros(), fz=zeros(), tq=zeros(), xref=x.copy(), zref=z.copy(),
             removed_step=np.zeros(n, np.int64), status=np.zeros(n, np.int8),
         )
 

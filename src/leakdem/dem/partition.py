@@ -113,8 +113,7 @@ def _fill_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin, nb_start, nb_j):
 
 
 @nb.njit(parallel=True, cache=True)
-def _transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_fs, old_mr,
-                           hist_fs, hist_mr):
+def _transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_hist, hist):
     n = nb_start.shape[0] - 1
     for a in nb.prange(n):
         oa = order[a]
@@ -122,15 +121,13 @@ def _transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_fs, old_
             ob = order[nb_j[k]]
             o1 = min(oa, ob)
             o2 = max(oa, ob)
-            fs = 0.0
-            mr = 0.0
+            hist[k, 0] = 0.0
+            hist[k, 1] = 0.0
             for q in range(old_start[o1], old_start[o1 + 1]):
                 if old_j[q] == o2:
-                    fs = old_fs[q]
-                    mr = old_mr[q]
+                    hist[k, 0] = old_hist[q, 0]
+                    hist[k, 1] = old_hist[q, 1]
                     break
-            hist_fs[k] = fs
-            hist_mr[k] = mr
 
 
 @nb.njit(cache=True)
@@ -166,8 +163,8 @@ def _count_wall_pairs(x, z, r, wkind, wgeom, skin, counts):
 
 
 @nb.njit(parallel=True, cache=True)
-def _fill_wall_pairs(x, z, r, wkind, wgeom, skin, order, ws_start, ws_wall, ws_fs, ws_mr,
-                     old_ws_start, old_ws_wall, old_ws_fs, old_ws_mr):
+def _fill_wall_pairs(x, z, r, wkind, wgeom, skin, order, ws_start, ws_p, ws_wall, ws_hist,
+                     old_ws_start, old_ws_wall, old_ws_hist):
     n = x.shape[0]
     nw = wkind.shape[0]
     for p in nb.prange(n):
@@ -178,15 +175,14 @@ def _fill_wall_pairs(x, z, r, wkind, wgeom, skin, order, ws_start, ws_wall, ws_f
             cut = r[p] + skin
             if (x[p] - cx) ** 2 + (z[p] - cz) ** 2 < cut * cut:
                 ws_wall[k] = iw
-                fs = 0.0
-                mr = 0.0
+                ws_p[k] = p
+                ws_hist[k, 0] = 0.0
+                ws_hist[k, 1] = 0.0
                 for q in range(old_ws_start[op], old_ws_start[op + 1]):
                     if old_ws_wall[q] == iw:
-                        fs = old_ws_fs[q]
-                        mr = old_ws_mr[q]
+                        ws_hist[k, 0] = old_ws_hist[q, 0]
+                        ws_hist[k, 1] = old_ws_hist[q, 1]
                         break
-                ws_fs[k] = fs
-                ws_mr[k] = mr
                 k += 1
 
 
@@ -207,32 +203,31 @@ def build_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin):
     return nb_start, nb_j
 
 
-def transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_fs, old_mr):
-    hist_fs = np.empty(nb_j.shape[0])
-    hist_mr = np.empty(nb_j.shape[0])
-    _transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_fs, old_mr,
-                           hist_fs, hist_mr)
-    return hist_fs, hist_mr
+def transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_hist):
+    """History ``(n_slots, 2)`` for the new list, carried over by pair identity."""
+    hist = np.empty((nb_j.shape[0], 2))
+    _transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_hist, hist)
+    return hist
 
 
 def reverse_index(n, nb_j):
     return _reverse_index(n, nb_j)
 
 
-def build_wall_pairs(x, z, r, wkind, wgeom, skin, order, old_ws_start, old_ws_wall,
-                     old_ws_fs, old_ws_mr):
-    """Particle-wall candidate list with history carried by (particle, wall)."""
+def build_wall_pairs(x, z, r, wkind, wgeom, skin, order, old_ws_start, old_ws_wall, old_ws_hist):
+    """Particle-wall candidate list (CSR by particle, plus each slot's particle) with
+    history carried by (particle, wall)."""
     n = x.shape[0]
     counts = np.empty(n, np.int64)
     _count_wall_pairs(x, z, r, wkind, wgeom, skin, counts)
     ws_start = _csr_from_counts(counts)
     m = ws_start[-1]
     ws_wall = np.empty(m, np.int32)
-    ws_fs = np.empty(m)
-    ws_mr = np.empty(m)
-    _fill_wall_pairs(x, z, r, wkind, wgeom, skin, order, ws_start, ws_wall, ws_fs, ws_mr,
-                     old_ws_start, old_ws_wall, old_ws_fs, old_ws_mr)
-    return ws_start, ws_wall, ws_fs, ws_mr
+    ws_p = np.empty(m, np.int64)
+    ws_hist = np.empty((m, 2))
+    _fill_wall_pairs(x, z, r, wkind, wgeom, skin, order, ws_start, ws_p, ws_wall, ws_hist,
+                     old_ws_start, old_ws_wall, old_ws_hist)
+    return ws_start, ws_p, ws_wall, ws_hist
 
 
 def brute_force_pairs(x, z, r, skin):

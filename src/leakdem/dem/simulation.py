@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 
 import h5py
@@ -18,6 +17,7 @@ import numba as nb
 import numpy as np
 
 from ..errors import ConfigError, InstabilityError
+from ..io import atomic_h5
 from . import kernels, partition
 from .geometry import closest_point
 from .model import ContactModel, Particles, Walls
@@ -173,9 +173,9 @@ class Simulation:
         self.n_rebuilds = 0
         empty_i = np.zeros(1, np.int64)
         self.nb_start, self.nb_j = empty_i, np.zeros(0, np.int32)
-        self.hist_fs = self.hist_mr = np.zeros(0)
+        self.hist = np.zeros((0, 2))
         self.ws_start, self.ws_wall = empty_i, np.zeros(0, np.int32)
-        self.ws_fs = self.ws_mr = np.zeros(0)
+        self.ws_hist = np.zeros((0, 2))
         self.rebuild()
         self._resolve_dt(dt)
 
@@ -215,8 +215,9 @@ class Simulation:
         self.local_damping = float(alpha)
 
     def set_wall_velocity(self, name, vx, vz) -> None:
+        """Prescribe wall ``name``'s velocity (m/s); a servo on it keeps controlling its
+        own direction."""
         iw = self.walls.index(name)
-        self.servo_gain[iw] = 0.0
         self.wvel[iw] = (vx, vz)
 
     def set_servo(self, name, target_force, direction, gain, vmax) -> None:
@@ -245,6 +246,47 @@ class Simulation:
     def set_timestep(self, dt) -> None:
         self._resolve_dt(dt)
 
+    def set_model(self, model: ContactModel) -> None:
+        """Switch the contact model (e.g. friction on after a frictionless compaction).
+
+        Walls without their own friction take the new model's."""
+        self.model = model
+        _, _, _, self.wmu, self.wmur = self.walls.arrays(model)
+
+    def scale_radii(self, factor: float) -> None:
+        """Grow (or shrink) every radius by ``factor``, keeping each particle's density;
+        the neighbour lists are rebuilt since cut-offs change."""
+        p = self.p
+        density = p.m / (np.pi * p.r ** 2)
+        p.r = p.r * factor
+        p.m = density * np.pi * p.r ** 2
+        p.inertia = 0.5 * p.m * p.r ** 2
+        self.rmax = float(p.r.max()) if len(p) else self.rmax
+        self.rebuild()
+
+    def set_pipe_opening(self, name, width: float) -> None:
+        """Open (or close, width 0) an opening of chord ``width`` (m) at the crown of arc
+        wall ``name``; from now on a particle whose centre enters the circle is removed."""
+        iw = self.walls.index(name)
+        xc, zc, rad = self.wgeom[iw, :3]
+        if not 0.0 <= width < 2.0 * rad:
+            raise ConfigError(f"walls.{name}.opening_width", width,
+                              f"a width in [0, {2.0 * rad}) m (the pipe's outer diameter)")
+        half = math.asin(width / (2.0 * rad))
+        self.wgeom[iw, 3] = 0.5 * math.pi + half
+        self.wgeom[iw, 4] = 2.0 * math.pi - 2.0 * half
+        self.pipe = np.array([xc, zc, rad])
+        self.walls.pipe = (float(xc), float(zc), float(rad))
+        self.walls.geom[iw] = self.wgeom[iw].tolist()
+        self.rebuild()
+
+    def delete(self, mask: np.ndarray) -> int:
+        """Delete the particles in ``mask`` (e.g. levelling a surface); not logged as removed."""
+        mask = np.asarray(mask, bool) & self.p.alive
+        self.p.alive[mask] = False
+        self.rebuild()
+        return int(mask.sum())
+
     # ------------------------------------------------------------------ lists
     def rebuild(self) -> None:
         """Compact, spatially sort and rebuild the neighbour and wall lists."""
@@ -254,27 +296,19 @@ class Simulation:
         ncx = max(1, int(math.ceil((xmax - xmin) / cell)))
         ncz = max(1, int(math.ceil((zmax - zmin) / cell)))
         order, cell_start, cell_of = partition.cell_sort(p.x, p.z, p.alive, xmin, zmin, cell, ncx, ncz)
-        old = (self.nb_start, self.nb_j, self.hist_fs, self.hist_mr,
-               self.ws_start, self.ws_wall, self.ws_fs, self.ws_mr)
+        old = (self.nb_start, self.nb_j, self.hist, self.ws_start, self.ws_wall, self.ws_hist)
         n_old = len(p)
         p.permute(order)
         self.nb_start, self.nb_j = partition.build_pairs(p.x, p.z, p.r, cell_of, cell_start,
                                                          ncx, ncz, self.skin)
-        self.hist_fs, self.hist_mr = partition.transfer_pair_history(
-            order, self.nb_start, self.nb_j, _sized_csr(old[0], n_old), old[1], old[2], old[3])
+        self.hist = partition.transfer_pair_history(
+            order, self.nb_start, self.nb_j, _sized_csr(old[0], n_old), old[1], old[2])
         self.rv_start, self.rv_k = partition.reverse_index(len(p), self.nb_j)
-        self.ws_start, self.ws_wall, self.ws_fs, self.ws_mr = partition.build_wall_pairs(
-            p.x, p.z, p.r, self.wkind, self.wgeom, self.skin, order, _sized_csr(old[4], n_old),
-            old[5], old[6], old[7])
-        nslot = self.nb_j.shape[0]
-        self.out_fx = np.zeros(nslot)
-        self.out_fz = np.zeros(nslot)
-        self.out_ta = np.zeros(nslot)
-        self.out_tb = np.zeros(nslot)
-        nws = self.ws_wall.shape[0]
-        self.ws_fx = np.zeros(nws)
-        self.ws_fz = np.zeros(nws)
-        self.ws_tq = np.zeros(nws)
+        self.ws_start, self.ws_p, self.ws_wall, self.ws_hist = partition.build_wall_pairs(
+            p.x, p.z, p.r, self.wkind, self.wgeom, self.skin, order, _sized_csr(old[3], n_old),
+            old[4], old[5])
+        self.out = np.zeros((self.nb_j.shape[0], 4))
+        self.ws_out = np.zeros((self.ws_wall.shape[0], 3))
         p.xref = p.x.copy()
         p.zref = p.z.copy()
         self.wdisp[:] = 0.0
@@ -288,18 +322,16 @@ class Simulation:
     def _evaluate_forces(self) -> None:
         """Contact outputs at the current state without advancing (history untouched)."""
         p = self.p
-        hist = (self.hist_fs.copy(), self.hist_mr.copy(), self.ws_fs.copy(), self.ws_mr.copy())
         status = p.status.copy()
         flags = self.flags.copy()
         m = self.model
         kernels._pair_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, self.nb_start,
-                             self.nb_j, hist[0], hist[1], self.out_fx, self.out_fz, self.out_ta,
-                             self.out_tb, status, flags, m.e_star, m.stiffness_ratio,
-                             m.normal_damping, m.shear_damping, m.friction, m.rolling_friction,
-                             m.dashpot_code, 0.0, 1.0)
-        kernels._wall_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, self.ws_start,
-                             self.ws_wall, hist[2], hist[3], self.ws_fx, self.ws_fz, self.ws_tq,
-                             self.wkind, self.wgeom, self.wvel, self.wmu, self.wmur, status, flags,
+                             self.nb_j, self.hist.copy(), self.out, status, flags, m.e_star,
+                             m.stiffness_ratio, m.normal_damping, m.shear_damping, m.friction,
+                             m.rolling_friction, m.dashpot_code, 0.0, 1.0)
+        kernels._wall_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, self.ws_p,
+                             self.ws_wall, self.ws_hist.copy(), self.ws_out, self.wkind,
+                             self.wgeom, self.wvel, self.wmu, self.wmur, status, flags,
                              m.e_star, m.stiffness_ratio, m.normal_damping, m.shear_damping,
                              m.dashpot_code, 0.0, 1.0)
 
@@ -339,10 +371,9 @@ class Simulation:
         before = self.step
         done, code = kernels.advance(
             n, self.step, p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.inertia, p.alive, p.ext_fx,
-            p.ext_fz, p.fx, p.fz, p.tq, p.fcon, p.xref, p.zref, p.removed_step, p.status,
-            self.flags, self.nb_start, self.nb_j, self.hist_fs, self.hist_mr, self.out_fx,
-            self.out_fz, self.out_ta, self.out_tb, self.rv_start, self.rv_k, self.ws_start,
-            self.ws_wall, self.ws_fs, self.ws_mr, self.ws_fx, self.ws_fz, self.ws_tq,
+            p.ext_fz, p.fx, p.fz, p.tq, p.xref, p.zref, p.removed_step, p.status,
+            self.flags, self.nb_start, self.nb_j, self.hist, self.out, self.rv_start, self.rv_k,
+            self.ws_start, self.ws_p, self.ws_wall, self.ws_hist, self.ws_out,
             self.wkind, self.wgeom, self.wvel, self.wmu, self.wmur, self.wforce, self.wdisp,
             self.servo_target, self.servo_dir, self.servo_gain, self.servo_vmax, self.pipe,
             self.domain, m.e_star, m.stiffness_ratio, m.normal_damping, m.shear_damping,
@@ -418,7 +449,8 @@ class Simulation:
         """PFC mean ratio: mean unbalanced force / mean contact force over living bodies."""
         p = self.p
         a = p.alive
-        fcon = p.fcon[a]
+        fcon = kernels.contact_force_sums(len(p), self.nb_start, self.out, self.rv_start,
+                                          self.rv_k, self.ws_start, self.ws_out)[a]
         if fcon.size == 0 or fcon.mean() == 0.0:
             return math.inf
         return float(np.mean(np.hypot(p.fx[a], p.fz[a])) / np.mean(fcon))
@@ -438,14 +470,14 @@ class Simulation:
         d = np.hypot(lx, lz)
         act = (d < p.r[a] + p.r[b]) & p.alive[a] & p.alive[b] & (d > 0)
         a, b, lx, lz, d = a[act], b[act], lx[act], lz[act], d[act]
-        fx = self.out_fx[act]
-        fz = self.out_fz[act]
+        fx = self.out[act, 0]
+        fz = self.out[act, 1]
         nx = lx / d
         nz = lz / d
         ov = p.r[a] + p.r[b] - d
         ca = p.r[a] - 0.5 * ov
-        wp = np.repeat(np.arange(len(p)), np.diff(self.ws_start))
-        wfx, wfz = self.ws_fx, self.ws_fz
+        wp = self.ws_p
+        wfx, wfz = self.ws_out[:, 0], self.ws_out[:, 1]
         wact = ((wfx != 0.0) | (wfz != 0.0)) & p.alive[wp]
         wp = wp[wact]
         wid = self.ws_wall[wact].astype(np.int64)
@@ -466,9 +498,8 @@ class Simulation:
             wall_fn=wfx * wnx + wfz * wnz, wall_fs=-wfx * wnz + wfz * wnx, wall_fx=wfx, wall_fz=wfz)
 
     # ------------------------------------------------------------------ checkpoints
-    _STATE_ARRAYS = ("nb_start", "nb_j", "hist_fs", "hist_mr", "out_fx", "out_fz", "out_ta",
-                     "out_tb", "rv_start", "rv_k", "ws_start", "ws_wall", "ws_fs", "ws_mr",
-                     "ws_fx", "ws_fz", "ws_tq", "wkind", "wgeom", "wvel", "wmu", "wmur",
+    _STATE_ARRAYS = ("nb_start", "nb_j", "hist", "out", "rv_start", "rv_k", "ws_start", "ws_p",
+                     "ws_wall", "ws_hist", "ws_out", "wkind", "wgeom", "wvel", "wmu", "wmur",
                      "wforce", "wdisp", "servo_target", "servo_dir", "servo_gain", "servo_vmax",
                      "pipe", "domain", "flags")
     _STATE_SCALARS = ("step", "time", "dt", "dt_critical", "skin", "local_damping",
@@ -481,40 +512,33 @@ class Simulation:
         The file holds every array the kernels touch, so a run loaded from it continues
         bit-identically to one that never stopped.
         """
-        path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(path))
-        os.makedirs(folder, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(suffix=".h5.tmp", dir=folder)
-        os.close(fd)
-        try:
-            with h5py.File(tmp, "w") as f:
-                f.attrs["format"] = CHECKPOINT_FORMAT
-                for k, v in (attrs or {}).items():
-                    f.attrs[k] = v
-                g = f.create_group("particles")
-                for name in Particles.FIELDS:
-                    g.create_dataset(name, data=getattr(self.p, name))
-                s = f.create_group("engine")
-                for name in self._STATE_ARRAYS:
-                    s.create_dataset(name, data=getattr(self, name))
-                for name in self._STATE_SCALARS:
-                    s.attrs[name] = getattr(self, name)
-                s.attrs["gravity"] = self.gravity
-                s.attrs["lists_valid"] = self._lists_valid
-                m = f.create_group("model")
-                for k, v in self.model.__dict__.items():
-                    m.attrs[k] = v
-                w = f.create_group("walls")
-                w.attrs["names"] = np.array(self.walls.names, dtype="S")
-                w.attrs["pipe"] = self.walls.pipe if self.walls.pipe is not None else ()
-                r = f.create_group("removed")
-                for k, v in self.removed.items():
-                    r.create_dataset(k, data=np.asarray(v, float if k in ("time", "mass", "x", "z") else np.int64))
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.remove(tmp)
-            raise
+        with atomic_h5(path) as f:
+            f.attrs["format"] = CHECKPOINT_FORMAT
+            for k, v in (attrs or {}).items():
+                f.attrs[k] = v
+            self.write_state(f.create_group("state"))
+
+    def write_state(self, group) -> None:
+        """Store the complete state in HDF5 group ``group``."""
+        g = group.create_group("particles")
+        for name in Particles.FIELDS:
+            g.create_dataset(name, data=getattr(self.p, name))
+        s = group.create_group("engine")
+        for name in self._STATE_ARRAYS:
+            s.create_dataset(name, data=getattr(self, name))
+        for name in self._STATE_SCALARS:
+            s.attrs[name] = getattr(self, name)
+        s.attrs["gravity"] = self.gravity
+        s.attrs["lists_valid"] = self._lists_valid
+        m = group.create_group("model")
+        for k, v in self.model.__dict__.items():
+            m.attrs[k] = v
+        w = group.create_group("walls")
+        w.attrs["names"] = np.array(self.walls.names, dtype="S")
+        w.attrs["pipe"] = self.walls.pipe if self.walls.pipe is not None else ()
+        r = group.create_group("removed")
+        for k, v in self.removed.items():
+            r.create_dataset(k, data=np.asarray(v, float if k in ("time", "mass", "x", "z") else np.int64))
 
     @classmethod
     def load_checkpoint(cls, path) -> "Simulation":
@@ -524,34 +548,39 @@ class Simulation:
         except OSError as exc:
             raise ConfigError("checkpoint", os.fspath(path), f"a readable HDF5 checkpoint ({exc})") from None
         with f:
-            if f.attrs.get("format") != CHECKPOINT_FORMAT:
+            if f.attrs.get("format") != CHECKPOINT_FORMAT or "state" not in f:
                 raise ConfigError("checkpoint", os.fspath(path), f"a file of format {CHECKPOINT_FORMAT}")
-            p = Particles(**{name: f["particles"][name][()] for name in Particles.FIELDS})
-            model = ContactModel(**{k: (v.item() if hasattr(v, "item") else v)
-                                    for k, v in f["model"].attrs.items()})
-            walls = Walls()
-            walls.names = [n.decode() for n in f["walls"].attrs["names"]]
-            pipe = f["walls"].attrs["pipe"]
-            walls.pipe = tuple(float(v) for v in pipe) if len(pipe) else None
-            sim = cls.__new__(cls)
-            sim.p, sim.walls, sim.model = p, walls, model
-            s = f["engine"]
-            for name in cls._STATE_ARRAYS:
-                setattr(sim, name, s[name][()])
-            for name in cls._STATE_SCALARS:
-                v = s.attrs[name]
-                setattr(sim, name, v.item() if hasattr(v, "item") else v)
-            sim.step = int(sim.step)
-            sim.n_rebuilds = int(sim.n_rebuilds)
-            sim.energy_check_interval = int(sim.energy_check_interval)
-            sim.gravity = tuple(float(v) for v in s.attrs["gravity"])
-            sim._lists_valid = bool(s.attrs["lists_valid"])
-            walls.kind = sim.wkind.tolist()
-            walls.geom = sim.wgeom.tolist()
-            walls.vel = sim.wvel.tolist()
-            walls.mu = sim.wmu.tolist()
-            walls.mu_r = sim.wmur.tolist()
-            sim.removed = {k: f["removed"][k][()].tolist() for k in f["removed"]}
+            return cls.read_state(f["state"])
+
+    @classmethod
+    def read_state(cls, group) -> "Simulation":
+        """Rebuild a ``Simulation`` from a group written by ``write_state``."""
+        p = Particles(**{name: group["particles"][name][()] for name in Particles.FIELDS})
+        model = ContactModel(**{k: (v.item() if hasattr(v, "item") else v)
+                                for k, v in group["model"].attrs.items()})
+        walls = Walls()
+        walls.names = [n.decode() for n in group["walls"].attrs["names"]]
+        pipe = group["walls"].attrs["pipe"]
+        walls.pipe = tuple(float(v) for v in pipe) if len(pipe) else None
+        sim = cls.__new__(cls)
+        sim.p, sim.walls, sim.model = p, walls, model
+        s = group["engine"]
+        for name in cls._STATE_ARRAYS:
+            setattr(sim, name, s[name][()])
+        for name in cls._STATE_SCALARS:
+            v = s.attrs[name]
+            setattr(sim, name, v.item() if hasattr(v, "item") else v)
+        sim.step = int(sim.step)
+        sim.n_rebuilds = int(sim.n_rebuilds)
+        sim.energy_check_interval = int(sim.energy_check_interval)
+        sim.gravity = tuple(float(v) for v in s.attrs["gravity"])
+        sim._lists_valid = bool(s.attrs["lists_valid"])
+        walls.kind = sim.wkind.tolist()
+        walls.geom = sim.wgeom.tolist()
+        walls.vel = sim.wvel.tolist()
+        walls.mu = sim.wmu.tolist()
+        walls.mu_r = sim.wmur.tolist()
+        sim.removed = {k: group["removed"][k][()].tolist() for k in group["removed"]}
         return sim
 
 

@@ -39,3 +39,7 @@ __all__ = [
     "stress_circles", "stress_grid", "wall_cell_mask",
     "PitMetrics", "SurfaceProfile", "pit_metrics", "settlement_profile", "surface_profile",
 ]
+
+from .porosity import porosity, porosity_profile, solid_raster  # noqa: E402
+
+__all__ += ["porosity", "porosity_profile", "solid_raster"]

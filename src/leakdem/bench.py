@@ -1,0 +1,99 @@
+"""DEM throughput benchmark: the leakage-stage step on a settled bed, static and flowing.
+
+Prints a table and one JSON line per measurement with the fields ``name, n_particles,
+threads, steps, seconds, cpu_seconds, particle_steps_per_s, cpu_particle_steps_per_s,
+contacts_per_particle, rebuilds, peak_rss_mb``.
+"""
+from __future__ import annotations
+
+import json
+import resource
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from .config import SceneConfig
+from .scenes.bed import generate_bed, load_bed_state, write_bed
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def bed_for_scale(scale: float, cache_dir: Path, seed: int = 1):
+    """A settled bed at ``particle_scale = scale``, generated once and cached."""
+    path = Path(cache_dir) / f"bench_bed_scale{scale:g}_seed{seed}.h5"
+    if not path.exists():
+        cfg = SceneConfig.from_dict({"particles": {"particle_scale": scale}, "bed": {"seed": seed}})
+        sim, report = generate_bed(cfg)
+        write_bed(path, sim, cfg, report)
+    return path
+
+
+def _time_steps(sim, steps: int):
+    rebuilds0 = sim.n_rebuilds
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    n0 = sim.n_alive
+    sim.run(steps)
+    wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
+    n = 0.5 * (n0 + sim.n_alive)
+    return wall, cpu, n, sim.n_rebuilds - rebuilds0
+
+
+def run_benchmark(scale: float, threads=(1, 2), steps: int = 2000, cache_dir="results/bench",
+                  opening: float = 0.4, warmup_flow: int = 3000, emit=print):
+    """Time static and flowing leakage-stage steps; returns the list of records."""
+    path = bed_for_scale(scale, cache_dir)
+    records = []
+    for nthreads in threads:
+        numba.set_num_threads(nthreads)
+        for name in ("static", "flowing"):
+            sim = load_bed_state(path)
+            sim.set_local_damping(0.0)
+            if name == "flowing":
+                sim.set_pipe_opening("pipe", opening)
+                sim.run(warmup_flow)
+            else:
+                sim.run(50)  # compile and warm caches outside the timing
+            c = sim.contacts()
+            cpp = (2 * len(c) + c.wall_p.size) / max(1, sim.n_alive)
+            wall, cpu, n, rebuilds = _time_steps(sim, steps)
+            rec = {
+                "name": f"dem_{name}", "particle_scale": scale, "n_particles": int(round(n)),
+                "threads": nthreads, "steps": steps, "seconds": round(wall, 4),
+                "cpu_seconds": round(cpu, 4),
+                "particle_steps_per_s": round(n * steps / wall),
+                "cpu_particle_steps_per_s": round(n * steps / cpu),
+                "contacts_per_particle": round(cpp, 3), "rebuilds": rebuilds,
+                "removed": int(len(sim.removed["id"])),
+                "peak_rss_mb": round(_peak_rss_mb(), 1),
+            }
+            records.append(rec)
+            emit(json.dumps(rec))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    return records
+
+
+def format_table(records) -> str:
+    head = f"{'case':<14}{'N':>8}{'thr':>4}{'steps':>7}{'wall s':>8}{'Mps/s wall':>11}{'Mps/s cpu':>10}{'cont/p':>7}{'rebuilds':>9}{'RSS MB':>8}"
+    rows = [head]
+    for r in records:
+        rows.append(f"{r['name']:<14}{r['n_particles']:>8}{r['threads']:>4}{r['steps']:>7}{r['seconds']:>8.2f}"
+                    f"{r['particle_steps_per_s'] / 1e6:>11.2f}{r['cpu_particle_steps_per_s'] / 1e6:>10.2f}"
+                    f"{r['contacts_per_particle']:>7.2f}{r['rebuilds']:>9}{r['peak_rss_mb']:>8.0f}")
+    return "\n".join(rows)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import argparse
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--scale", type=float, default=2.0)
+    ap.add_argument("--steps", type=int, default=2000)
+    a = ap.parse_args()
+    recs = run_benchmark(a.scale, steps=a.steps)
+    print(format_table(recs))
+    _ = np

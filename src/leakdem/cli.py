@@ -1,0 +1,106 @@
+"""The ``leakdem`` command line.
+
+Exit codes: 0 success; 2 bad input (config, arguments, artefacts) - nothing was run or
+written; 3 the simulation went unstable or did not reach its target; 1 anything else.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+from . import __version__
+from .errors import ConfigError, InstabilityError
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+EXIT_BAD_INPUT = 2
+EXIT_RUN_FAILED = 3
+
+log = logging.getLogger("leakdem")
+
+
+def _setup_logging(args):
+    level = logging.WARNING if args.quiet else (logging.DEBUG if args.verbose else logging.INFO)
+    logging.basicConfig(level=level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+
+
+def _threads(n):
+    if n:
+        import numba
+        numba.set_num_threads(int(n))
+
+
+def cmd_bench(args):
+    from .bench import format_table, run_benchmark
+    _threads(0)
+    records = []
+    for scale in args.scale:
+        records += run_benchmark(scale, threads=tuple(args.threads), steps=args.steps,
+                                 cache_dir=args.cache_dir, opening=args.opening)
+    print(format_table(records))
+    return EXIT_OK
+
+
+def cmd_bed(args):
+    from .config import SceneConfig, load_yaml
+    from .scenes.bed import GenerationError, generate_bed, write_bed
+    raw = load_yaml(args.config) if args.config else {}
+    cfg = SceneConfig.from_dict({k: raw[k] for k in ("geometry", "particles", "contact", "dem", "bed") if k in raw})
+    _threads(cfg.dem.threads)
+    try:
+        sim, report = generate_bed(cfg)
+    except GenerationError as exc:
+        log.error("%s", exc)
+        return EXIT_RUN_FAILED
+    write_bed(args.out, sim, cfg, report, raw_config=raw)
+    print(json.dumps({"artefact": str(args.out), **{k: v for k, v in report.items()}}, default=float))
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="leakdem",
+        description="CFD-DEM of sand eroding into a defective buried pipe (SI units throughout).")
+    ap.add_argument("--version", action="version", version=f"leakdem {__version__}")
+    ap.add_argument("-q", "--quiet", action="store_true", help="only warnings and errors")
+    ap.add_argument("-v", "--verbose", action="store_true", help="debug output")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+
+    b = sub.add_parser("bench", help="DEM throughput (particle-steps per second), static and flowing bed")
+    b.add_argument("--scale", type=float, nargs="+", default=[2.0],
+                   help="particle_scale values (1 = paper's 6-9 mm radii; 2 = twice as large)")
+    b.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="numba thread counts to time")
+    b.add_argument("--steps", type=int, default=2000, help="timed steps per measurement")
+    b.add_argument("--opening", type=float, default=0.4, help="pipe opening (m) for the flowing bed")
+    b.add_argument("--cache-dir", default="results/bench", help="where settled beds are cached")
+    b.set_defaults(func=cmd_bench)
+
+    d = sub.add_parser("bed", help="generate and equilibrate the bed (Figure 4); writes one HDF5 artefact")
+    d.add_argument("--config", help="YAML config (sections geometry, particles, contact, dem, bed)")
+    d.add_argument("--out", required=True, type=Path, help="output artefact (.h5)")
+    d.set_defaults(func=cmd_bed)
+    return ap
+
+
+def main(argv=None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    if not getattr(args, "func", None):
+        ap.print_help()
+        return EXIT_OK
+    _setup_logging(args)
+    try:
+        return args.func(args)
+    except ConfigError as exc:
+        log.error("bad input: %s", exc)
+        return EXIT_BAD_INPUT
+    except InstabilityError as exc:
+        log.error("%s", exc)
+        return EXIT_RUN_FAILED
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
