@@ -221,3 +221,170 @@ class SceneConfig:
     def to_dict(self) -> dict:
         return {name: dataclasses.asdict(getattr(self, name)) for name in
                 ("geometry", "particles", "contact", "dem", "bed")}
+
+
+# Paper Table 3: (defect width W at the paper's scale, m; groundwater level, m).
+PAPER_CASES = {
+    "1": {"defect_width": 0.13, "gwl": 4.0},
+    "2": {"defect_width": 0.15, "gwl": 4.0},
+    "3": {"defect_width": 0.17, "gwl": 4.0},
+    "4": {"defect_width": 0.15, "gwl": 0.0},
+    "5": {"defect_width": 0.15, "gwl": 3.0},
+    "6": {"defect_width": 0.15, "gwl": 4.0},
+}
+
+
+@dataclass(frozen=True)
+class CaseSpec:
+    """One leakage case: opening width at the paper's scale (m), groundwater level (m
+    above the model bottom; 0 = no water)."""
+
+    defect_width: float = 0.15
+    gwl: float = 4.0
+
+    def __post_init__(self):
+        if not self.defect_width > 0:
+            raise ConfigError("case.defect_width", self.defect_width, "an opening width > 0 m")
+        if self.gwl < 0:
+            raise ConfigError("case.gwl", self.gwl, "a groundwater level >= 0 m (0 = no water)")
+
+
+@dataclass(frozen=True)
+class LeakageConfig:
+    """The leakage stage (Sec. 3).
+
+    paper_steps : duration in the paper's PFC steps, mapped to seconds through the
+    paper-style timestep (safety x critical step of the paper's smallest disk);
+    duration : seconds, overrides paper_steps when > 0; output_interval : s between
+    time-series samples; snapshots : number of full snapshots (>= 4: onset, 1/3, 2/3,
+    end); checkpoint_interval : s of simulated time between checkpoints; stress_cell :
+    Love-Weber averaging cell (m); surface_bin_diameters : surface-profile bin width in
+    mean diameters; fabric_region : (x0, x1, z0, z1) m where contact fabric is counted;
+    scale_opening_with_particles : multiply the opening by particle_scale, keeping the
+    paper's opening-to-diameter ratio; settlement_threshold_diameters : settlement that
+    counts as measurable (stage detection, lead time); surge_rise : fractional rise of the
+    shoulder stress that counts as a surge; replicates : independent seeds per case;
+    min_opening_diameters : openings narrower than this many mean diameters are
+    refused (they jam instead of eroding).
+    """
+
+    paper_steps: float = 3.0e6
+    duration: float = 0.0
+    output_interval: float = 0.25
+    snapshots: int = 4
+    checkpoint_interval: float = 5.0
+    stress_cell: float = 0.25
+    surface_bin_diameters: float = 2.0
+    fabric_region: tuple = (2.5, 5.5, 1.5, 4.0)
+    scale_opening_with_particles: bool = True
+    settlement_threshold_diameters: float = 1.0
+    surge_rise: float = 0.05
+    replicates: int = 1
+    min_opening_diameters: float = 2.0
+
+    def __post_init__(self):
+        if not self.paper_steps > 0 and not self.duration > 0:
+            raise ConfigError("leakage.paper_steps", self.paper_steps, "a step count > 0 (or leakage.duration > 0)")
+        if self.duration < 0:
+            raise ConfigError("leakage.duration", self.duration, "seconds >= 0 (0: use paper_steps)")
+        for k in ("output_interval", "checkpoint_interval", "stress_cell", "surface_bin_diameters",
+                  "settlement_threshold_diameters", "surge_rise", "min_opening_diameters"):
+            _positive(f"leakage.{k}", getattr(self, k))
+        if self.snapshots < 4:
+            raise ConfigError("leakage.snapshots", self.snapshots, "at least 4 snapshots")
+        if self.replicates < 1:
+            raise ConfigError("leakage.replicates", self.replicates, "an integer >= 1")
+        fr = self.fabric_region
+        if len(fr) != 4 or not (fr[0] < fr[1] and fr[2] < fr[3]):
+            raise ConfigError("leakage.fabric_region", fr, "(x0, x1, z0, z1) with x0 < x1 and z0 < z1")
+
+
+@dataclass(frozen=True)
+class SeepageConfig:
+    """Seepage knobs (Sec. 2.2); geometry, water table and opening come from the case.
+
+    cell_far_diameters, cell_defect_diameters : fluid element size far from and at the
+    defect, in mean particle diameters; the remaining keys are those of
+    ``leakdem.seepage.SeepageParams``.
+    """
+
+    cell_far_diameters: float = 6.67
+    cell_defect_diameters: float = 2.0
+    refine_radius: float = 1.0
+    C0: float = 5.0
+    rho_w: float = 1000.0
+    mu: float = 1e-3
+    n_min: float = 0.10
+    n_max: float = 0.90
+    porosity_method: str = "centre"
+    force_model: str = "paper"
+    coupling_interval: int = 100
+    porosity_tol: float = 0.05
+    porosity_check_interval: int = 20
+    solver: str = "lu"
+    tolerance: float = 1e-10
+
+    def __post_init__(self):
+        _positive("seepage.cell_far_diameters", self.cell_far_diameters)
+        _positive("seepage.cell_defect_diameters", self.cell_defect_diameters)
+        if self.force_model not in ("paper", "buoyancy_drag"):
+            raise ConfigError("seepage.force_model", self.force_model, "one of ['buoyancy_drag', 'paper']")
+        if self.coupling_interval < 1:
+            raise ConfigError("seepage.coupling_interval", self.coupling_interval, "an integer >= 1 step")
+
+
+def paper_timestep(cfg: "SceneConfig") -> float:
+    """The paper-style timestep (s): ``timestep_safety`` x the PFC-style critical step of
+    the paper's smallest disk (particle_scale 1), the mapping from PFC steps to seconds."""
+    from .dem import Particles, critical_timestep
+    p = Particles.create([0.0], [0.0], [cfg.particles.r_min], cfg.particles.density)
+    return cfg.dem.timestep_safety * critical_timestep(p, cfg.contact)
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """A whole run: scene sections, the leakage stage, seepage, and the cases."""
+
+    scene: SceneConfig
+    leakage: LeakageConfig
+    seepage: SeepageConfig
+    cases: dict
+
+    SECTIONS = ("geometry", "particles", "contact", "dem", "bed", "shear", "leakage", "seepage",
+                "cases", "profile", "sweep", "convergence", "description")
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "RunConfig":
+        data = dict(data or {})
+        for key in data:
+            if key not in cls.SECTIONS:
+                raise ConfigError(key, data[key], f"one of the sections {sorted(cls.SECTIONS)}")
+        cases_raw = data.get("cases", PAPER_CASES)
+        if not isinstance(cases_raw, dict) or not cases_raw:
+            raise ConfigError("cases", cases_raw, "a mapping of case names to {defect_width, gwl}")
+        cases = {str(k): section_from_dict(CaseSpec, v, f"cases.{k}") for k, v in cases_raw.items()}
+        run = cls(scene=SceneConfig.from_dict(data),
+                  leakage=section_from_dict(LeakageConfig, data.get("leakage"), "leakage"),
+                  seepage=section_from_dict(SeepageConfig, data.get("seepage"), "seepage"),
+                  cases=cases)
+        g = run.scene.geometry
+        for name, c in cases.items():
+            w = run.opening_width(c)
+            if w >= g.pipe_diameter:
+                raise ConfigError(f"cases.{name}.defect_width", c.defect_width,
+                                  f"an opening narrower than the pipe ({g.pipe_diameter} m) after scaling "
+                                  f"by particle_scale ({w:.3g} m here)")
+            if c.gwl > g.height:
+                raise ConfigError(f"cases.{name}.gwl", c.gwl, f"a level within the box (<= {g.height} m)")
+        return run
+
+    def opening_width(self, case: CaseSpec) -> float:
+        """The model's opening (m): scaled with the particles when so configured."""
+        scale = self.scene.particles.particle_scale if self.leakage.scale_opening_with_particles else 1.0
+        return case.defect_width * scale
+
+    def duration(self) -> float:
+        """Leakage duration (s)."""
+        if self.leakage.duration > 0:
+            return self.leakage.duration
+        return self.leakage.paper_steps * paper_timestep(self.scene)
