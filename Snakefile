@@ -1,0 +1,37 @@
+# leakdem: the whole numerical study of Wang et al., Water 2025, 17, 3400, in one command.
+#
+#   snakemake -j2                                   # default reproduction (config/config.yaml)
+#   snakemake -j2 --configfile config/smoke.yaml    # tiny end-to-end check, a few minutes
+#   snakemake -j2 --configfile config/paper.yaml    # the paper's particle size and duration
+#
+# A profile file is complete on its own: with --configfile, config/config.yaml is NOT
+# read, and every key the profile leaves out takes the schema default (which equals the
+# package default). `--config key=value` still overrides single values on top.
+# Everything a profile produces lies under results/<profile>/.
+
+from snakemake.utils import min_version, validate
+
+min_version("9.0")
+
+if not workflow.overwrite_configfiles:
+    configfile: "config/config.yaml"
+
+# Case names may be written unquoted in YAML (1: ...): make them strings before checking.
+if isinstance(config.get("cases"), dict):
+    config["cases"] = {str(k): v for k, v in config["cases"].items()}
+validate(config, "workflow/schemas/config.schema.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/shear.smk"
+include: "workflow/rules/bed.smk"
+include: "workflow/rules/cases.smk"
+include: "workflow/rules/report.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        REPORT,
+        CLAIMS,
+        FIGURE_FILES,

@@ -1,0 +1,68 @@
+# Figures 4-18, the claims table (C1-C14) and the report, all read from the artefacts.
+
+
+rule figures:
+    input:
+        bed=BED,
+        shear=SHEAR,
+        cases=CASE_FILES,
+    output:
+        FIGURE_FILES,
+    params:
+        config=CFG,
+        cases=case_args(),
+        outdir=FIGURE_DIR,
+    threads: 1
+    log:
+        f"{R}/logs/figures.log",
+    benchmark:
+        f"{R}/benchmarks/figures.tsv"
+    shell:
+        "MPLBACKEND=Agg leakdem figures --config {params.config} --bed {input.bed}"
+        " --shear {input.shear} {params.cases} --out-dir {params.outdir} > {log} 2>&1"
+
+
+rule claims:
+    input:
+        bed=BED,
+        shear=SHEAR,
+        cases=CASE_FILES,
+    output:
+        csv=CLAIMS,
+        md=CLAIMS_MD,
+    params:
+        config=CFG,
+        cases=case_args(),
+    threads: 1
+    log:
+        f"{R}/logs/claims.log",
+    benchmark:
+        f"{R}/benchmarks/claims.tsv"
+    shell:
+        "leakdem claims --config {params.config} --bed {input.bed} --shear {input.shear}"
+        " {params.cases} --csv {output.csv} --md {output.md} > {log} 2>&1"
+
+
+rule report:
+    input:
+        bed=BED,
+        shear=SHEAR,
+        cases=CASE_FILES,
+        claims=CLAIMS,
+        figures=FIGURE_FILES,
+    output:
+        REPORT,
+    params:
+        config=CFG,
+        cases=case_args(),
+        figdir=FIGURE_DIR,
+        benchmarks=f"{R}/benchmarks",
+    threads: 1
+    log:
+        f"{R}/logs/report.log",
+    benchmark:
+        f"{R}/benchmarks/report.tsv"
+    shell:
+        "leakdem report --config {params.config} --bed {input.bed} --shear {input.shear}"
+        " {params.cases} --claims {input.claims} --figures-dir {params.figdir}"
+        " --benchmarks {params.benchmarks} --out {output} > {log} 2>&1"

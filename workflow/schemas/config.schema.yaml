@@ -1,0 +1,435 @@
+# JSON schema (in YAML) of the workflow configuration; validated when the Snakefile loads.
+# Keep keys and defaults equal to the dataclasses in src/leakdem/config.py and
+# src/leakdem/scenes/shear.py (tests/workflow/test_schema.py checks this).
+$schema: https://json-schema.org/draft/2020-12/schema
+title: leakdem workflow configuration
+description: One profile of the reproduction (config/*.yaml). Keys and defaults mirror the dataclasses
+  of leakdem.config and leakdem.scenes.shear; a key left out takes the default given here. SI units.
+type: object
+additionalProperties: false
+properties:
+  geometry:
+    description: The model box and the pipe (m), paper Figure 4.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      width:
+        description: box width (m)
+        type: number
+        default: 8.0
+      height:
+        description: box height; the levelled surface (m)
+        type: number
+        default: 4.0
+      pipe_x:
+        description: pipe centre, horizontal (m)
+        type: number
+        default: 4.0
+      pipe_z:
+        description: pipe centre above the model bottom (m)
+        type: number
+        default: 1.0
+      pipe_diameter:
+        description: pipe outer diameter (m)
+        type: number
+        default: 1.0
+  particles:
+    description: Disk radii uniform in [r_min, r_max] x particle_scale (m), density (kg/m3), paper Table
+      2.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      r_min:
+        description: smallest radius at the paper's scale (m)
+        type: number
+        default: 0.006
+      r_max:
+        description: largest radius at the paper's scale (m)
+        type: number
+        default: 0.009
+      particle_scale:
+        description: factor on both radii (-); 1 = the paper's 6-9 mm disks
+        type: number
+        default: 1.0
+      density:
+        description: solid density rho_s (kg/m3)
+        type: number
+        default: 1800.0
+  contact:
+    description: PFC linear contact with rrlinear rolling resistance, paper Table 2.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      e_star:
+        description: effective modulus E* (Pa); kn = A E* / L
+        type: number
+        default: 50000000.0
+      stiffness_ratio:
+        description: kn / ks (-)
+        type: number
+        default: 2.0
+      friction:
+        description: sliding friction coefficient mu (-)
+        type: number
+        default: 0.3
+      rolling_friction:
+        description: rolling resistance coefficient mu_r (-)
+        type: number
+        default: 0.3
+      normal_damping:
+        description: critical damping ratio of the normal dashpot (-)
+        type: number
+        default: 0.2
+      shear_damping:
+        description: critical damping ratio of the shear dashpot (-)
+        type: number
+        default: 0.2
+      dashpot_mode:
+        description: PFC dp_mode of the dashpots
+        type: string
+        enum:
+        - full
+        - no_tension
+        - slip_off
+        - no_tension_slip_off
+        default: full
+  dem:
+    description: DEM engine knobs.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      timestep_safety:
+        description: timestep as a fraction of the critical step (-)
+        type: number
+        default: 0.8
+      skin_factor:
+        description: Verlet skin as a fraction of the mean radius (-)
+        type: number
+        default: 0.5
+      threads:
+        description: 'numba threads (0: numba''s default, which the workflow sets to the rule''s threads)'
+        type: integer
+        default: 0
+  bed:
+    description: Bed generation and equilibration (paper Sec. 2, Figure 4).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      porosity:
+        description: target 2D porosity of the interior (-)
+        type: number
+        default: 0.16
+      porosity_tolerance:
+        description: accepted deviation from the target porosity (-)
+        type: number
+        default: 0.005
+      local_damping:
+        description: PFC local damping during generation and equilibration (-)
+        type: number
+        default: 0.7
+      ratio_tolerance:
+        description: mean unbalanced-force ratio that counts as equilibrium (-)
+        type: number
+        default: 0.0001
+      wall_friction:
+        description: 'friction coefficient of the box walls (-); 0: smooth walls'
+        type: number
+        default: 0.0
+      fill_margin:
+        description: extra fill height above the surface, removed by levelling (mean diameters)
+        type: number
+        default: 4.0
+      expansion_steps:
+        description: steps over which the radii grow to full size
+        type: integer
+        default: 20000
+      max_steps:
+        description: cap on the steps of every equilibration phase
+        type: integer
+        default: 400000
+      interior_margin:
+        description: distance from walls and pipe of the region where porosity is measured (mean diameters)
+        type: number
+        default: 5.0
+      n_layers:
+        description: colour layers, for pictures only
+        type: integer
+        default: 8
+      stress_cell:
+        description: cell size of the bed's vertical-stress map (m)
+        type: number
+        default: 0.25
+      max_mean_overlap:
+        description: mean overlap / radius beyond which a compacted packing counts as jammed (-)
+        type: number
+        default: 0.02
+      seed:
+        description: random seed of the packing
+        type: integer
+        default: 1
+  shear:
+    description: Direct-shear test (paper Figure 5, claim C1); one workflow job per normal stress.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      normal_stresses:
+        description: normal stresses of the tests (Pa), at least two
+        type: array
+        items:
+          type: number
+          exclusiveMinimum: 0
+        minItems: 2
+        default:
+        - 50000.0
+        - 100000.0
+        - 150000.0
+        - 200000.0
+      length_diameters:
+        description: box length (mean diameters)
+        type: number
+        default: 40.0
+      height_diameters:
+        description: box height (mean diameters)
+        type: number
+        default: 20.0
+      shear_velocity:
+        description: velocity of the upper half (m/s)
+        type: number
+        default: 0.02
+      max_displacement:
+        description: shear displacement as a fraction of the box length (-)
+        type: number
+        default: 0.12
+      servo_alpha:
+        description: PFC servo relaxation factor (-)
+        type: number
+        default: 0.5
+      servo_tolerance:
+        description: normal stress held within this fraction (-)
+        type: number
+        default: 0.02
+      record_every:
+        description: steps between samples of the shear curve
+        type: integer
+        default: 200
+      consolidation_steps:
+        description: cap on the consolidation steps
+        type: integer
+        default: 200000
+      rate_check:
+        description: also shear the middle normal stress at half the velocity
+        type: boolean
+        default: true
+      shear_band_diameters:
+        description: shear-zone thickness used for the inertial number (mean diameters)
+        type: number
+        default: 10.0
+  leakage:
+    description: The leakage stage (paper Sec. 3).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      paper_steps:
+        description: duration in the paper's PFC steps, mapped to seconds by the paper-style timestep
+        type: number
+        default: 3000000.0
+      duration:
+        description: duration (s); overrides paper_steps when > 0
+        type: number
+        default: 0.0
+      output_interval:
+        description: time between time-series samples (s)
+        type: number
+        default: 0.25
+      snapshots:
+        description: 'full snapshots (>= 4: onset, 1/3, 2/3, end)'
+        type: integer
+        default: 4
+      checkpoint_interval:
+        description: simulated time between checkpoints (s)
+        type: number
+        default: 5.0
+      stress_cell:
+        description: Love-Weber averaging cell (m)
+        type: number
+        default: 0.25
+      surface_bin_diameters:
+        description: surface-profile bin width (mean diameters)
+        type: number
+        default: 2.0
+      fabric_region:
+        description: (x0, x1, z0, z1) where the contact fabric is counted (m)
+        type: array
+        items:
+          type: number
+        minItems: 4
+        maxItems: 4
+        default:
+        - 2.5
+        - 5.5
+        - 1.5
+        - 4.0
+      scale_opening_with_particles:
+        description: multiply the opening by particle_scale, keeping the paper's opening-to-diameter ratio
+        type: boolean
+        default: true
+      settlement_threshold_diameters:
+        description: settlement that counts as measurable (mean diameters)
+        type: number
+        default: 1.0
+      surge_rise:
+        description: fractional rise of the shoulder stress that counts as a surge (-)
+        type: number
+        default: 0.05
+      replicates:
+        description: independent seeds per case (one workflow job each)
+        type: integer
+        default: 1
+      min_opening_diameters:
+        description: openings narrower than this are refused (mean diameters)
+        type: number
+        default: 2.0
+  seepage:
+    description: Seepage (paper Sec. 2.2); used only by cases with gwl > 0.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      cell_far_diameters:
+        description: fluid element size far from the defect (mean diameters)
+        type: number
+        default: 6.67
+      cell_defect_diameters:
+        description: fluid element size at the defect (mean diameters)
+        type: number
+        default: 2.0
+      refine_radius:
+        description: radius of the refined zone around the defect (m)
+        type: number
+        default: 1.0
+      C0:
+        description: Kozeny-Carman constant (-)
+        type: number
+        default: 5.0
+      rho_w:
+        description: water density (kg/m3)
+        type: number
+        default: 1000.0
+      mu:
+        description: water dynamic viscosity (Pa s)
+        type: number
+        default: 0.001
+      n_min:
+        description: lower bound on a fluid cell's porosity before it enters K (-)
+        type: number
+        default: 0.1
+      n_max:
+        description: upper bound on a fluid cell's porosity before it enters K (-)
+        type: number
+        default: 0.9
+      porosity_method:
+        description: how particles are binned into fluid cells
+        type: string
+        enum:
+        - centre
+        - area
+        default: centre
+      force_model:
+        description: 'seepage force on particles: the paper''s V_p gamma_w i, or with buoyancy and Darcy
+          drag'
+        type: string
+        enum:
+        - paper
+        - buoyancy_drag
+        default: paper
+      coupling_interval:
+        description: DEM steps between seepage solves
+        type: integer
+        default: 100
+      porosity_tol:
+        description: porosity change that forces an early re-solve (-)
+        type: number
+        default: 0.05
+      porosity_check_interval:
+        description: DEM steps between porosity-change checks
+        type: integer
+        default: 20
+      solver:
+        description: linear solver of the Darcy problem
+        type: string
+        enum:
+        - lu
+        - cg-amg
+        default: lu
+      tolerance:
+        description: relative residual of the Darcy solve (-)
+        type: number
+        default: 1.0e-10
+  cases:
+    description: leakage cases by name (paper Table 3); cases with equal settings share one artefact and
+      one job
+    type: object
+    minProperties: 1
+    propertyNames:
+      pattern: ^[A-Za-z0-9_-]+$
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      description: one leakage case (paper Table 3)
+      properties:
+        defect_width:
+          description: opening width at the pipe crown at the paper's scale (m); the model's opening is
+            this x particle_scale when leakage.scale_opening_with_particles
+          type: number
+          exclusiveMinimum: 0
+          default: 0.15
+        gwl:
+          description: groundwater level above the model bottom (m); 0 = no water
+          type: number
+          minimum: 0
+          default: 4.0
+    default:
+      '1':
+        defect_width: 0.13
+        gwl: 4.0
+      '2':
+        defect_width: 0.15
+        gwl: 4.0
+      '3':
+        defect_width: 0.17
+        gwl: 4.0
+      '4':
+        defect_width: 0.15
+        gwl: 0.0
+      '5':
+        defect_width: 0.15
+        gwl: 3.0
+      '6':
+        defect_width: 0.15
+        gwl: 4.0
+  profile:
+    description: name of the output folder results/<profile>/
+    type: string
+    pattern: ^[A-Za-z0-9_-]+$
+    default: default
+  sweep:
+    description: parameter-sweep settings, passed to the package unchanged (no workflow rule uses them
+      yet)
+    type: object
+    default: {}
+  convergence:
+    description: convergence-study settings, passed to the package unchanged (no workflow rule uses them
+      yet)
+    type: object
+    default: {}
+  description:
+    description: free text describing the profile, copied into the report
+    type: string
+    default: ''
