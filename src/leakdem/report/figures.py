@@ -1,8 +1,523 @@
-"""The paper's figures (4-18, without the experiment's 8) from the workflow's artefacts."""
+"""The paper's figures (4-18, less the experiment's Figure 8) from the artefacts.
+
+Every figure is a PNG with axes in SI units (stresses in kPa), a legend or colour bar,
+and, on time axes, a second axis in the paper's PFC steps (t / paper_dt, the mapping the
+case artefacts record). A figure whose inputs are absent is still written, as a panel
+that names what is missing, so the workflow's outputs exist and the report says why.
+
+``make_figures(study, out_dir)`` writes them all; each ``fig_*`` function draws one.
+"""
 from __future__ import annotations
+
+import logging
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .study import Missing, Run, Study
+
+log = logging.getLogger(__name__)
 
 FIGURES = ("fig04_model", "fig05_shear", "fig06_flow_field", "fig07_displacement_maps",
            "fig09_stress_maps", "fig10_contact_rose", "fig11_force_chains",
            "fig12_peak_displacement_by_W", "fig13_settlement_by_W", "fig14_peak_stress_by_W",
            "fig15_fabric_by_W", "fig16_pits_by_GWL", "fig17_peak_stress_by_GWL",
            "fig18_fabric_by_GWL")
+
+TITLES = {
+    "fig04_model": "Figure 4: the model (bed, pipe and walls)",
+    "fig05_shear": "Figure 5: direct-shear stress-displacement curves",
+    "fig06_flow_field": "Figure 6: hydraulic head and seepage direction",
+    "fig07_displacement_maps": "Figure 7: vertical displacement of the particles",
+    "fig09_stress_maps": "Figure 9: vertical stress",
+    "fig10_contact_rose": "Figure 10: contact orientations",
+    "fig11_force_chains": "Figure 11: force chains before and after leakage",
+    "fig12_peak_displacement_by_W": "Figure 12: peak vertical displacement by opening width",
+    "fig13_settlement_by_W": "Figure 13: surface settlement at the end, by opening width",
+    "fig14_peak_stress_by_W": "Figure 14: peak vertical stress by opening width",
+    "fig15_fabric_by_W": "Figure 15: contact retention by opening width",
+    "fig16_pits_by_GWL": "Figure 16: pit outlines by groundwater level",
+    "fig17_peak_stress_by_GWL": "Figure 17: peak vertical stress by groundwater level",
+    "fig18_fabric_by_GWL": "Figure 18: contact retention by groundwater level",
+}
+
+DPI = 130
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    plt.rcParams.update({"font.size": 9, "axes.titlesize": 9, "legend.fontsize": 8,
+                         "figure.constrained_layout.use": True})
+    return plt
+
+
+def _wrap_titles(fig):
+    """Wrap long titles to the width they have (about 13 characters per inch at 9 pt)."""
+    import textwrap
+    w_in = fig.get_figwidth()
+    for ax in fig.axes:
+        t = ax.get_title()
+        if t:
+            width = max(20, int(13 * w_in * ax.get_position().width))
+            ax.set_title(textwrap.fill(t, width))
+    st = getattr(fig, "_suptitle", None)
+    if st is not None and st.get_text():
+        st.set_text(textwrap.fill(st.get_text(), max(30, int(12 * w_in))))
+
+
+def _save(fig, path):
+    _wrap_titles(fig)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI)
+    _plt().close(fig)
+    return path
+
+
+def placeholder(path, title, reason):
+    """A figure that says why it could not be drawn."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 2.5))
+    ax.axis("off")
+    ax.set_title(title)
+    ax.text(0.5, 0.5, "not available:\n" + reason, ha="center", va="center", wrap=True,
+            transform=ax.transAxes)
+    return _save(fig, path)
+
+
+# ---- labels and decorations ---------------------------------------------------------
+def w_label(run: Run) -> str:
+    s = f"W = {100 * run.W:.0f} cm"
+    if math.isfinite(run.W_model) and not math.isclose(run.W_model, run.W, rel_tol=1e-6):
+        s += f" (model {100 * run.W_model:.0f} cm)"
+    return s
+
+
+def gwl_label(run: Run) -> str:
+    return f"GWL = {run.gwl:g} m" + ("" if run.water else " (no water)")
+
+
+def paper_step_axis(ax, paper_dt):
+    """A top axis in the paper's PFC steps (t / paper_dt)."""
+    if not (paper_dt and math.isfinite(paper_dt) and paper_dt > 0):
+        return None
+    sec = ax.secondary_xaxis("top", functions=(lambda t: t / paper_dt, lambda s: s * paper_dt))
+    sec.set_xlabel("paper PFC steps (t / paper dt)")
+    return sec
+
+
+def draw_pipe(ax, geom, opening=None, box=True):
+    from matplotlib.patches import Circle, Rectangle
+    rp = 0.5 * geom["pipe_diameter"]
+    ax.add_patch(Circle((geom["pipe_x"], geom["pipe_z"]), rp, fc="0.85", ec="k", lw=1.0, zorder=3))
+    if opening and math.isfinite(opening):
+        crown = geom["pipe_z"] + rp
+        ax.plot([geom["pipe_x"] - opening / 2, geom["pipe_x"] + opening / 2], [crown, crown],
+                color="red", lw=2.5, zorder=4, label=f"opening {100 * opening:.0f} cm")
+    if box:
+        ax.add_patch(Rectangle((0, 0), geom["width"], geom["height"], fill=False, ec="k", lw=1.5, zorder=3))
+
+
+def disks(ax, x, z, r, values, cmap, norm=None):
+    """Disks of their true size, coloured by ``values``."""
+    from matplotlib.collections import EllipseCollection
+    coll = EllipseCollection(2 * r, 2 * r, np.zeros_like(r), units="xy", offsets=np.column_stack([x, z]),
+                             offset_transform=ax.transData, cmap=cmap, norm=norm, linewidths=0)
+    coll.set_array(np.asarray(values, dtype=float))
+    ax.add_collection(coll)
+    return coll
+
+
+def _box_axes(ax, geom, pad=0.02):
+    ax.set_xlim(-pad * geom["width"], geom["width"] * (1 + pad))
+    ax.set_ylim(-pad * geom["height"], geom["height"] * (1 + pad))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+
+
+def _snap_title(s, dt):
+    step = s.get("paper_step", s["t"] / dt if dt else math.nan)
+    return f"{s.get('label', s['name'])}: t = {s['t']:.3g} s ({float(step):.3g} paper steps)"
+
+
+def _four(snaps):
+    """Up to four snapshots, spread over the run (onset, 1/3, 2/3, end when present)."""
+    if len(snaps) <= 4:
+        return snaps
+    idx = np.unique(np.round(np.linspace(0, len(snaps) - 1, 4)).astype(int))
+    return [snaps[i] for i in idx]
+
+
+# ---- Figure 4: the model -------------------------------------------------------------
+def fig_model(study: Study, path):
+    plt = _plt()
+    geom = study.geometry()
+    d = study.bed_data("particles/x", "particles/z", "particles/r", "particles/layer")
+    fig, ax = plt.subplots(figsize=(8, 4.6))
+    layer = d["particles/layer"].astype(float)
+    coll = disks(ax, d["particles/x"], d["particles/z"], d["particles/r"], layer % 2 + 0.3 * (layer % 3),
+                 cmap="Set2")
+    coll.set_clim(0, 2)
+    draw_pipe(ax, geom)
+    _box_axes(ax, geom)
+    n = d["particles/x"].size
+    scale = d["attrs"].get("particle_scale", math.nan)
+    ax.set_title(f"{TITLES['fig04_model']}: {n} disks, particle_scale {scale:g}; colours mark layers only")
+    rp = 0.5 * geom["pipe_diameter"]
+    ax.annotate(f"pipe D = {geom['pipe_diameter']:g} m\ncrown {geom['height'] - geom['pipe_z'] - rp:g} m below the surface",
+                (geom["pipe_x"] + rp, geom["pipe_z"]), xytext=(geom["pipe_x"] + 3 * rp, 0.4 * geom["pipe_z"]),
+                arrowprops={"arrowstyle": "->"}, fontsize=8)
+    return _save(fig, path)
+
+
+# ---- Figure 5: direct shear (drawn by shear_plot) -----------------------------------
+def fig_shear(study: Study, path):
+    if study.shear is None or not study.shear.exists():
+        raise Missing("no shear artefact")
+    try:
+        from .shear_plot import plot_shear
+    except ImportError as exc:
+        raise Missing(f"leakdem.report.shear_plot is not available ({exc})") from None
+    plot_shear(study.shear, path)
+    return Path(path)
+
+
+# ---- Figure 6: flow field ------------------------------------------------------------
+def _water_run(study: Study) -> Run:
+    b = study.baseline()
+    if b.water:
+        return b
+    for r in study.runs:
+        if r.water:
+            return r
+    raise Missing("no case with water (all gwl = 0)")
+
+
+def fig_flow_field(study: Study, path):
+    plt = _plt()
+    import matplotlib.tri as mtri
+    run = _water_run(study)
+    geom = study.geometry()
+    snaps = run.snapshots()
+    s = next((s for s in snaps if s["name"] and run.has(f"snapshots/{s['name']}/head")), None)
+    if s is None:
+        raise Missing(f"{run.path.name}: no snapshot has a head group")
+    h = run.snapshot(s["name"], "head/vertices", "head/triangles", "head/head", "head/gradient")
+    v, tri, head, grad = h["head/vertices"], h["head/triangles"].astype(int), h["head/head"], h["head/gradient"]
+    T = mtri.Triangulation(v[:, 0], v[:, 1], tri)
+    nodal = np.zeros(len(v))
+    cnt = np.zeros(len(v))
+    for k in range(3):
+        np.add.at(nodal, tri[:, k], head)
+        np.add.at(cnt, tri[:, k], 1)
+    nodal = nodal / np.maximum(cnt, 1)
+    fig, ax = plt.subplots(figsize=(8, 4.6))
+    tp = ax.tripcolor(T, facecolors=head, cmap="Blues_r", shading="flat")
+    ax.tricontour(T, nodal, levels=12, colors="k", linewidths=0.5)
+    cb = fig.colorbar(tp, ax=ax, shrink=0.8)
+    cb.set_label("hydraulic head h (m)")
+    c = v[tri].mean(axis=1)
+    i = -grad  # seepage direction
+    mag = np.hypot(i[:, 0], i[:, 1])
+    step = max(1, len(c) // 500)
+    sel = np.arange(0, len(c), step)
+    u = i[sel] / np.maximum(mag[sel], 1e-30)[:, None]
+    q = ax.quiver(c[sel, 0], c[sel, 1], u[:, 0], u[:, 1], np.log10(np.maximum(mag[sel], 1e-12)),
+                  cmap="autumn_r", scale=40, width=0.002)
+    cq = fig.colorbar(q, ax=ax, shrink=0.8)
+    cq.set_label("log10 |hydraulic gradient i| (-)")
+    draw_pipe(ax, geom, run.W_model)
+    ax.axhline(run.gwl, color="b", ls="--", lw=1, label=f"water table {run.gwl:g} m")
+    _box_axes(ax, geom)
+    ax.legend(loc="upper right")
+    ax.set_title(f"{TITLES['fig06_flow_field']}, {run.label} ({w_label(run)}, {gwl_label(run)}), "
+                 f"{_snap_title(s, run.paper_dt)}; arrows: direction of -grad h")
+    return _save(fig, path)
+
+
+# ---- Figures 7 and 9: maps at snapshots ---------------------------------------------
+def _grid(n):
+    return (1, n) if n <= 2 else (2, math.ceil(n / 2))
+
+
+def fig_displacement_maps(study: Study, path):
+    plt = _plt()
+    from matplotlib.colors import Normalize
+    run = study.baseline()
+    geom = study.geometry()
+    snaps = _four(run.snapshots())
+    data = [run.snapshot(s["name"], "x", "z", "r", "uz") for s in snaps]
+    vmax = max(float(np.max(-d["uz"])) if d["uz"].size else 0.0 for d in data)
+    norm = Normalize(0.0, vmax if vmax > 0 else 1e-3)
+    nr, nc = _grid(len(snaps))
+    fig, axes = plt.subplots(nr, nc, figsize=(5 * nc, 2.9 * nr), squeeze=False)
+    for ax, s, d in zip(axes.flat, snaps, data):
+        coll = disks(ax, d["x"], d["z"], d["r"], -d["uz"], "turbo", norm)
+        draw_pipe(ax, geom, run.W_model)
+        _box_axes(ax, geom)
+        ax.set_title(_snap_title(s, run.paper_dt))
+    for ax in list(axes.flat)[len(snaps):]:
+        ax.axis("off")
+    cb = fig.colorbar(coll, ax=axes, shrink=0.8)
+    cb.set_label("downward displacement -u_z (m)")
+    fig.suptitle(f"{TITLES['fig07_displacement_maps']}, {run.label} ({w_label(run)}, {gwl_label(run)})")
+    return _save(fig, path)
+
+
+def fig_stress_maps(study: Study, path):
+    plt = _plt()
+    from matplotlib.colors import Normalize
+    run = study.baseline()
+    geom = study.geometry()
+    snaps = _four(run.snapshots())
+    data = [run.snapshot(s["name"], "sx", "sz", "szz") for s in snaps]
+    vmax = max(float(np.nanmax(d["szz"])) for d in data) / 1e3
+    norm = Normalize(0.0, vmax if vmax > 0 else 1.0)
+    nr, nc = _grid(len(snaps))
+    fig, axes = plt.subplots(nr, nc, figsize=(5 * nc, 2.9 * nr), squeeze=False)
+    for ax, s, d in zip(axes.flat, snaps, data):
+        m = ax.pcolormesh(d["sx"], d["sz"], d["szz"] / 1e3, cmap="jet", norm=norm, shading="nearest")
+        draw_pipe(ax, geom, run.W_model)
+        _box_axes(ax, geom)
+        ax.set_title(_snap_title(s, run.paper_dt))
+    for ax in list(axes.flat)[len(snaps):]:
+        ax.axis("off")
+    cb = fig.colorbar(m, ax=axes, shrink=0.8)
+    cb.set_label("vertical stress sigma_zz (kPa, compression +)")
+    fig.suptitle(f"{TITLES['fig09_stress_maps']}, {run.label} ({w_label(run)}, {gwl_label(run)})")
+    return _save(fig, path)
+
+
+# ---- Figure 10: contact rose ---------------------------------------------------------
+def fig_contact_rose(study: Study, path):
+    plt = _plt()
+    run = study.baseline()
+    edges = run.data("fabric/edges").astype(float)
+    counts = np.atleast_2d(run.data("fabric/counts")).astype(float)
+    counts0 = run.data("fabric/counts0").astype(float)
+    tf = run.data("fabric/t").astype(float)
+    try:
+        times = [(s["t"], s) for s in _four(run.snapshots())]
+    except Missing:
+        times = [(tf[i], {"name": f"{i}", "t": tf[i], "label": f"sample {i}"})
+                 for i in np.unique(np.linspace(0, len(tf) - 1, 4).astype(int))]
+    theta = np.radians(0.5 * (edges[1:] + edges[:-1]))
+    width = np.radians(np.diff(edges))
+    rmax = max(float(counts0.max()), float(counts.max()))
+    fig, axes = plt.subplots(1, len(times), figsize=(3.4 * len(times), 4.4),
+                             subplot_kw={"projection": "polar"}, squeeze=False)
+    for ax, (t, s) in zip(axes.flat, times):
+        i = int(np.argmin(np.abs(tf - t)))
+        ax.bar(theta, counts[i], width=width, color="tab:blue", alpha=0.75, label="N at this time")
+        ax.step(np.append(theta - width / 2, theta[-1] + width[-1] / 2), np.append(counts0, counts0[-1]),
+                where="post", color="k", lw=0.8, label="N0 at the start of leakage")
+        ax.set_ylim(0, 1.05 * rmax)
+        ax.set_yticks(np.round(np.linspace(0, rmax, 4)[1:]))
+        ax.set_rlabel_position(112.5)
+        ax.tick_params(labelsize=7)
+        ax.set_title(_snap_title({**s, "t": tf[i]}, run.paper_dt), fontsize=8, pad=14)
+    h, lab = axes.flat[0].get_legend_handles_labels()
+    fig.legend(h, lab, loc="outside lower center", ncols=2)
+    fig.suptitle(f"{TITLES['fig10_contact_rose']} (contacts per 5 deg bin, angle from +x), "
+                 f"{run.label} ({w_label(run)}, {gwl_label(run)})")
+    return _save(fig, path)
+
+
+# ---- Figure 11: force chains ---------------------------------------------------------
+def fig_force_chains(study: Study, path):
+    plt = _plt()
+    from matplotlib.collections import LineCollection
+    run = study.baseline()
+    geom = study.geometry()
+    snaps = run.snapshots()
+    pick = [snaps[0], snaps[-1]] if len(snaps) > 1 else snaps
+    data = [run.snapshot(s["name"], "ci_x", "ci_z", "cj_x", "cj_z", "fn") for s in pick]
+    fmax = max(float(np.max(d["fn"])) if d["fn"].size else 0.0 for d in data) or 1.0
+    # The paper's window (x 1.5-6.5 m, z 0.5-3.5 m of the 8 m x 4 m box), scaled to the box.
+    x0, x1 = geom["pipe_x"] - 0.3125 * geom["width"], geom["pipe_x"] + 0.3125 * geom["width"]
+    z0, z1 = 0.125 * geom["height"], 0.875 * geom["height"]
+    fig, axes = plt.subplots(1, len(pick), figsize=(5.5 * len(pick), 3.8), squeeze=False)
+    for ax, s, d, tag in zip(axes.flat, pick, data, ("before", "after")):
+        seg = np.stack([np.column_stack([d["ci_x"], d["ci_z"]]), np.column_stack([d["cj_x"], d["cj_z"]])], axis=1)
+        fn = np.clip(d["fn"], 0, None)
+        keep = fn > 0.02 * fmax
+        lc = LineCollection(seg[keep], linewidths=0.2 + 3.0 * fn[keep] / fmax, colors="k")
+        ax.add_collection(lc)
+        draw_pipe(ax, geom, run.W_model, box=False)
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(z0, z1)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("z (m)")
+        ax.set_title(f"({tag} leakage) {_snap_title(s, run.paper_dt)}")
+    ax = axes.flat[0]
+    for f in (0.25, 0.5, 1.0):
+        ax.plot([], [], color="k", lw=0.2 + 3.0 * f, label=f"F_n = {f * fmax:.3g} N/m")
+    ax.legend(loc="lower left", fontsize=7)
+    fig.suptitle(f"{TITLES['fig11_force_chains']} (line width ~ normal force), "
+                 f"{run.label} ({w_label(run)}, {gwl_label(run)})")
+    return _save(fig, path)
+
+
+# ---- Figures 12-18: comparisons ------------------------------------------------------
+def _need(runs, what, n=2):
+    if len(runs) < n:
+        raise Missing(f"{what} needs at least {n} distinct cases; found {len(runs)}")
+    return runs
+
+
+def _time_series(study, path, runs, series, ylabel, scale, title, label):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for r in runs:
+        ax.plot(r.series("t"), r.series(series) * scale, label=f"{r.label}: {label(r)}")
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    paper_step_axis(ax, runs[0].paper_dt)
+    ax.set_title(title)
+    return _save(fig, path)
+
+
+def fig_peak_displacement_by_W(study, path):
+    runs = _need(study.w_series(), "Figure 12")
+    return _time_series(study, path, runs, "peak_disp", "peak downward particle displacement (m)", 1.0,
+                        f"{TITLES['fig12_peak_displacement_by_W']} ({gwl_label(runs[0])})", w_label)
+
+
+def fig_peak_stress_by_W(study, path):
+    runs = _need(study.w_series(), "Figure 14")
+    return _time_series(study, path, runs, "peak_szz", "domain peak vertical stress (kPa)", 1e-3,
+                        f"{TITLES['fig14_peak_stress_by_W']} ({gwl_label(runs[0])})", w_label)
+
+
+def fig_peak_stress_by_GWL(study, path):
+    runs = _need(study.gwl_series(), "Figure 17")
+    return _time_series(study, path, runs, "peak_szz", "domain peak vertical stress (kPa)", 1e-3,
+                        f"{TITLES['fig17_peak_stress_by_GWL']} ({w_label(runs[0])})", gwl_label)
+
+
+def fig_settlement_by_W(study, path):
+    plt = _plt()
+    runs = _need(study.w_series(), "Figure 13")
+    fig, ax = plt.subplots(figsize=(6.5, 4.0))
+    for r in runs:
+        s = np.atleast_2d(r.data("surface/s"))[-1]
+        t_end = float(r.data("surface/t")[-1])
+        ax.plot(r.data("surface/x"), s, label=f"{r.label}: {w_label(r)}, max {s.max():.3g} m")
+    ax.invert_yaxis()
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("surface settlement s (m, downward +)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    dt = runs[0].paper_dt
+    ax.set_title(f"{TITLES['fig13_settlement_by_W']}: t = {t_end:.3g} s"
+                 + (f" ({t_end / dt:.3g} paper steps)" if dt and math.isfinite(dt) else ""))
+    return _save(fig, path)
+
+
+def _fabric_bars(study, path, runs, xlabel, xvals, labels, title):
+    plt = _plt()
+    RH = [r.final("R_H") for r in runs]
+    RV = [r.final("R_V") for r in runs]
+    D = [r.final("delta_HV") for r in runs]
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.8))
+    k = np.arange(len(runs))
+    a.bar(k - 0.18, RH, 0.36, label="R_H (0 +- 15, 180 +- 15 deg)")
+    a.bar(k + 0.18, RV, 0.36, label="R_V (90 +- 15, 270 +- 15 deg)")
+    a.set_xticks(k, labels)
+    a.set_xlabel(xlabel)
+    a.set_ylabel("sector-mean contact retention R = N / N0 (-)")
+    lo = min(min(RH), min(RV))
+    a.set_ylim(max(0.0, lo - 0.1), 1.02)
+    a.legend(loc="lower left")
+    a.set_title("(a) sector-mean retention at the end")
+    b.plot(xvals, D, "o-", color="tab:red", label="Delta_HV = R_V - R_H")
+    b.set_xlabel(xlabel)
+    b.set_ylabel("Delta_HV (-)")
+    b.grid(alpha=0.3)
+    b.legend()
+    b.set_title("(b) horizontal-vertical difference")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def fig_fabric_by_W(study, path):
+    runs = _need(study.w_series(), "Figure 15")
+    return _fabric_bars(study, path, runs, "opening width W at the paper's scale (cm)",
+                        [100 * r.W for r in runs], [f"{100 * r.W:.0f}" for r in runs],
+                        f"{TITLES['fig15_fabric_by_W']} ({gwl_label(runs[0])})")
+
+
+def fig_fabric_by_GWL(study, path):
+    runs = _need(study.gwl_series(), "Figure 18")
+    return _fabric_bars(study, path, runs, "groundwater level GWL (m)",
+                        [r.gwl for r in runs], [f"{r.gwl:g}" for r in runs],
+                        f"{TITLES['fig18_fabric_by_GWL']} ({w_label(runs[0])})")
+
+
+def fig_pits_by_GWL(study, path):
+    plt = _plt()
+    runs = _need(study.gwl_series(), "Figure 16")
+    geom = study.geometry()
+    fig, axes = plt.subplots(1, len(runs), figsize=(4.2 * len(runs), 3.4), squeeze=False, sharey=True)
+    for ax, r, tag in zip(axes.flat, runs, "abcdefgh"):
+        x, h = r.data("pit/x"), r.data("pit/h")
+        h0 = r.data("surface/h0")
+        x0 = r.data("surface/x")
+        a = r.group_attrs("pit")
+        ax.plot(x0, h0, color="0.5", ls="--", lw=1, label="initial surface")
+        ax.fill_between(x, np.nanmin(h) - 0.05 * geom["height"], h, color="tan", alpha=0.6)
+        ax.plot(x, h, color="k", lw=1.2, label="final surface")
+        ang = a.get("angle_mean", math.nan)
+        ax.plot([], [], " ", label=f"flank angles {a.get('angle_left', math.nan):.1f} / "
+                                   f"{a.get('angle_right', math.nan):.1f} deg")
+        ax.set_xlabel("x (m)")
+        ax.set_title(f"({tag}) {gwl_label(r)}; mean flank {ang:.1f} deg")
+        ax.legend(loc="lower left", fontsize=7)
+        ax.grid(alpha=0.3)
+    axes.flat[0].set_ylabel("surface height z (m)")
+    fig.suptitle(f"{TITLES['fig16_pits_by_GWL']} at the end ({w_label(runs[0])})")
+    return _save(fig, path)
+
+
+DRAW = {
+    "fig04_model": fig_model,
+    "fig05_shear": fig_shear,
+    "fig06_flow_field": fig_flow_field,
+    "fig07_displacement_maps": fig_displacement_maps,
+    "fig09_stress_maps": fig_stress_maps,
+    "fig10_contact_rose": fig_contact_rose,
+    "fig11_force_chains": fig_force_chains,
+    "fig12_peak_displacement_by_W": fig_peak_displacement_by_W,
+    "fig13_settlement_by_W": fig_settlement_by_W,
+    "fig14_peak_stress_by_W": fig_peak_stress_by_W,
+    "fig15_fabric_by_W": fig_fabric_by_W,
+    "fig16_pits_by_GWL": fig_pits_by_GWL,
+    "fig17_peak_stress_by_GWL": fig_peak_stress_by_GWL,
+    "fig18_fabric_by_GWL": fig_fabric_by_GWL,
+}
+assert tuple(DRAW) == FIGURES
+
+
+def make_figures(study: Study, out_dir, only=None) -> dict:
+    """Write every figure to ``out_dir/<name>.png``; ``{name: None or why it is a placeholder}``."""
+    out_dir = Path(out_dir)
+    status = {}
+    for name in FIGURES:
+        if only and name not in only:
+            continue
+        path = out_dir / f"{name}.png"
+        try:
+            DRAW[name](study, path)
+            status[name] = None
+        except Missing as exc:
+            log.warning("%s: drawn as a placeholder: %s", name, exc)
+            placeholder(path, TITLES[name], str(exc))
+            status[name] = str(exc)
+    return status

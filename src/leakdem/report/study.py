@@ -1,0 +1,263 @@
+"""Read-only access to a profile's artefacts: the bed, the shear fit and the cases.
+
+``Study`` groups the case artefacts the way the paper compares them: a *baseline*
+(the most common opening with the most common water level; case 2 of Table 3), the
+*W series* (every opening at the baseline water level, Figures 12-15) and the *GWL
+series* (every water level at the baseline opening, Figures 16-18). Cases with equal
+settings share an artefact and count once. With several replicates the first one
+(replicate 0) is used for figures and claims.
+
+Missing groups or datasets raise :class:`Missing`, so a figure or claim that needs
+them can say what is missing instead of failing.
+"""
+from __future__ import annotations
+
+import json
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from ..errors import ConfigError
+
+__all__ = ["Missing", "Run", "Study", "parse_case_args"]
+
+
+class Missing(LookupError):
+    """An input a figure or claim needs is absent; the message says which."""
+
+
+def _attrs(obj) -> dict:
+    out = {}
+    for k, v in obj.attrs.items():
+        if isinstance(v, bytes):
+            v = v.decode()
+        elif isinstance(v, np.generic):
+            v = v.item()
+        out[k] = v
+    return out
+
+
+def _open(path, kind):
+    path = Path(path)
+    if not path.exists():
+        raise Missing(f"artefact {path} does not exist")
+    f = h5py.File(path, "r")
+    found = f.attrs.get("kind")
+    if isinstance(found, bytes):
+        found = found.decode()
+    if found != kind:
+        f.close()
+        raise ConfigError("artefact", str(path), f"a {kind} artefact, not {found!r}")
+    return f
+
+
+@dataclass
+class Run:
+    """One case artefact and the case names that share it."""
+
+    path: Path
+    names: list = field(default_factory=list)
+    replicate_paths: list = field(default_factory=list)
+
+    def __post_init__(self):
+        self.path = Path(self.path)
+        with _open(self.path, "leakdem-case") as f:
+            self.attrs = _attrs(f)
+        self._cache = {}
+
+    # ---- identity ------------------------------------------------------------------
+    @property
+    def label(self) -> str:
+        return "case " + " = ".join(self.names)
+
+    @property
+    def W(self) -> float:
+        """Opening at the paper's scale (m)."""
+        return float(self.attrs.get("defect_width_paper", self.attrs.get("defect_width", math.nan)))
+
+    @property
+    def W_model(self) -> float:
+        return float(self.attrs.get("defect_width", math.nan))
+
+    @property
+    def gwl(self) -> float:
+        return float(self.attrs.get("gwl", math.nan))
+
+    @property
+    def water(self) -> bool:
+        return self.gwl > 0
+
+    @property
+    def paper_dt(self) -> float:
+        return float(self.attrs.get("paper_dt", math.nan))
+
+    def config(self) -> dict:
+        try:
+            return json.loads(self.attrs.get("config_json", "{}"))
+        except json.JSONDecodeError:
+            return {}
+
+    # ---- data ----------------------------------------------------------------------
+    def has(self, path: str) -> bool:
+        with h5py.File(self.path, "r") as f:
+            return path in f
+
+    def data(self, path: str) -> np.ndarray:
+        """A dataset, e.g. ``series/max_settlement`` (cached)."""
+        if path not in self._cache:
+            with h5py.File(self.path, "r") as f:
+                if path not in f:
+                    raise Missing(f"{self.path.name} has no dataset /{path}")
+                self._cache[path] = np.asarray(f[path][()])
+        return self._cache[path]
+
+    def series(self, name: str) -> np.ndarray:
+        return np.asarray(self.data(f"series/{name}"), dtype=float)
+
+    def group_attrs(self, group: str) -> dict:
+        with h5py.File(self.path, "r") as f:
+            if group not in f:
+                raise Missing(f"{self.path.name} has no group /{group}")
+            return _attrs(f[group])
+
+    def snapshots(self) -> list[dict]:
+        """``[{'name': '00', 't': s, 'label': ..., 'paper_step': ...}, ...]`` in order."""
+        with h5py.File(self.path, "r") as f:
+            if "snapshots" not in f:
+                raise Missing(f"{self.path.name} has no /snapshots")
+            out = []
+            for name in sorted(f["snapshots"]):
+                a = _attrs(f["snapshots"][name])
+                a["name"] = name
+                out.append(a)
+        if not out:
+            raise Missing(f"{self.path.name} has no snapshots")
+        return out
+
+    def snapshot(self, name: str, *datasets: str) -> dict:
+        out = {}
+        with h5py.File(self.path, "r") as f:
+            g = f.get(f"snapshots/{name}")
+            if g is None:
+                raise Missing(f"{self.path.name} has no /snapshots/{name}")
+            for d in datasets:
+                if d not in g:
+                    raise Missing(f"{self.path.name} snapshot {name} has no {d}")
+                out[d] = np.asarray(g[d][()])
+        return out
+
+    def final(self, name: str, fraction: float = 0.0) -> float:
+        """Last value of a series, or the mean of its last ``fraction`` of samples."""
+        y = self.series(name)
+        if y.size == 0:
+            raise Missing(f"{self.path.name}: /series/{name} is empty")
+        if fraction <= 0:
+            return float(y[-1])
+        n = max(1, int(round(fraction * y.size)))
+        return float(np.nanmean(y[-n:]))
+
+
+def parse_case_args(items) -> dict:
+    """``['1=a.h5', '2=b.h5', '2=c.h5']`` -> ``{'1': ['a.h5'], '2': ['b.h5', 'c.h5']}``."""
+    out = {}
+    for item in items or ():
+        if "=" not in item:
+            raise ConfigError("--case", item, "NAME=ARTEFACT (e.g. 2=results/default/cases/W0.15_gwl4_r0.h5)")
+        name, path = item.split("=", 1)
+        out.setdefault(name.strip(), []).append(Path(path.strip()))
+    return out
+
+
+class Study:
+    """A profile's artefacts. ``cases``: ``{case name: [artefact per replicate]}``."""
+
+    def __init__(self, cases: dict, bed=None, shear=None, config: dict | None = None):
+        self.bed = Path(bed) if bed else None
+        self.shear = Path(shear) if shear else None
+        self.config = config or {}
+        self.case_paths = {str(k): [Path(p) for p in v] for k, v in cases.items()}
+        runs: dict = {}
+        self.missing_cases = {}
+        for name, paths in self.case_paths.items():
+            if not paths:
+                continue
+            p = paths[0].resolve()
+            if p in runs:
+                runs[p].names.append(name)
+                continue
+            try:
+                runs[p] = Run(paths[0], [name], list(paths))
+            except Missing as exc:
+                self.missing_cases[name] = str(exc)
+        self.runs = list(runs.values())
+
+    # ---- grouping ------------------------------------------------------------------
+    def baseline(self) -> Run:
+        if not self.runs:
+            raise Missing("no case artefacts")
+        w = Counter(round(r.W, 9) for r in self._all_names())
+        g = Counter(round(r.gwl, 9) for r in self._all_names())
+        w0 = max(w, key=lambda k: (w[k], -abs(k - 0.15)))
+        g0 = max(g, key=lambda k: (g[k], k))
+        for r in self.runs:
+            if round(r.W, 9) == w0 and round(r.gwl, 9) == g0:
+                return r
+        return self.runs[0]
+
+    def _all_names(self):
+        for r in self.runs:
+            for _ in r.names:
+                yield r
+
+    def w_series(self) -> list[Run]:
+        """Runs at the baseline water level, by increasing opening."""
+        b = self.baseline()
+        return sorted((r for r in self.runs if math.isclose(r.gwl, b.gwl)), key=lambda r: r.W)
+
+    def gwl_series(self) -> list[Run]:
+        """Runs at the baseline opening, by increasing water level."""
+        b = self.baseline()
+        return sorted((r for r in self.runs if math.isclose(r.W, b.W)), key=lambda r: r.gwl)
+
+    # ---- other artefacts -----------------------------------------------------------
+    def bed_data(self, *datasets: str) -> dict:
+        if self.bed is None:
+            raise Missing("no bed artefact given")
+        out = {}
+        with _open(self.bed, "leakdem-bed") as f:
+            out["attrs"] = _attrs(f)
+            for d in datasets:
+                if d not in f:
+                    raise Missing(f"{self.bed.name} has no /{d}")
+                out[d] = np.asarray(f[d][()])
+        return out
+
+    def shear_summary(self) -> dict:
+        if self.shear is None:
+            raise Missing("no shear artefact given")
+        with _open(self.shear, "leakdem-shear") as f:
+            if "summary" not in f:
+                raise Missing(f"{self.shear.name} has no /summary")
+            out = _attrs(f["summary"])
+            out["_file"] = _attrs(f)
+        return out
+
+    def geometry(self) -> dict:
+        """The box and pipe (m): the config, else the first artefact's config."""
+        from ..config import GeometryConfig
+        import dataclasses
+        g = dict(dataclasses.asdict(GeometryConfig()))
+        src = self.config.get("geometry")
+        if src is None and self.runs:
+            src = self.runs[0].config().get("geometry")
+        if src is None and self.bed is not None and self.bed.exists():
+            try:
+                src = json.loads(self.bed_data()["attrs"].get("config_json", "{}")).get("geometry")
+            except (Missing, json.JSONDecodeError):
+                src = None
+        g.update(src or {})
+        return g

@@ -1,0 +1,346 @@
+"""Synthetic artefacts in the layouts the workflow writes, for testing figures, claims
+and the report without running simulations. Test use only: the workflow never reads
+these.
+
+The series are shaped like the physics (settlement starting after an erosion stage,
+a stress surge then decline, contacts lost more in the horizontal sectors) and scaled
+so that the paper's comparisons (C7, C11, C13 ...) come out near the paper's numbers.
+"""
+from __future__ import annotations
+
+import json
+
+import h5py
+import numpy as np
+
+GEOM = {"width": 1.6, "height": 0.8, "pipe_x": 0.8, "pipe_z": 0.25, "pipe_diameter": 0.2}
+PAPER_DT = 5.0e-5
+
+
+def _ds(g, name, data, units):
+    d = g.create_dataset(name, data=np.asarray(data))
+    d.attrs["units"] = units
+    return d
+
+
+def _config(geom=GEOM, scale=2.0, cases=None):
+    return {"profile": "test", "geometry": dict(geom), "particles": {"particle_scale": scale},
+            "cases": cases or {}}
+
+
+def _provenance(f, cfg, seed=1):
+    f.attrs["config_json"] = json.dumps(cfg)
+    f.attrs["seed"] = seed
+    f.attrs["git_revision"] = "0" * 40
+    f.attrs["leakdem_version"] = "0.1.0"
+    f.attrs["versions"] = json.dumps({"python": "3.11", "numpy": np.__version__})
+
+
+def _lattice(geom, r):
+    """A hexagonal packing of disks of mean radius r filling the box, minus the pipe."""
+    rng = np.random.default_rng(0)
+    dx = 2.05 * r
+    dz = dx * np.sqrt(3) / 2
+    xs, zs = [], []
+    for k, z in enumerate(np.arange(r, geom["height"] - 0.5 * r, dz)):
+        off = 0.5 * dx if k % 2 else 0.0
+        for x in np.arange(r + off, geom["width"] - r, dx):
+            xs.append(x)
+            zs.append(z)
+    x, z = np.array(xs), np.array(zs)
+    keep = np.hypot(x - geom["pipe_x"], z - geom["pipe_z"]) > 0.5 * geom["pipe_diameter"] + r
+    x, z = x[keep], z[keep]
+    rr = rng.uniform(0.8 * r, 1.0 * r, x.size)
+    return x, z, rr
+
+
+def make_bed(path, geom=GEOM, scale=2.0, n_layers=8):
+    r = 0.0075 * scale
+    x, z, rr = _lattice(geom, r)
+    with h5py.File(path, "w") as f:
+        f.attrs["kind"] = "leakdem-bed"
+        _provenance(f, _config(geom, scale))
+        f.attrs["particle_scale"] = scale
+        f.attrs["dt"] = PAPER_DT * scale
+        g = f.create_group("particles")
+        _ds(g, "x", x, "m")
+        _ds(g, "z", z, "m")
+        _ds(g, "r", rr, "m")
+        _ds(g, "layer", np.clip((z / geom["height"] * n_layers).astype(int), 0, n_layers - 1), "1")
+        sf = f.create_group("stress_field")
+        sx = np.arange(0.05, geom["width"], 0.1)
+        sz = np.arange(0.05, geom["height"], 0.1)
+        szz = 1800 * 0.84 * 9.81 * (geom["height"] - sz)[:, None] * np.ones(sx.size)[None, :]
+        szz = szz * (1 + 0.03 * np.random.default_rng(1).standard_normal(szz.shape))
+        _ds(sf, "x", sx, "m")
+        _ds(sf, "z", sz, "m")
+        _ds(sf, "szz", szz, "Pa")
+        rep = f.create_group("report")
+        rep.attrs["porosity"] = 0.16
+        rep.attrs["wall_seconds"] = 12.0
+        rep.attrs["n_particles"] = x.size
+    return path
+
+
+def make_shear_test(path, sigma_n, phi_deg=29.5, c=3.0e3):
+    """One normal stress (kind leakdem-shear-test)."""
+    u = np.linspace(0.0, 0.01, 101)
+    peak = c + sigma_n * np.tan(np.radians(phi_deg))
+    tau = peak * (1 - np.exp(-u / 0.001)) * (1 - 0.15 * np.clip((u - 0.004) / 0.006, 0, 1))
+    with h5py.File(path, "w") as f:
+        f.attrs["kind"] = "leakdem-shear-test"
+        _provenance(f, _config())
+        g = f.create_group("test")
+        g.attrs["sigma_n"] = sigma_n
+        g.attrs["peak"] = float(tau.max())
+        _ds(g, "u", u, "m")
+        _ds(g, "tau", tau, "Pa")
+    return path
+
+
+def make_shear(path, sigmas=(50e3, 100e3, 150e3, 200e3), phi_deg=29.5, c=3.0e3):
+    """The fitted direct-shear artefact (kind leakdem-shear)."""
+    with h5py.File(path, "w") as f:
+        f.attrs["kind"] = "leakdem-shear"
+        _provenance(f, _config())
+        s = f.create_group("summary")
+        s.attrs["friction_angle_deg"] = phi_deg
+        s.attrs["cohesion_pa"] = c
+        s.attrs["r2"] = 0.998
+        for k, sig in enumerate(sigmas):
+            u = np.linspace(0.0, 0.01, 101)
+            peak = c + sig * np.tan(np.radians(phi_deg))
+            tau = peak * (1 - np.exp(-u / 0.001))
+            g = f.create_group(f"tests/{k:02d}")
+            g.attrs["sigma_n"] = sig
+            g.attrs["peak"] = float(tau.max())
+            g.attrs["wall_seconds"] = 3.0
+            _ds(g, "u", u, "m")
+            _ds(g, "tau", tau, "Pa")
+    return path
+
+
+def _intensity(W, gwl):
+    """Relative final settlement, shaped after the paper: +32 % from 13 to 17 cm;
+    GWL 4 vs 0: +54.2 %, vs 3: +16.8 %."""
+    w = 1.0 + 0.32 * (W - 0.13) / 0.04
+    if gwl <= 0:
+        g = 1.0 / 1.542
+    elif gwl < 3.5:
+        g = 1.0 / 1.168
+    else:
+        g = 1.0
+    return w * g
+
+
+def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=None, seed=1):
+    """A case artefact (kind leakdem-case). W: opening at the paper's scale (m);
+    gwl in paper terms (0, 3, 4) decides the intensity; ``gwl_max`` maps it to the box."""
+    rng = np.random.default_rng(seed)
+    H, L, xp = geom["height"], geom["width"], geom["pipe_x"]
+    crown = geom["pipe_z"] + 0.5 * geom["pipe_diameter"]
+    d = 0.015 * scale
+    inten = _intensity(W, gwl)
+    water = gwl > 0
+    gwl_model = 0.0 if not water else (H if gwl_max is None else H * gwl / gwl_max)
+    nt = 61
+    t = np.linspace(0.0, duration, nt)
+    T = duration
+    t_onset, t_slow = 0.05 * T, (0.30 - 0.4 * (W - 0.15)) * T
+    t_collapse = (0.60 - 0.5 * (W - 0.15)) * T
+    S_final = 0.08 * H * inten
+    S = np.where(t < t_slow, 0.0, S_final * np.clip((t - t_slow) / (T - t_slow), 0, 1) ** 1.5)
+    peak_disp = 1.5 * S_final * (1 - np.exp(-np.clip(t - t_onset, 0, None) / ((0.5 - 1.5 * (W - 0.15)) * T)))
+    surge = 76e3 if gwl > 3.5 else (67e3 if water else 64e3)
+    final = surge * (0.87 - 0.5 * (W - 0.15)) if gwl > 3.5 else (60e3 if True else 0)
+    base = 0.8 * surge
+    ts = 0.1 * T
+    peak_szz = np.where(t < ts, base + (surge - base) * t / ts,
+                        surge + (final - surge) * (t - ts) / (T - ts))
+    sh_z = np.where(t < ts, 0.62 * H, 0.62 * H - 0.12 * H * (t - ts) / (T - ts))
+    shoulder = 0.97 * peak_szz
+    n_bins = 72
+    edges = np.arange(0.0, 360.0 + 1e-9, 5.0)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    counts0 = np.full(n_bins, 400)
+    horiz = np.abs(np.cos(np.radians(centres))) ** 4
+    loss_v = 0.20 * inten * (1.0 if water else 0.94)
+    loss_h = loss_v * (1.7 if gwl > 3.5 else 1.5)
+    if abs(W - 0.15) < 1e-9 and gwl > 3.5:
+        loss_h *= 1.05
+    frac = np.clip(t / T, 0, 1)[:, None]
+    R = 1 - frac * (loss_v + (loss_h - loss_v) * horiz[None, :])
+    counts = np.round(counts0[None, :] * R).astype(int)
+    hmask = (np.abs(((centres + 180) % 360) - 180) <= 15) | (np.abs(centres - 180) <= 15)
+    vmask = (np.abs(centres - 90) <= 15) | (np.abs(centres - 270) <= 15)
+    RH = (counts[:, hmask] / counts0[hmask]).mean(axis=1)
+    RV = (counts[:, vmask] / counts0[vmask]).mean(axis=1)
+    xb = np.arange(d, L, 2 * d)
+    width_pit = 0.25 * L * (S / max(S_final, 1e-9)) ** 0.5
+    angle = np.radians(29.0)
+    s_prof = np.zeros((nt, xb.size))
+    for k in range(nt):
+        if S[k] > 0:
+            half = S[k] / np.tan(angle)
+            s_prof[k] = np.clip(S[k] - np.abs(xb - xp) * S[k] / half, 0, None)
+    h0 = np.full(xb.size, H)
+    removed_mass = 1800 * np.pi * (0.0075 * scale) ** 2 * 40 * inten * np.clip(t - t_onset, 0, None) / T
+    n_removed = int(removed_mass[-1] / (1800 * np.pi * (0.0075 * scale) ** 2))
+
+    x, z, r = _lattice(geom, 0.0075 * scale)
+    with h5py.File(path, "w") as f:
+        f.attrs["kind"] = "leakdem-case"
+        f.attrs["case"] = name
+        f.attrs["defect_width"] = W * scale
+        f.attrs["defect_width_paper"] = W
+        f.attrs["gwl"] = gwl_model
+        f.attrs["particle_scale"] = scale
+        f.attrs["dt"] = PAPER_DT * scale
+        f.attrs["paper_dt"] = PAPER_DT
+        f.attrs["steps"] = int(T / (PAPER_DT * scale))
+        f.attrs["paper_steps"] = T / PAPER_DT
+        f.attrs["duration"] = T
+        f.attrs["wall_seconds"] = 30.0 + 10 * W
+        _provenance(f, _config(geom, scale, {name: {"defect_width": W, "gwl": gwl_model}}), seed)
+        f.attrs["timings_json"] = json.dumps({"dem": 20.0, "seepage": 5.0})
+        s = f.create_group("series")
+        _ds(s, "t", t, "s")
+        _ds(s, "step", np.round(t / (PAPER_DT * scale)).astype(int), "1")
+        _ds(s, "paper_step", t / PAPER_DT, "1")
+        _ds(s, "removed_count", np.round(removed_mass / removed_mass[-1] * n_removed).astype(int), "1")
+        _ds(s, "removed_mass", removed_mass, "kg/m")
+        _ds(s, "max_settlement", S, "m")
+        _ds(s, "max_settlement_x", np.full(nt, xp), "m")
+        _ds(s, "pit_width", 2 * width_pit, "m")
+        _ds(s, "pit_depth", S, "m")
+        _ds(s, "peak_disp", peak_disp, "m")
+        _ds(s, "peak_szz", peak_szz, "Pa")
+        _ds(s, "peak_szz_x", np.full(nt, xp - 0.2 * L), "m")
+        _ds(s, "peak_szz_z", sh_z, "m")
+        for side, sgn in (("left", -1), ("right", 1)):
+            _ds(s, f"shoulder_{side}_szz", shoulder * (1 + 0.01 * sgn), "Pa")
+            _ds(s, f"shoulder_{side}_x", np.full(nt, xp + sgn * 0.15 * L), "m")
+            _ds(s, f"shoulder_{side}_z", sh_z, "m")
+        _ds(s, "kinetic_energy", 1e-3 * np.exp(-t / T), "J/m")
+        _ds(s, "coordination", 3.6 - 0.4 * frac[:, 0], "1")
+        _ds(s, "R_H", RH, "1")
+        _ds(s, "R_V", RV, "1")
+        _ds(s, "delta_HV", RV - RH, "1")
+        q = 1e-4 * W * gwl if water else 0.0
+        _ds(s, "inflow", np.full(nt, q), "m^2/s")
+        _ds(s, "outflow", np.full(nt, q), "m^2/s")
+        sg = f.create_group("surface")
+        _ds(sg, "x", xb, "m")
+        _ds(sg, "h0", h0, "m")
+        _ds(sg, "s", s_prof, "m")
+        _ds(sg, "t", t, "s")
+        fb = f.create_group("fabric")
+        _ds(fb, "edges", edges, "deg")
+        _ds(fb, "counts0", counts0, "1")
+        _ds(fb, "counts", counts, "1")
+        _ds(fb, "t", t, "s")
+        rm = f.create_group("removed")
+        _ds(rm, "id", np.arange(n_removed), "1")
+        _ds(rm, "t", np.sort(rng.uniform(t_onset, T, n_removed)), "s")
+        _ds(rm, "mass", np.full(n_removed, 1800 * np.pi * (0.0075 * scale) ** 2), "kg/m")
+        _ds(rm, "x", xp + rng.uniform(-0.5, 0.5, n_removed) * W * scale, "m")
+        _ds(rm, "z", np.full(n_removed, crown), "m")
+        labels = ["onset", "1/3", "2/3", "end"]
+        snap_t = [t_onset, T / 3, 2 * T / 3, T]
+        for k, (lab, ts_) in enumerate(zip(labels, snap_t)):
+            g = f.create_group(f"snapshots/{k:02d}")
+            g.attrs["t"] = ts_
+            g.attrs["step"] = int(ts_ / (PAPER_DT * scale))
+            g.attrs["paper_step"] = ts_ / PAPER_DT
+            g.attrs["label"] = lab
+            amp = np.interp(ts_, t, peak_disp)
+            sig = 0.06 * L + 0.1 * L * ts_ / T
+            uz = -amp * np.exp(-((x - xp) ** 2) / (2 * sig ** 2)) * (z > crown) * np.clip(
+                1 - (z - crown) / (H - crown) * (1 - ts_ / T), 0, 1)
+            keep = ~((np.abs(x - xp) < 0.5 * W * scale + 0.02 * L * k) & (z > crown) & (z < crown + 0.1 * k * H))
+            _ds(g, "x", x[keep], "m")
+            _ds(g, "z", (z + uz)[keep], "m")
+            _ds(g, "r", r[keep], "m")
+            _ds(g, "ux", np.zeros(keep.sum()), "m")
+            _ds(g, "uz", uz[keep], "m")
+            _ds(g, "vx", np.zeros(keep.sum()), "m/s")
+            _ds(g, "vz", (uz / max(ts_, 1e-6))[keep], "m/s")
+            _ds(g, "layer", np.clip((z / H * 8).astype(int), 0, 7)[keep], "1")
+            xs, zs = x[keep], (z + uz)[keep]
+            order = np.argsort(xs)
+            i = order[:-1]
+            j = order[1:]
+            near = np.hypot(xs[i] - xs[j], zs[i] - zs[j]) < 3 * 0.0075 * scale
+            i, j = i[near], j[near]
+            _ds(g, "ci_x", xs[i], "m")
+            _ds(g, "ci_z", zs[i], "m")
+            _ds(g, "cj_x", xs[j], "m")
+            _ds(g, "cj_z", zs[j], "m")
+            _ds(g, "fn", 1800 * 9.81 * (H - 0.5 * (zs[i] + zs[j])) * 0.03 * (1 + rng.uniform(0, 1, i.size)), "N/m")
+            sx = np.arange(0.05, L, 0.1)
+            sz = np.arange(0.05, H, 0.1)
+            SX, SZ = np.meshgrid(sx, sz)
+            over = 1800 * 0.84 * 9.81 * (H - SZ)
+            dip = np.exp(-((SX - xp) ** 2) / (2 * (0.05 * L) ** 2)) * (SZ > crown) * (k > 0)
+            bump = sum(np.exp(-((SX - xp - sgn * 0.15 * L) ** 2) / (2 * (0.04 * L) ** 2)) for sgn in (-1, 1)) * (k > 0)
+            _ds(g, "sx", sx, "m")
+            _ds(g, "sz", sz, "m")
+            _ds(g, "szz", over * (1 - 0.8 * dip + 0.6 * bump), "Pa")
+            if water:
+                hg = g.create_group("head")
+                vx_, vz_ = np.meshgrid(np.linspace(0, L, 17), np.linspace(0, gwl_model, 9))
+                verts = np.column_stack([vx_.ravel(), vz_.ravel()])
+                nx_ = 17
+                tris = []
+                for a in range(8):
+                    for b in range(16):
+                        p0 = a * nx_ + b
+                        tris += [[p0, p0 + 1, p0 + nx_ + 1], [p0, p0 + nx_ + 1, p0 + nx_]]
+                tris = np.array(tris)
+                cxy = verts[tris].mean(axis=1)
+                dist = np.hypot(cxy[:, 0] - xp, cxy[:, 1] - crown) + 0.05
+                head = gwl_model - 0.05 * gwl_model / dist * 0.1
+                grad = np.column_stack([(cxy[:, 0] - xp), (cxy[:, 1] - crown)]) * (0.005 * gwl_model / dist ** 3)[:, None]
+                _ds(hg, "vertices", verts, "m")
+                _ds(hg, "triangles", tris, "1")
+                _ds(hg, "head", head, "m")
+                _ds(hg, "gradient", grad, "1")
+        st = f.create_group("stages")
+        st.attrs["t_onset"] = t_onset
+        st.attrs["t_slow"] = t_slow
+        st.attrs["t_collapse"] = t_collapse
+        st.attrs["t_surge"] = ts
+        st.attrs["t_settle"] = t_slow
+        st.attrs["lead_time"] = t_slow - ts
+        pit = f.create_group("pit")
+        pit.attrs["angle_left"] = 29.0
+        pit.attrs["angle_right"] = 29.4
+        pit.attrs["angle_mean"] = 29.2
+        pit.attrs["x_bottom"] = xp
+        pit.attrs["z_bottom"] = H - S[-1]
+        _ds(pit, "x", xb, "m")
+        _ds(pit, "h", h0 - s_prof[-1], "m")
+    return path
+
+
+PAPER_TABLE3 = {"1": (0.13, 4.0), "2": (0.15, 4.0), "3": (0.17, 4.0),
+                "4": (0.15, 0.0), "5": (0.15, 3.0), "6": (0.15, 4.0)}
+
+
+def make_study(root, cases=PAPER_TABLE3):
+    """Bed, shear and one artefact per distinct case under ``root``; returns the paths
+    and ``{case name: artefact}`` (case 6 shares case 2's artefact)."""
+    from leakdem.report.cases import case_key
+    from pathlib import Path
+    root = Path(root)
+    (root / "cases").mkdir(parents=True, exist_ok=True)
+    bed = make_bed(root / "bed.h5")
+    shear = make_shear(root / "shear.h5")
+    mapping = {}
+    for name, (W, gwl) in cases.items():
+        key = case_key({"defect_width": W, "gwl": gwl}, 0)
+        p = root / "cases" / f"{key}.h5"
+        if not p.exists():
+            make_case(p, name, W, gwl, gwl_max=4.0)
+        mapping[name] = p
+    return {"bed": bed, "shear": shear, "cases": mapping}
