@@ -506,7 +506,8 @@ assert tuple(DRAW) == FIGURES
 
 
 def make_figures(study: Study, out_dir, only=None) -> dict:
-    """Write every figure to ``out_dir/<name>.png``; ``{name: None or why it is a placeholder}``."""
+    """Write every figure to ``out_dir/<name>.png``; ``{name: None or why it is a placeholder}``
+    (also written to ``out_dir/status.json`` when all are drawn, for the report)."""
     out_dir = Path(out_dir)
     status = {}
     for name in FIGURES:
@@ -520,4 +521,8 @@ def make_figures(study: Study, out_dir, only=None) -> dict:
             log.warning("%s: drawn as a placeholder: %s", name, exc)
             placeholder(path, TITLES[name], str(exc))
             status[name] = str(exc)
+    if not only:
+        import json
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "status.json").write_text(json.dumps(status, indent=1))
     return status

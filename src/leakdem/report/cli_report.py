@@ -1,0 +1,140 @@
+"""Command-line entry points ``leakdem figures``, ``leakdem claims`` and ``leakdem report``.
+
+``add_report_parsers(subparsers)`` registers the three subcommands on the main parser;
+each handler returns an exit code (0 success; bad input raises ConfigError, which the
+main CLI turns into exit code 2). All three read artefacts only and never simulate.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+log = logging.getLogger("leakdem.report")
+
+EXIT_OK = 0
+
+_CASE_HELP = ("case artefact as NAME=PATH (repeat for every case, and per replicate, e.g. "
+              "--case 2=results/default/cases/W0.15_gwl4_r0.h5); cases sharing a file count once")
+
+
+def _common(p, bed_required=False):
+    p.add_argument("--config", type=Path,
+                   help="the profile's effective YAML config (results/<profile>/config.yaml); geometry "
+                        "(m) and profile name are taken from it")
+    p.add_argument("--bed", type=Path, required=bed_required, help="bed artefact (.h5, kind leakdem-bed)")
+    p.add_argument("--shear", type=Path,
+                   help="fitted direct-shear artefact (.h5, kind leakdem-shear; friction angle in deg, "
+                        "cohesion in Pa)")
+    p.add_argument("--case", action="append", default=[], metavar="NAME=PATH", help=_CASE_HELP)
+
+
+def _study(args):
+    from ..config import load_yaml
+    from .study import Study, parse_case_args
+    cfg = load_yaml(args.config) if args.config else {}
+    return Study(parse_case_args(args.case), bed=args.bed, shear=args.shear, config=cfg)
+
+
+def cmd_figures(args) -> int:
+    from .figures import make_figures
+    study = _study(args)
+    status = make_figures(study, args.out_dir, only=args.only or None)
+    placeholders = {k: v for k, v in status.items() if v}
+    print(json.dumps({"out_dir": str(args.out_dir), "figures": len(status), "placeholders": placeholders}))
+    if placeholders and args.strict:
+        log.error("%d figures are placeholders (--strict)", len(placeholders))
+        return 1
+    return EXIT_OK
+
+
+def cmd_claims(args) -> int:
+    from .claims import evaluate, write_csv, write_markdown
+    study = _study(args)
+    claims = evaluate(study)
+    write_csv(claims, args.csv)
+    if args.md:
+        profile = study.config.get("profile")
+        write_markdown(claims, args.md, title="Claims C1-C14" + (f", profile {profile}" if profile else ""))
+    summary = {v: sum(c.verdict == v for c in claims) for v in ("reproduced", "not reproduced", "not measurable")}
+    for c in claims:
+        log.info("%s %s: %s", c.id, c.verdict, c.ours)
+    print(json.dumps({"csv": str(args.csv), **summary}))
+    return EXIT_OK
+
+
+def cmd_report(args) -> int:
+    from .report import write_report
+    study = _study(args)
+    out = write_report(study, args.out, claims_csv=args.claims, figures_dir=args.figures_dir,
+                       benchmarks_dir=args.benchmarks, config_path=args.config)
+    print(json.dumps({"report": str(out)}))
+    return EXIT_OK
+
+
+def add_report_parsers(subparsers):
+    """Register ``figures``, ``claims`` and ``report`` on an argparse subparsers object."""
+    f = subparsers.add_parser(
+        "figures", help="draw the paper's Figures 4-18 (PNG) from the artefacts",
+        description="Draw Figures 4-18 from the bed, shear and case artefacts. Axes in SI units "
+                    "(lengths m, time s with a second axis in the paper's PFC steps, stresses kPa). A "
+                    "figure whose inputs are missing is written as a panel naming what is missing.")
+    _common(f)
+    f.add_argument("--out-dir", type=Path, required=True, help="folder for the PNG files")
+    f.add_argument("--only", nargs="+", metavar="NAME", help="draw only these (e.g. fig12_peak_displacement_by_W)")
+    f.add_argument("--strict", action="store_true", help="exit 1 if any figure is a placeholder")
+    f.set_defaults(func=cmd_figures)
+
+    c = subparsers.add_parser(
+        "claims", help="measure claims C1-C14 on the artefacts; write claims.csv and claims.md",
+        description="Evaluate claims C1-C14 (SPEC Sec. 4) on the artefacts. Columns: id, claim, "
+                    "paper_value, ours, criterion, verdict (reproduced / not reproduced / not "
+                    "measurable). Angles in deg, stresses in kPa, settlements in m, changes in %.")
+    _common(c)
+    c.add_argument("--csv", type=Path, required=True, help="output claims table (.csv)")
+    c.add_argument("--md", type=Path, help="also write the table as Markdown (.md)")
+    c.set_defaults(func=cmd_claims)
+
+    r = subparsers.add_parser(
+        "report", help="write report.md: figures, claims, cases (Table 3) and provenance",
+        description="Assemble the Markdown report: claims table, cases table with model opening widths "
+                    "(cm) and water levels (m), figures, and provenance (config, seeds, versions, wall "
+                    "times in s from the artefacts and the Snakemake benchmark files).")
+    _common(r)
+    r.add_argument("--claims", type=Path, help="claims table written by `leakdem claims` (.csv)")
+    r.add_argument("--figures-dir", type=Path, help="folder of the PNG figures")
+    r.add_argument("--benchmarks", type=Path, help="folder of Snakemake benchmark files (.tsv; s, MB)")
+    r.add_argument("--out", type=Path, required=True, help="output report (.md)")
+    r.set_defaults(func=cmd_report)
+    return subparsers
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="leakdem-report", description="figures, claims and report (SI units)")
+    ap.add_argument("-q", "--quiet", action="store_true", help="only warnings and errors")
+    ap.add_argument("-v", "--verbose", action="store_true", help="debug output")
+    add_report_parsers(ap.add_subparsers(dest="command", metavar="COMMAND"))
+    return ap
+
+
+def main(argv=None) -> int:
+    """Stand-alone entry (``python -m leakdem.report.cli_report``), the same handlers."""
+    from ..errors import ConfigError
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    if not getattr(args, "func", None):
+        ap.print_help()
+        return EXIT_OK
+    level = logging.WARNING if args.quiet else (logging.DEBUG if args.verbose else logging.INFO)
+    logging.basicConfig(level=level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    try:
+        return args.func(args)
+    except ConfigError as exc:
+        log.error("bad input: %s", exc)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
