@@ -60,6 +60,18 @@ def cmd_bed(args):
     return EXIT_OK
 
 
+def cmd_case(args):
+    from .config import RunConfig, load_yaml
+    from .scenes.case import run_case
+    raw = load_yaml(args.config)
+    run = RunConfig.from_dict(raw)
+    _threads(args.threads if args.threads else run.scene.dem.threads)
+    summary = run_case(run, str(args.case), args.bed, args.out, resume=args.resume,
+                       work_dir=args.work_dir, progress=not args.quiet)
+    print(json.dumps(summary, default=float))
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="leakdem",
@@ -82,6 +94,16 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--config", help="YAML config (sections geometry, particles, contact, dem, bed)")
     d.add_argument("--out", required=True, type=Path, help="output artefact (.h5)")
     d.set_defaults(func=cmd_bed)
+
+    c = sub.add_parser("case", help="run one leakage case (Table 3) from a bed; writes one HDF5 artefact")
+    c.add_argument("--config", required=True, help="YAML config (all sections; cases under 'cases')")
+    c.add_argument("--bed", required=True, type=Path, help="bed artefact from 'leakdem bed'")
+    c.add_argument("--case", required=True, help="case name as in the config's 'cases' (e.g. 2)")
+    c.add_argument("--out", required=True, type=Path, help="output artefact (.h5)")
+    c.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in the work dir")
+    c.add_argument("--work-dir", type=Path, help="checkpoints and mesh cache (default: OUT with .work)")
+    c.add_argument("--threads", type=int, default=0, help="numba threads (0: config dem.threads or all cores)")
+    c.set_defaults(func=cmd_case)
     return ap
 
 

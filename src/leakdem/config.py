@@ -304,8 +304,10 @@ class SeepageConfig:
     """Seepage knobs (Sec. 2.2); geometry, water table and opening come from the case.
 
     cell_far_diameters, cell_defect_diameters : fluid element size far from and at the
-    defect, in mean particle diameters; the remaining keys are those of
-    ``leakdem.seepage.SeepageParams``.
+    defect, in mean particle diameters; coupling_interval : DEM steps between solves;
+    porosity_tol : also re-solve when a cell's porosity changed by more than this since
+    the last solve (0: off; checked every porosity_check_interval steps); the remaining
+    keys are those of ``leakdem.seepage.SeepageParams``.
     """
 
     cell_far_diameters: float = 6.67
@@ -319,7 +321,7 @@ class SeepageConfig:
     porosity_method: str = "centre"
     force_model: str = "paper"
     coupling_interval: int = 100
-    porosity_tol: float = 0.05
+    porosity_tol: float = 0.0
     porosity_check_interval: int = 20
     solver: str = "lu"
     tolerance: float = 1e-10

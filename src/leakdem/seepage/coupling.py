@@ -354,6 +354,24 @@ class SeepageCoupling:
             fz[inside] = w * (iz * s + 1.0)
         return fx, fz
 
+    # ------------------------------------------------------------- checkpoint
+    _STATE = ("_head", "_grad", "_n", "_n_raw", "_K")
+
+    def state(self) -> dict:
+        """What a restart needs to continue identically (arrays may be None)."""
+        out = {name: getattr(self, name) for name in self._STATE}
+        out["last_solve_step"] = -1 if self.last_solve_step is None else int(self.last_solve_step)
+        out["n_solves"] = int(self.n_solves)
+        return out
+
+    def restore(self, state: dict) -> None:
+        """Undo to a ``state()``; the mesh and solver are rebuilt from the parameters."""
+        for name in self._STATE:
+            setattr(self, name, state.get(name))
+        last = int(state["last_solve_step"])
+        self.last_solve_step = None if last < 0 else last
+        self.n_solves = int(state["n_solves"])
+
     # -------------------------------------------------------------- accessors
     @property
     def head(self):
