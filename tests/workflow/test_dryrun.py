@@ -1,0 +1,108 @@
+"""Dry runs plan the expected jobs; config changes rerun exactly what depends on them."""
+from __future__ import annotations
+
+import yaml
+
+from conftest import job_counts, run_snakemake
+
+
+def _expected(n_sigma, n_cases):
+    return {"shear_test": n_sigma, "shear_fit": 1, "bed": 1, "case": n_cases, "figures": 1,
+            "claims": 1, "report": 1, "all": 1}
+
+
+def test_default_profile_plans_every_job(workflow_copy):
+    out = run_snakemake(workflow_copy, "-n").stdout
+    assert job_counts(out) == _expected(4, 5)  # six cases, case 6 = case 2
+    assert "results/default/cases/W0.15_gwl4_r0.h5" in out
+    assert "results/default/shear/sigma_100000.h5" in out
+
+
+def test_paper_profile_plans_every_job(workflow_copy):
+    out = run_snakemake(workflow_copy, "-n", "--configfile", "config/paper.yaml").stdout
+    assert job_counts(out) == _expected(4, 5)
+    assert "results/paper/report.md" in out
+    eff = yaml.safe_load((workflow_copy / "results/paper/config.yaml").read_text())
+    assert eff["particles"]["particle_scale"] == 1.0
+    assert eff["leakage"]["paper_steps"] == 3.0e6
+
+
+def test_smoke_profile_is_not_merged_with_the_default(workflow_copy):
+    out = run_snakemake(workflow_copy, "-n", "--configfile", "config/smoke.yaml").stdout
+    assert job_counts(out) == _expected(2, 3)
+    eff = yaml.safe_load((workflow_copy / "results/smoke/config.yaml").read_text())
+    assert set(eff["cases"]) == {"1", "2", "4"}          # not the default's six
+    assert eff["particles"]["particle_scale"] == 2.0
+    assert eff["bed"]["porosity"] == 0.16                # schema default filled in
+
+
+def test_replicates_add_case_jobs(workflow_copy):
+    def two(c):
+        c["leakage"]["replicates"] = 2
+    out = run_snakemake(workflow_copy, "-n", "--configfile", _edited_config(workflow_copy, two)).stdout
+    assert job_counts(out)["case"] == 10
+    assert "W0.15_gwl4_r1.h5" in out
+
+
+def _run_all(cwd, env, *args):
+    run_snakemake(cwd, "-j2", *args, env=env)
+
+
+def _replan(cwd, env, cfg_file):
+    return job_counts(run_snakemake(cwd, "-n", "--configfile", cfg_file, env=env).stdout)
+
+
+def _edited_config(cwd, edit, name="edited.yaml"):
+    cfg = yaml.safe_load((cwd / "config/config.yaml").read_text())
+    edit(cfg)
+    p = cwd / "config" / name
+    p.write_text(yaml.safe_dump(cfg))
+    return f"config/{name}"
+
+
+def test_one_case_change_reruns_only_that_case(workflow_copy, fake_cli_env):
+    cwd, env = workflow_copy, fake_cli_env
+    base = _edited_config(cwd, lambda c: None, "base.yaml")
+    _run_all(cwd, env, "--configfile", base)
+    assert _replan(cwd, env, base) == {}  # nothing changed: nothing to do
+
+    def gwl(c):
+        c["cases"]["1"]["gwl"] = 3.5
+    changed = _edited_config(cwd, gwl)
+    plan = _replan(cwd, env, changed)
+    assert plan == {"case": 1, "figures": 1, "claims": 1, "report": 1, "all": 1}
+
+
+def test_changes_reach_exactly_their_dependants(workflow_copy, fake_cli_env):
+    cwd, env = workflow_copy, fake_cli_env
+    base = _edited_config(cwd, lambda c: None, "base.yaml")
+    _run_all(cwd, env, "--configfile", base)
+
+    # Seepage settings matter only to the cases with water (4 of the 5 simulations).
+    def seep(c):
+        c["seepage"] = {"coupling_interval": 50}
+    assert _replan(cwd, env, _edited_config(cwd, seep, "seep.yaml"))["case"] == 4
+
+    # A shear setting reruns the shear tests and what uses them, no case.
+    def shear(c):
+        c["shear"]["shear_velocity"] = 0.01
+    plan = _replan(cwd, env, _edited_config(cwd, shear, "shear.yaml"))
+    assert plan.get("shear_test") == 4 and "case" not in plan and "bed" not in plan
+
+    # Engine threads change no result: nothing reruns.
+    def threads(c):
+        c["dem"] = {"threads": 1}
+    assert _replan(cwd, env, _edited_config(cwd, threads, "threads.yaml")) == {}
+
+    # Case 2 moved onto case 5's settings: case 6 keeps W0.15_gwl4_r0 and case 5's
+    # artefact is reused, so no simulation reruns; only the tables and figures.
+    def move(c):
+        c["cases"]["2"]["gwl"] = 3.0
+    plan = _replan(cwd, env, _edited_config(cwd, move, "move.yaml"))
+    assert "case" not in plan and plan.get("report") == 1
+
+    # The particle size changes everything.
+    def scale(c):
+        c["particles"]["particle_scale"] = 3.0
+    plan = _replan(cwd, env, _edited_config(cwd, scale, "scale.yaml"))
+    assert plan["bed"] == 1 and plan["case"] == 5 and plan["shear_test"] == 4
