@@ -1,5 +1,8 @@
 # Leakage cases (paper Table 3): one job per distinct (opening, water level, replicate);
-# cases with equal settings (case 6 = case 2) share the artefact.
+# cases with equal settings (case 6 = case 2) share the artefact. Checkpoints go to
+# results/<profile>/work/<key>/; a case interrupted by hand can be continued with
+# `leakdem case ... --resume` using the same work dir (the CLI refuses a checkpoint of
+# other settings).
 
 
 rule case:
@@ -10,7 +13,10 @@ rule case:
     params:
         config=CFG,
         case=lambda wc: Untracked(KEY_CASE[wc.key]),
-        replicate=lambda wc: parse_case_key(wc.key)["replicate"],
+        # Replicate 0 is the case itself; later replicates ask the CLI for their seed.
+        replicate=lambda wc: (f"--replicate {parse_case_key(wc.key)['replicate']}"
+                              if parse_case_key(wc.key)["replicate"] else ""),
+        work=lambda wc: f"{R}/work/{wc.key}",
         settings=lambda wc: case_settings(wc.key),
     threads: 1
     log:
@@ -19,4 +25,4 @@ rule case:
         f"{R}/benchmarks/cases/{{key}}.tsv"
     shell:
         ENV + " leakdem case --config {params.config} --bed {input.bed} --case {params.case}"
-        " --replicate {params.replicate} --out {output} > {log} 2>&1"
+        " {params.replicate} --threads {threads} --work-dir {params.work} --out {output} > {log} 2>&1"

@@ -1,4 +1,5 @@
-# Direct shear (paper Figure 5, claim C1): one job per normal stress, then the fit.
+# Direct shear (paper Figure 5, claim C1): one job per normal stress (the middle one
+# also runs the half-rate check when shear.rate_check), then the Mohr-Coulomb fit.
 
 
 rule shear_test:
@@ -15,7 +16,7 @@ rule shear_test:
         f"{R}/benchmarks/shear/sigma_{{sigma}}.tsv"
     shell:
         ENV + " leakdem shear --config {params.config} --sigma-n {wildcards.sigma}"
-        " --out {output} > {log} 2>&1"
+        " --threads {threads} --out {output} > {log} 2>&1"
 
 
 rule shear_fit:

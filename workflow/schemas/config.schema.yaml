@@ -354,9 +354,10 @@ properties:
         type: integer
         default: 100
       porosity_tol:
-        description: porosity change that forces an early re-solve (-)
+        description: 're-solve early when a cell porosity changed by more than this since the last solve
+          (-; 0: off)'
         type: number
-        default: 0.05
+        default: 0.0
       porosity_check_interval:
         description: DEM steps between porosity-change checks
         type: integer

@@ -1,0 +1,105 @@
+"""The config schema mirrors the package's dataclasses and rejects bad input by name."""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import typing
+
+import pytest
+import yaml
+from snakemake.exceptions import WorkflowError
+from snakemake.utils import validate
+
+from conftest import REPO, run_snakemake
+from leakdem.config import (PAPER_CASES, BedConfig, CaseSpec, DemConfig, GeometryConfig, LeakageConfig,
+                            ParticleConfig, RunConfig, SeepageConfig)
+from leakdem.dem.model import ContactModel
+from leakdem.scenes.shear import ShearConfig
+
+SCHEMA_PATH = REPO / "workflow/schemas/config.schema.yaml"
+SCHEMA = yaml.safe_load(SCHEMA_PATH.read_text())
+SECTIONS = {"geometry": GeometryConfig, "particles": ParticleConfig, "contact": ContactModel,
+            "dem": DemConfig, "bed": BedConfig, "shear": ShearConfig, "leakage": LeakageConfig,
+            "seepage": SeepageConfig}
+
+
+def _validate(cfg):
+    cfg = copy.deepcopy(cfg)
+    validate(cfg, str(SCHEMA_PATH))
+    return cfg
+
+
+def test_top_level_sections_are_the_packages():
+    assert set(SCHEMA["properties"]) == set(RunConfig.SECTIONS)
+    assert SCHEMA["additionalProperties"] is False
+
+
+@pytest.mark.parametrize("section", sorted(SECTIONS))
+def test_section_keys_and_defaults_match_the_dataclass(section):
+    cls = SECTIONS[section]
+    props = SCHEMA["properties"][section]["properties"]
+    assert SCHEMA["properties"][section]["additionalProperties"] is False
+    fields = {f.name: f.default for f in dataclasses.fields(cls)}
+    assert set(props) == set(fields)
+    for name, default in fields.items():
+        d = props[name]["default"]
+        assert (list(d) if isinstance(d, (list, tuple)) else d) == \
+            (list(default) if isinstance(default, tuple) else default), f"{section}.{name}"
+        hint = typing.get_type_hints(cls)[name]
+        want = {float: "number", int: "integer", bool: "boolean", str: "string", tuple: "array"}[hint]
+        assert props[name]["type"] == want, f"{section}.{name}"
+
+
+def test_every_key_has_a_description_and_default():
+    def walk(node, path):
+        for key, sub in node.get("properties", {}).items():
+            assert sub.get("description"), f"{path}{key} has no description"
+            assert "default" in sub, f"{path}{key} has no default"
+            walk(sub, f"{path}{key}.")
+    walk(SCHEMA, "")
+    case = SCHEMA["properties"]["cases"]["additionalProperties"]["properties"]
+    assert {k: v["default"] for k, v in case.items()} == dataclasses.asdict(CaseSpec())
+    assert SCHEMA["properties"]["cases"]["default"] == PAPER_CASES
+
+
+def test_empty_config_gets_every_default():
+    cfg = _validate({})
+    assert cfg["geometry"]["width"] == 8.0 and cfg["leakage"]["paper_steps"] == 3.0e6
+    assert cfg["cases"]["6"] == {"defect_width": 0.15, "gwl": 4.0}
+    RunConfig.from_dict(cfg)  # the package accepts what the schema fills in
+
+
+@pytest.mark.parametrize("name", ["config.yaml", "paper.yaml", "smoke.yaml"])
+def test_profiles_are_valid_for_schema_and_package(name):
+    cfg = _validate(yaml.safe_load((REPO / "config" / name).read_text()))
+    RunConfig.from_dict(cfg)
+    ShearConfig.from_dict(cfg["shear"])
+    assert cfg["profile"] == name.replace(".yaml", "").replace("config", "default")
+
+
+def test_unknown_key_is_rejected_by_name():
+    with pytest.raises(WorkflowError, match="porosityy"):
+        _validate({"bed": {"porosityy": 0.2}})
+    with pytest.raises(WorkflowError, match="leakge"):
+        _validate({"leakge": {}})
+
+
+def test_wrong_type_is_rejected_naming_the_key():
+    with pytest.raises(WorkflowError) as exc:
+        _validate({"geometry": {"width": "wide"}})
+    msg = str(exc.value)
+    assert "width" in msg and "number" in msg
+    with pytest.raises(WorkflowError, match="gwl"):
+        _validate({"cases": {"1": {"defect_width": 0.13, "gwl": "high"}}})
+
+
+def test_workflow_refuses_a_bad_config(workflow_copy):
+    bad = workflow_copy / "config" / "bad.yaml"
+    bad.write_text("profile: bad\nparticles:\n  particle_scale: two\n")
+    proc = run_snakemake(workflow_copy, "-n", "--configfile", "config/bad.yaml", check=False)
+    assert proc.returncode != 0
+    assert "particle_scale" in proc.stdout + proc.stderr
+    # Cross-key rules are the package's: an opening wider than the pipe after scaling.
+    bad.write_text("profile: bad\nparticles: {particle_scale: 8.0}\n")
+    proc = run_snakemake(workflow_copy, "-n", "--configfile", "config/bad.yaml", check=False)
+    assert proc.returncode != 0 and "defect_width" in proc.stdout + proc.stderr
