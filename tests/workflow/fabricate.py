@@ -99,24 +99,39 @@ def make_shear_test(path, sigma_n, phi_deg=29.5, c=3.0e3):
 
 
 def make_shear(path, sigmas=(50e3, 100e3, 150e3, 200e3), phi_deg=29.5, c=3.0e3):
-    """The fitted direct-shear artefact (kind leakdem-shear)."""
+    """The fitted direct-shear artefact (kind leakdem-shear): synthetic curves, written
+    with the shear scene's own summary and per-test layout."""
+    from leakdem.scenes.shear import TEST_ATTRS, TEST_SERIES, ShearConfig, summarize
+    tests = []
+    for sig in sigmas:
+        u = np.linspace(0.0, 0.01, 101)
+        peak = c + sig * np.tan(np.radians(phi_deg))
+        tau = peak * (1 - np.exp(-u / 0.001)) * (1 - 0.1 * np.clip((u - 0.004) / 0.006, 0, 1))
+        t = {key: 0.0 for key in TEST_ATTRS}
+        t.update(sigma_n=sig, velocity=0.02, peak=float(tau.max()), u_peak=float(u[np.argmax(tau)]),
+                 residual=float(tau[-20:].mean()), peak_friction_angle_deg=phi_deg, sigma_mean=sig,
+                 sigma_max_dev=0.01, sigma_chunk_max_dev=0.005, inertial_number=1e-4, wall_seconds=3.0,
+                 steps=1000, dt=1e-4, consolidation_steps=1000, porosity=0.16, n_particles=300,
+                 friction=0.3, rolling_friction=0.3, rate_check=False,
+                 u=u, tau=tau, sigma=np.full(u.size, sig), sigma_chunk=np.full(u.size, sig),
+                 top_z=0.3 + 1e-3 * u)
+        tests.append(t)
+    summary = summarize(tests, {"porosity": 0.16, "length": 0.36, "height": 0.24}, ShearConfig())
+    summary["cohesion_pa"] = c
     with h5py.File(path, "w") as f:
         f.attrs["kind"] = "leakdem-shear"
         _provenance(f, _config())
-        s = f.create_group("summary")
-        s.attrs["friction_angle_deg"] = phi_deg
-        s.attrs["cohesion_pa"] = c
-        s.attrs["r2"] = 0.998
-        for k, sig in enumerate(sigmas):
-            u = np.linspace(0.0, 0.01, 101)
-            peak = c + sig * np.tan(np.radians(phi_deg))
-            tau = peak * (1 - np.exp(-u / 0.001))
+        f.attrs["particle_scale"] = 2.0
+        sg = f.create_group("summary")
+        for k, v in summary.items():
+            sg.attrs[k] = v
+        for k, t in enumerate(tests):
             g = f.create_group(f"tests/{k:02d}")
-            g.attrs["sigma_n"] = sig
-            g.attrs["peak"] = float(tau.max())
-            g.attrs["wall_seconds"] = 3.0
-            _ds(g, "u", u, "m")
-            _ds(g, "tau", tau, "Pa")
+            for key in TEST_ATTRS:
+                g.attrs[key] = t[key]
+            g.attrs["rate_check"] = False
+            for name, units, _ in TEST_SERIES:
+                _ds(g, name, t[name], units)
     return path
 
 

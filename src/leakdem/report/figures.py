@@ -182,7 +182,9 @@ def fig_shear(study: Study, path):
         from .shear_plot import plot_shear
     except ImportError as exc:
         raise Missing(f"leakdem.report.shear_plot is not available ({exc})") from None
-    plot_shear(study.shear, path)
+    import matplotlib
+    with matplotlib.rc_context({"figure.constrained_layout.use": False}):  # it lays out itself
+        plot_shear(study.shear, path)
     return Path(path)
 
 

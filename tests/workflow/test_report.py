@@ -1,0 +1,121 @@
+"""Figures, claims and report on synthetic artefacts (fabricate.py): every output exists,
+14 claims with explicit verdicts, missing inputs reported as not measurable."""
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+import fabricate
+from leakdem.report import cli_report
+from leakdem.report.claims import COLUMNS, VERDICTS, evaluate
+from leakdem.report.figures import FIGURES
+from leakdem.report.study import Study
+
+
+@pytest.fixture(scope="module")
+def study_files(tmp_path_factory):
+    return fabricate.make_study(tmp_path_factory.mktemp("study"))
+
+
+def _case_args(files):
+    out = []
+    for name, p in files["cases"].items():
+        out += ["--case", f"{name}={p}"]
+    return out
+
+
+def test_series_grouping_follows_table3(study_files):
+    s = Study({k: [v] for k, v in study_files["cases"].items()}, study_files["bed"], study_files["shear"])
+    assert len(s.runs) == 5
+    assert s.baseline().names == ["2", "6"]
+    assert [round(r.W, 2) for r in s.w_series()] == [0.13, 0.15, 0.17]
+    assert [r.names[0] for r in s.gwl_series()] == ["4", "5", "2"]
+
+
+def test_claims_cli_writes_fourteen_rows(study_files, tmp_path):
+    csv_path, md = tmp_path / "claims.csv", tmp_path / "claims.md"
+    rc = cli_report.main(["-q", "claims", "--bed", str(study_files["bed"]), "--shear", str(study_files["shear"]),
+                          *_case_args(study_files), "--csv", str(csv_path), "--md", str(md)])
+    assert rc == 0
+    rows = list(csv.DictReader(open(csv_path)))
+    assert [r["id"] for r in rows] == [f"C{i}" for i in range(1, 15)]
+    assert tuple(rows[0]) == COLUMNS
+    for r in rows:
+        assert r["verdict"] in VERDICTS and r["criterion"] and r["ours"]
+    # The synthetic study is shaped after the paper: its headline numbers come back.
+    by = {r["id"]: r for r in rows}
+    assert "+32.0 %" in by["C7"]["ours"] and by["C7"]["verdict"] == "reproduced"
+    assert "+54.2 %" in by["C11"]["ours"] and "+16.8 %" in by["C11"]["ours"]
+    assert by["C1"]["verdict"] == "reproduced"
+    assert "| C14 |" in md.read_text()
+
+
+def test_missing_inputs_are_not_measurable(study_files):
+    # Only two cases, no water series, no shear: C1 and the GWL claims cannot be measured.
+    cases = {"1": [study_files["cases"]["1"]], "2": [study_files["cases"]["2"]]}
+    claims = {c.id: c for c in evaluate(Study(cases, study_files["bed"], None))}
+    assert len(claims) == 14
+    for cid in ("C1", "C10", "C11", "C12", "C13"):
+        assert claims[cid].verdict == "not measurable", cid
+        assert claims[cid].ours.startswith("not measurable: ")
+    assert claims["C7"].verdict in ("reproduced", "not reproduced")
+
+
+def test_figures_cli_writes_every_png(study_files, tmp_path):
+    out = tmp_path / "figures"
+    rc = cli_report.main(["-q", "figures", "--bed", str(study_files["bed"]), "--shear", str(study_files["shear"]),
+                          *_case_args(study_files), "--out-dir", str(out)])
+    assert rc == 0
+    for name in FIGURES:
+        p = out / f"{name}.png"
+        assert p.exists() and p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    import json
+    status = json.loads((out / "status.json").read_text())
+    # Only Figure 5 may be a placeholder (its drawing lives in shear_plot).
+    assert {k for k, v in status.items() if v} <= {"fig05_shear"}
+
+
+def test_figures_without_water_are_placeholders_not_failures(study_files, tmp_path):
+    out = tmp_path / "dry"
+    cases = ["--case", f"4={study_files['cases']['4']}"]
+    rc = cli_report.main(["-q", "figures", "--bed", str(study_files["bed"]), *cases, "--out-dir", str(out)])
+    assert rc == 0
+    import json
+    status = json.loads((out / "status.json").read_text())
+    assert "no case with water" in status["fig06_flow_field"]
+    assert status["fig12_peak_displacement_by_W"]
+    assert all((out / f"{n}.png").exists() for n in FIGURES)
+
+
+def test_report_has_claims_cases_figures_and_provenance(study_files, tmp_path):
+    figs, csv_path, bench = tmp_path / "figures", tmp_path / "claims.csv", tmp_path / "benchmarks"
+    args = ["--bed", str(study_files["bed"]), "--shear", str(study_files["shear"]), *_case_args(study_files)]
+    assert cli_report.main(["-q", "claims", *args, "--csv", str(csv_path)]) == 0
+    assert cli_report.main(["-q", "figures", *args, "--out-dir", str(figs), "--only", "fig04_model"]) == 0
+    (bench / "cases").mkdir(parents=True)
+    (bench / "cases" / "W0.15_gwl4_r0.tsv").write_text("s\th:m:s\tmax_rss\n42.0\t0:00:42\t512\n")
+    out = tmp_path / "report.md"
+    assert cli_report.main(["-q", "report", *args, "--claims", str(csv_path), "--figures-dir", str(figs),
+                            "--benchmarks", str(bench), "--out", str(out)]) == 0
+    text = out.read_text()
+    for part in ("## Claims", "## Cases (paper Table 3)", "## Figures", "## Provenance", "| C13 |",
+                 "figures/fig04_model.png", "cases/W0.15_gwl4_r0 | 42.0", "W0.15_gwl4_r0.h5` (shared with case 6)"):
+        assert part in text, part
+
+
+@pytest.mark.parametrize("cmd,unit", [("figures", "stresses kPa"), ("claims", "Angles in deg"),
+                                      ("report", "wall times in s")])
+def test_subcommand_help_gives_units(cmd, unit, capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli_report.main([cmd, "--help"])
+    assert exc.value.code == 0
+    assert unit in " ".join(capsys.readouterr().out.split())
+
+
+def test_add_report_parsers_registers_on_any_parser():
+    import argparse
+    ap = argparse.ArgumentParser(prog="leakdem")
+    cli_report.add_report_parsers(ap.add_subparsers(dest="command"))
+    args = ap.parse_args(["claims", "--csv", "x.csv", "--case", "2=a.h5"])
+    assert args.func is cli_report.cmd_claims and args.case == ["2=a.h5"]

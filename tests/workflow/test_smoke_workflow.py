@@ -1,0 +1,42 @@
+"""End to end: the smoke profile runs every rule for real (minutes on two cores)."""
+from __future__ import annotations
+
+import csv
+import shutil
+
+import pytest
+
+from conftest import copy_workflow, run_snakemake
+from leakdem.report.figures import FIGURES
+
+
+def _report_cli_available():
+    from leakdem.cli import build_parser
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    return {"case", "shear", "figures", "claims", "report"} <= set(sub.choices)
+
+
+@pytest.mark.slow
+def test_smoke_profile_end_to_end(tmp_path):
+    if not _report_cli_available():
+        pytest.skip("the leakdem CLI does not have every subcommand the workflow calls yet")
+    wf = copy_workflow(tmp_path / "wf")
+    proc = run_snakemake(wf, "-j2", "--configfile", "config/smoke.yaml", timeout=3600, check=False)
+    if proc.returncode != 0:
+        logs = "\n".join(f"--- {p}\n{p.read_text()[-2000:]}" for p in (wf / "results/smoke/logs").rglob("*.log"))
+        raise AssertionError(f"smoke workflow failed:\n{proc.stderr[-4000:]}\n{logs}")
+    R = wf / "results/smoke"
+    for p in ("bed.h5", "shear.h5", "shear/sigma_50000.h5", "shear/sigma_100000.h5",
+              "cases/W0.1_gwl0.8_r0.h5", "cases/W0.12_gwl0.8_r0.h5", "cases/W0.12_gwl0_r0.h5",
+              "claims.csv", "claims.md", "report.md", "config.yaml"):
+        assert (R / p).exists(), p
+    for name in FIGURES:
+        assert (R / "figures" / f"{name}.png").exists(), name
+    rows = list(csv.DictReader(open(R / "claims.csv")))
+    assert len(rows) == 14
+    for rule in ("bed", "shear_fit", "figures", "claims", "report"):
+        assert (R / "benchmarks" / f"{rule}.tsv").exists(), rule
+    # A second run has nothing to do.
+    again = run_snakemake(wf, "-n", "--configfile", "config/smoke.yaml").stdout
+    assert "Nothing to be done" in again or "Job stats" not in again
+    shutil.rmtree(wf / ".snakemake", ignore_errors=True)
