@@ -167,6 +167,8 @@ class Simulation:
         self.rmax = float(particles.r.max()) if len(particles) else 1.0
         self.step = 0
         self.time = 0.0
+        self.clock_step = 0  # time = clock_time + (step - clock_step) * dt: no drift with chunking
+        self.clock_time = 0.0
         self.flags = np.zeros(3, np.int64)
         self.removed = {k: [] for k in ("id", "step", "time", "mass", "x", "z", "kind")}
         self._lists_valid = False
@@ -196,7 +198,16 @@ class Simulation:
             return (-1.0, 1.0, -1.0, 1.0)
         return (min(xs) - 1.0, max(xs) + 1.0, min(zs) - 1.0, max(zs) + 1.0)
 
+    def reset_clock(self) -> None:
+        """Start counting steps and time from zero (e.g. at the start of leakage)."""
+        self.step = 0
+        self.time = 0.0
+        self.clock_step = 0
+        self.clock_time = 0.0
+
     def _resolve_dt(self, dt):
+        if hasattr(self, "step"):
+            self.clock_step, self.clock_time = self.step, self.time
         crit = critical_timestep(self.p, self.model, self.contacts())
         self.dt_critical = crit
         if dt is None:
@@ -380,7 +391,7 @@ class Simulation:
             m.friction, m.rolling_friction, m.dashpot_code, self.dt, self.gravity[0],
             self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio)
         self.step += done
-        self.time += done * self.dt
+        self.time = self.clock_time + (self.step - self.clock_step) * self.dt
         self._log_removals(before)
         if code == kernels.UNSTABLE:
             self._raise_instability()
@@ -502,7 +513,7 @@ class Simulation:
                      "ws_wall", "ws_hist", "ws_out", "wkind", "wgeom", "wvel", "wmu", "wmur",
                      "wforce", "wdisp", "servo_target", "servo_dir", "servo_gain", "servo_vmax",
                      "pipe", "domain", "flags")
-    _STATE_SCALARS = ("step", "time", "dt", "dt_critical", "skin", "local_damping",
+    _STATE_SCALARS = ("step", "time", "clock_step", "clock_time", "dt", "dt_critical", "skin", "local_damping",
                       "max_overlap_ratio", "timestep_safety", "rmax", "n_rebuilds",
                       "energy_check_interval")
 
@@ -571,6 +582,7 @@ class Simulation:
             v = s.attrs[name]
             setattr(sim, name, v.item() if hasattr(v, "item") else v)
         sim.step = int(sim.step)
+        sim.clock_step = int(sim.clock_step)
         sim.n_rebuilds = int(sim.n_rebuilds)
         sim.energy_check_interval = int(sim.energy_check_interval)
         sim.gravity = tuple(float(v) for v in s.attrs["gravity"])

@@ -285,7 +285,9 @@ def stress_rows(field, cfg: SceneConfig, x_exclusion=1.0):
     keep = (X > cell) & (X < g.width - cell) & ~((np.abs(X - g.pipe_x) < x_exclusion)
                                                  & (Z < g.crown + x_exclusion))
     szz = np.where(keep, field.szz, np.nan)
-    return field.z, np.nanmean(szz, axis=1)
+    n = keep.sum(axis=1)
+    mean = np.where(n > 0, np.nansum(np.where(keep, field.szz, 0.0), axis=1) / np.maximum(n, 1), np.nan)
+    return field.z, mean
 
 
 def overburden(z, z_por, porosity, density, top, g=9.81):

@@ -300,8 +300,7 @@ class CaseRun:
         sim.timestep_safety = sc.dem.timestep_safety
         sim.set_timestep(None)
         sim.set_pipe_opening("pipe", self.width)
-        sim.step = 0
-        sim.time = 0.0
+        sim.reset_clock()
         sim.removed = {k: [] for k in sim.removed}
         coupling = None
         params = seepage_params(self.run, self.case, self.width)
@@ -321,8 +320,9 @@ class CaseRun:
         self.work_dir.mkdir(parents=True, exist_ok=True)
         sim, coupling = self._setup()
         duration = self.run.duration()
-        n_total = int(math.ceil(duration / sim.dt))
         out_every = max(1, int(round(self.run.leakage.output_interval / sim.dt)))
+        # A whole number of output intervals, so the last sample is the end.
+        n_total = out_every * int(math.ceil(duration / sim.dt / out_every))
         ckpt_every = max(out_every, int(round(self.run.leakage.checkpoint_interval / sim.dt)))
         check_every = 1
         if coupling is not None:
@@ -332,7 +332,6 @@ class CaseRun:
         n_snap = self.run.leakage.snapshots
         snap_steps = sorted({int(round(k * n_total / (n_snap - 1) / out_every)) * out_every for k in range(n_snap)})
         snap_steps[-1] = n_total
-        n_total = max(n_total, snap_steps[-1])
         timings = {"seepage": 0.0, "measure": 0.0, "checkpoint": 0.0}
         recorder = None
         ckpts = self._checkpoints() if resume else []

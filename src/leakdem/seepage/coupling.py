@@ -236,7 +236,7 @@ class SeepageCoupling:
         self.last_solve_step = None
         self.n_solves = 0
         self.timings = {}
-        self._head = self._grad = self._n = self._n_raw = self._K = None
+        self._head = self._grad = self._n = self._n_raw = self._K = self._fluxes = None
         if params.active:
             self._build()
 
@@ -321,6 +321,10 @@ class SeepageCoupling:
         t3 = time.perf_counter()
         self._grad = self.fluid.cell_gradient(self.solver.face_normal_gradient())
         self._n, self._n_raw, self._K = n, n_raw, K
+        # Fluxes belong to this solve: take them now, not lazily later.
+        sv = self.solver
+        self._fluxes = np.array([-sv.boundary_flux("top"), sv.boundary_flux("defect"),
+                                 sv.boundary_flux("walls"), sv.boundary_flux("pipe")])
         fx, fz = self._forces(host, r)
         t4 = time.perf_counter()
         self.n_solves += 1
@@ -355,7 +359,7 @@ class SeepageCoupling:
         return fx, fz
 
     # ------------------------------------------------------------- checkpoint
-    _STATE = ("_head", "_grad", "_n", "_n_raw", "_K")
+    _STATE = ("_head", "_grad", "_n", "_n_raw", "_K", "_fluxes")
 
     def state(self) -> dict:
         """What a restart needs to continue identically (arrays may be None)."""
@@ -437,9 +441,6 @@ class SeepageCoupling:
         if not self.active or self._head is None:
             return {"inflow_top": 0.0, "outflow_defect": 0.0, "walls": 0.0,
                     "pipe": 0.0, "imbalance": 0.0}
-        s = self.solver
-        qin = -s.boundary_flux("top")
-        qout = s.boundary_flux("defect")
-        return {"inflow_top": qin, "outflow_defect": qout,
-                "walls": s.boundary_flux("walls"), "pipe": s.boundary_flux("pipe"),
+        qin, qout, walls, pipe = (float(v) for v in self._fluxes)
+        return {"inflow_top": qin, "outflow_defect": qout, "walls": walls, "pipe": pipe,
                 "imbalance": (qin - qout) / qout if qout != 0 else float("nan")}

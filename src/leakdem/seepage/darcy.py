@@ -280,6 +280,9 @@ class DarcySolver:
             raise ValueError("K must be finite, positive and one value per cell")
         self.k_scale = float(np.exp(np.mean(np.log(K))))
         self.K.setValue(K / self.k_scale)
+        # Start every solve from the same guess: FiPy's solvers refine from the current
+        # value, and a restarted run must reproduce the uninterrupted one bit for bit.
+        self.h.setValue(0.0)
         self._eq.solve(var=self.h, solver=self._solver)
         self._check_convergence()
         return np.asarray(self.h.value).copy()
