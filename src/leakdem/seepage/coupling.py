@@ -44,7 +44,22 @@ import numpy as np
 from .permeability import kozeny_carman
 from .porosity import cell_porosity, disk_areas
 
-__all__ = ["SeepageParams", "SeepageCoupling", "SeepageParamError"]
+__all__ = ["SeepageParams", "SeepageCoupling", "SeepageParamError", "particle_force"]
+
+
+def particle_force(force_model, r, ix, iz, n, gamma_w):
+    """Seepage force (N per m) on disks of radius ``r`` (m) in hydraulic gradient
+    ``(ix, iz)`` (-), host-cell porosity ``n`` (-), unit weight of water ``gamma_w`` (N/m^3).
+
+    ``"paper"``: ``V_p gamma_w i``; ``"buoyancy_drag"``: ``V_p gamma_w (i / (1 - n) + e_z)``.
+    """
+    w = disk_areas(r) * gamma_w  # V_p gamma_w
+    if force_model == "paper":
+        return w * ix, w * iz
+    if force_model == "buoyancy_drag":
+        s = 1.0 / (1.0 - n)
+        return w * ix * s, w * (iz * s + 1.0)
+    raise SeepageParamError(f"seepage.force_model = {force_model!r}; allowed: 'paper', 'buoyancy_drag'")
 
 
 class SeepageParamError(ValueError):
@@ -343,19 +358,12 @@ class SeepageCoupling:
     def _forces(self, host, r):
         p = self.params
         inside = host >= 0
-        weight = disk_areas(r) * p.gamma_w          # V_p gamma_w (N/m)
         fx = np.zeros(host.shape[0])
         fz = np.zeros(host.shape[0])
         hc = host[inside]
-        ix, iz = -self._grad[hc, 0], -self._grad[hc, 1]
-        w = weight[inside]
-        if p.force_model == "paper":
-            fx[inside] = w * ix
-            fz[inside] = w * iz
-        else:  # buoyancy_drag
-            s = 1.0 / (1.0 - self._n[hc])
-            fx[inside] = w * ix * s
-            fz[inside] = w * (iz * s + 1.0)
+        fx[inside], fz[inside] = particle_force(
+            p.force_model, np.asarray(r, float)[inside], -self._grad[hc, 0], -self._grad[hc, 1],
+            self._n[hc], p.gamma_w)
         return fx, fz
 
     # ------------------------------------------------------------- checkpoint
