@@ -302,7 +302,7 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
             _ds(g, "sz", sz, "m")
             _ds(g, "szz", over * (1 - 0.8 * dip + 0.6 * bump), "Pa")
             if water:
-                hg = g.create_group("head")
+                hg = g  # the fluid mesh lies in the snapshot, as the case runner writes it
                 vx_, vz_ = np.meshgrid(np.linspace(0, L, 17), np.linspace(0, gwl_model, 9))
                 verts = np.column_stack([vx_.ravel(), vz_.ravel()])
                 nx_ = 17

@@ -7,6 +7,9 @@
 # key reruns nothing.
 
 import json
+import os
+import shutil
+import sys
 from pathlib import Path
 
 import yaml
@@ -115,6 +118,11 @@ FIGURE_FILES = [f"{FIGURE_DIR}/{name}.png" for name in FIGURES]
 CLAIMS = f"{R}/claims.csv"
 CLAIMS_MD = f"{R}/claims.md"
 REPORT = f"{R}/report.md"
+
+# The shell rules call the `leakdem` on PATH; when there is none (Snakemake started as
+# .venv/bin/snakemake without activating the venv), the one installed beside this Python.
+if shutil.which("leakdem") is None:
+    os.environ["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"
 
 # The CLI's engine threads follow the rule's `threads:`; passive OpenMP waiting keeps
 # two jobs on two cores from slowing each other (TOOLCHAIN-NOTES).

@@ -205,11 +205,21 @@ def fig_flow_field(study: Study, path):
     run = _water_run(study)
     geom = study.geometry()
     snaps = run.snapshots()
-    s = next((s for s in snaps if s["name"] and run.has(f"snapshots/{s['name']}/head")), None)
+    # The fluid mesh lies in the snapshot itself (vertices, triangles, head, gradient) or
+    # in a head/ sub-group of it.
+    s, pre = None, ""
+    for cand in snaps:
+        for p in ("", "head/"):
+            if run.has(f"snapshots/{cand['name']}/{p}vertices"):
+                s, pre = cand, p
+                break
+        if s is not None:
+            break
     if s is None:
-        raise Missing(f"{run.path.name}: no snapshot has a head group")
-    h = run.snapshot(s["name"], "head/vertices", "head/triangles", "head/head", "head/gradient")
-    v, tri, head, grad = h["head/vertices"], h["head/triangles"].astype(int), h["head/head"], h["head/gradient"]
+        raise Missing(f"{run.path.name}: no snapshot has the fluid mesh (vertices, triangles, head, gradient)")
+    h = run.snapshot(s["name"], *(pre + k for k in ("vertices", "triangles", "head", "gradient")))
+    v, tri = h[pre + "vertices"], h[pre + "triangles"].astype(int)
+    head, grad = h[pre + "head"], h[pre + "gradient"]
     T = mtri.Triangulation(v[:, 0], v[:, 1], tri)
     nodal = np.zeros(len(v))
     cnt = np.zeros(len(v))
