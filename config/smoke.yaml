@@ -10,8 +10,8 @@ geometry:
   width: 1.6
   height: 0.8
   pipe_x: 0.8
-  pipe_z: 0.25
-  pipe_diameter: 0.2
+  pipe_z: 0.3
+  pipe_diameter: 0.4
 
 particles:
   particle_scale: 2.0
@@ -24,8 +24,8 @@ bed:
 
 shear:
   normal_stresses: [50000.0, 100000.0]   # Pa
-  length_diameters: 12.0
-  height_diameters: 8.0
+  length_diameters: 24.0
+  height_diameters: 12.0
   max_displacement: 0.05
   consolidation_steps: 50000
   rate_check: false
@@ -36,12 +36,11 @@ leakage:
   checkpoint_interval: 0.5
   stress_cell: 0.1
   fabric_region: [0.3, 1.3, 0.3, 0.8]
-  # The openings are given in model metres here: scaled by 2 they would not fit the
-  # 0.2 m pipe.
+  # The openings are given in model metres here (W/d of 8 and 10 at 2x disks).
   scale_opening_with_particles: false
   replicates: 1
 
 cases:
-  "1": {defect_width: 0.10, gwl: 0.8}
-  "2": {defect_width: 0.12, gwl: 0.8}
-  "4": {defect_width: 0.12, gwl: 0.0}
+  "1": {defect_width: 0.24, gwl: 0.8}
+  "2": {defect_width: 0.30, gwl: 0.8}
+  "4": {defect_width: 0.30, gwl: 0.0}

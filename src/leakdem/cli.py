@@ -67,7 +67,7 @@ def cmd_case(args):
     run = RunConfig.from_dict(raw)
     _threads(args.threads if args.threads else run.scene.dem.threads)
     summary = run_case(run, str(args.case), args.bed, args.out, resume=args.resume,
-                       work_dir=args.work_dir, progress=not args.quiet)
+                       work_dir=args.work_dir, progress=not args.quiet, replicate=args.replicate)
     print(json.dumps(summary, default=float))
     return EXIT_OK
 
@@ -103,7 +103,15 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in the work dir")
     c.add_argument("--work-dir", type=Path, help="checkpoints and mesh cache (default: OUT with .work)")
     c.add_argument("--threads", type=int, default=0, help="numba threads (0: config dem.threads or all cores)")
+    c.add_argument("--replicate", type=int, default=0,
+                   help="replicate index: 0 is the case itself; k > 0 adds a seeded velocity "
+                        "perturbation (1e-5 m/s) so the chaotic flow gives an independent realisation")
     c.set_defaults(func=cmd_case)
+
+    from .report.cli_report import add_report_parsers
+    from .scenes.shear import add_shear_parser
+    add_shear_parser(sub)
+    add_report_parsers(sub)
     return ap
 
 

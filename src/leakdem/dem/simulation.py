@@ -579,8 +579,12 @@ class Simulation:
         for name in cls._STATE_ARRAYS:
             setattr(sim, name, s[name][()])
         for name in cls._STATE_SCALARS:
+            if name in ("clock_step", "clock_time") and name not in s.attrs:
+                continue  # older files: the clock starts at the saved step
             v = s.attrs[name]
             setattr(sim, name, v.item() if hasattr(v, "item") else v)
+        if "clock_step" not in s.attrs:
+            sim.clock_step, sim.clock_time = sim.step, sim.time
         sim.step = int(sim.step)
         sim.clock_step = int(sim.clock_step)
         sim.n_rebuilds = int(sim.n_rebuilds)

@@ -270,7 +270,7 @@ class CaseRun:
     """Set up, run, checkpoint, resume and write one leakage case."""
 
     def __init__(self, run: RunConfig, case_name: str, bed_path, out_path, work_dir=None,
-                 progress: bool = True):
+                 progress: bool = True, replicate: int = 0):
         if case_name not in run.cases:
             raise ConfigError("case", case_name, f"one of the configured cases {sorted(run.cases)}")
         self.run = run
@@ -280,6 +280,9 @@ class CaseRun:
         self.out_path = Path(out_path)
         self.work_dir = Path(work_dir) if work_dir else self.out_path.with_suffix(".work")
         self.progress = progress
+        if not (isinstance(replicate, int) and replicate >= 0):
+            raise ConfigError("replicate", replicate, "an integer >= 0")
+        self.replicate = replicate
         sc = run.scene
         self.width = run.opening_width(self.case)
         d = sc.particles.mean_diameter
@@ -290,7 +293,7 @@ class CaseRun:
                               f"{self.width:.3g} m): narrower openings jam instead of eroding")
         # Fail on a missing or foreign bed before any work.
         self.sim0 = load_bed_state(self.bed_path, expect_scale=sc.particles.particle_scale)
-        self.fingerprint = case_fingerprint(run, self.case, self.bed_path)
+        self.fingerprint = case_fingerprint(run, self.case, self.bed_path) + f"-r{replicate}"
         self.paper_dt = paper_timestep(sc)
 
     def _setup(self):
@@ -301,6 +304,12 @@ class CaseRun:
         sim.set_timestep(None)
         sim.set_pipe_opening("pipe", self.width)
         sim.reset_clock()
+        if self.replicate > 0:
+            # An independent realisation: the flow that follows is chaotic, so a velocity
+            # perturbation far below any physical speed decorrelates the runs.
+            rng = np.random.default_rng([self.run.scene.bed.seed, self.replicate])
+            sim.p.vx += rng.normal(0.0, 1e-5, len(sim.p))
+            sim.p.vz += rng.normal(0.0, 1e-5, len(sim.p))
         sim.removed = {k: [] for k in sim.removed}
         coupling = None
         params = seepage_params(self.run, self.case, self.width)
@@ -464,6 +473,7 @@ class CaseRun:
             for k, v in provenance(conf, seed).items():
                 f.attrs[k] = v
             f.attrs["fingerprint"] = self.fingerprint
+            f.attrs["replicate"] = self.replicate
             f.attrs["particle_scale"] = run.scene.particles.particle_scale
             f.attrs["timings_json"] = json.dumps(timings)
             f.attrs["step_time_mapping"] = (
@@ -503,9 +513,11 @@ class CaseRun:
         return summary
 
 
-def run_case(run: RunConfig, case_name, bed_path, out_path, resume=False, work_dir=None, progress=True):
+def run_case(run: RunConfig, case_name, bed_path, out_path, resume=False, work_dir=None, progress=True,
+             replicate=0):
     """Run one case end to end; see ``CaseRun``."""
-    return CaseRun(run, case_name, bed_path, out_path, work_dir=work_dir, progress=progress).execute(resume)
+    return CaseRun(run, case_name, bed_path, out_path, work_dir=work_dir, progress=progress,
+                   replicate=replicate).execute(resume)
 
 
 __all__ = ["CaseRun", "run_case", "seepage_params", "case_fingerprint", "Recorder", "KIND"]
