@@ -14,9 +14,11 @@ from leakdem.errors import ConfigError
 from leakdem.scenes.shear import (KIND, KIND_TEST, ShearConfig, add_shear_parser, calibrate,
                                   cmd_shear, make_sample, mohr_coulomb, run_shear_test)
 
-# A reduced box (20 x 10 mean diameters, ~210 disks at the paper's size), shorter travel.
-MINI = {"shear": {"length_diameters": 20.0, "height_diameters": 10.0,
-                  "normal_stresses": [50e3, 150e3], "max_displacement": 0.08}}
+# A reduced box (24 x 12 mean diameters, ~300 disks at the paper's size), shorter travel;
+# one thread, so that a busy machine does not oversubscribe the parallel kernels.
+MINI = {"shear": {"length_diameters": 24.0, "height_diameters": 12.0,
+                  "normal_stresses": [100e3, 200e3], "max_displacement": 0.08},
+        "dem": {"threads": 1}}
 
 
 def _args(*argv):
@@ -62,7 +64,7 @@ def test_quasi_static_and_rate_check(mini):
     s = mini["summary"]
     assert s["max_inertial_number"] < 1e-3
     assert abs(s["rate_check_peak_change"]) < 0.03  # half the rate: peak within 3 %
-    assert s["rate_check_sigma_n"] == 150e3
+    assert s["rate_check_sigma_n"] == 200e3
 
 
 def test_frictionless_disks_are_much_weaker(mini):
@@ -72,8 +74,8 @@ def test_frictionless_disks_are_much_weaker(mini):
     sc = ShearConfig.from_dict(raw["shear"])
     sim, geom = make_sample(cfg, sc)
     smooth = shear._with_friction(cfg, 0.0, 0.0)
-    t0 = run_shear_test(sim, geom, smooth, sc, 150e3)
-    frictional = next(t for t in mini["tests"] if t["sigma_n"] == 150e3 and not t["rate_check"])
+    t0 = run_shear_test(sim, geom, smooth, sc, 200e3)
+    frictional = next(t for t in mini["tests"] if t["sigma_n"] == 200e3 and not t["rate_check"])
     assert t0["peak_friction_angle_deg"] < 20.0
     assert frictional["peak_friction_angle_deg"] > t0["peak_friction_angle_deg"] + 10.0
     assert t0["residual"] < 0.6 * frictional["residual"]
@@ -82,7 +84,7 @@ def test_frictionless_disks_are_much_weaker(mini):
 def test_per_stress_jobs_and_fit_match_all_in_one(mini):
     d = mini["dir"]
     parts = []
-    for s in (150000, 50000):  # order must not matter
+    for s in (200000, 100000):  # order must not matter
         p = d / f"shear_{s // 1000}kPa.h5"
         assert cmd_shear(_args("--config", mini["config"], "--sigma-n", s, "--out", p)) == 0
         with h5py.File(p) as f:

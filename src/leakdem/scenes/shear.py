@@ -48,7 +48,7 @@ PHI_FRICTIONLESS_DEG = 10.0  # first-guess anchor of the calibration search (see
 UPPER = ("upper_left", "upper_right", "upper_lip", "top")
 # The integral loop around the kernel's proportional servo: the target is corrected every
 # SERVO_UPDATE_STEPS steps by SERVO_INTEGRAL_GAIN x the mean shortfall over them.
-SERVO_UPDATE_STEPS = 10
+SERVO_UPDATE_STEPS = 5
 SERVO_INTEGRAL_GAIN = 0.5
 
 
