@@ -13,6 +13,18 @@ Table 2 contact model and sheared with local damping off (the leakage-stage phys
 Shear stress is the horizontal reaction of the particles on the upper half divided by the
 box length; the peak and a residual (mean over the last 20 % of the displacement) are
 taken per normal stress, and the peaks are fitted with tau = c + sigma tan(phi).
+
+The normal stress is held by PFC's proportional servo with an integral loop around it
+(see ``run_shear_test``); its deviation is measured on the instantaneous plate stress
+after the first 10 % of the displacement. The inertial number is
+``I = gamma_dot d / sqrt(sigma / rho_s)`` with ``gamma_dot = v / (shear_band_diameters d)``.
+
+Entry points: ``run_direct_shear`` (every stress + the half-rate check), ``run_stress``
+(one stress: the workflow's per-stress job), ``fit_shear`` (combine per-stress
+artefacts), ``calibrate`` (search the contact friction, then rolling resistance, for a
+target angle), ``add_shear_parser`` / ``cmd_shear`` (the ``shear`` subcommand).
+With the Table 2 coefficients (mu = mu_r = 0.3) this box gives about 34.7 deg; mu = 0.17
+(mu_r = 0.3) gives the lab's 28.9 deg (see ``calibrate``).
 """
 from __future__ import annotations
 
@@ -152,7 +164,11 @@ def make_sample(cfg: SceneConfig, sc: ShearConfig):
 
 
 def _servo_gain(sim, sc, length, d):
-    """PFC servo gain: a fraction ``alpha`` of the stress error is corrected per step."""
+    """PFC servo gain: a fraction ``alpha`` of the stress error is corrected per step
+    (estimated with one wall contact of stiffness 2 E* per mean diameter of plate).
+
+    The contact dashpots answer a change of plate speed at once, so the loop goes
+    unstable near alpha = 1 (measured: 1.0 oscillates, 0.5 is stable)."""
     n_contacts = max(1.0, length / d)
     kn_wall = 2.0 * sim.model.e_star
     return sc.servo_alpha / (kn_wall * n_contacts * sim.dt)
