@@ -26,9 +26,14 @@ def test_smoke_profile_end_to_end(tmp_path):
         logs = "\n".join(f"--- {p}\n{p.read_text()[-2000:]}" for p in (wf / "results/smoke/logs").rglob("*.log"))
         raise AssertionError(f"smoke workflow failed:\n{proc.stderr[-4000:]}\n{logs}")
     R = wf / "results/smoke"
-    for p in ("bed.h5", "shear.h5", "shear/sigma_50000.h5", "shear/sigma_100000.h5",
-              "cases/W0.1_gwl0.8_r0.h5", "cases/W0.12_gwl0.8_r0.h5", "cases/W0.12_gwl0_r0.h5",
-              "claims.csv", "claims.md", "report.md", "config.yaml"):
+    import yaml
+    from leakdem.config import RunConfig
+    from leakdem.report.cases import case_key
+    run = RunConfig.from_dict(yaml.safe_load(open(wf / "config/smoke.yaml")))
+    keys = sorted({case_key(c, 0) for c in run.cases.values()})
+    assert len(keys) == 3
+    for p in ["bed.h5", "shear.h5", "shear/sigma_50000.h5", "shear/sigma_100000.h5",
+              "claims.csv", "claims.md", "report.md", "config.yaml"] + [f"cases/{k}.h5" for k in keys]:
         assert (R / p).exists(), p
     for name in FIGURES:
         assert (R / "figures" / f"{name}.png").exists(), name

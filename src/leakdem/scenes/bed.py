@@ -275,11 +275,12 @@ def bed_profiles(sim: Simulation, cfg: SceneConfig, dz=None):
             "mean_coordination": float(coordination_number(c.i, c.j, len(p), alive=a, wall_p=c.wall_p))}
 
 
-def stress_rows(field, cfg: SceneConfig, x_exclusion=1.0):
+def stress_rows(field, cfg: SceneConfig, x_exclusion=None):
     """Horizontal mean of szz in each row of cells, leaving out cells within one cell of
-    the side walls and cells within ``x_exclusion`` (m) of the pipe axis below its crown
-    plus ``x_exclusion``."""
+    the side walls and cells within ``x_exclusion`` (m, default one pipe diameter) of the
+    pipe axis below its crown plus ``x_exclusion``."""
     g = cfg.geometry
+    x_exclusion = g.pipe_diameter if x_exclusion is None else x_exclusion
     X, Z = np.meshgrid(field.x, field.z)
     cell = field.grid.dx
     keep = (X > cell) & (X < g.width - cell) & ~((np.abs(X - g.pipe_x) < x_exclusion)
