@@ -1,17 +1,17 @@
 # Default reproduction: the paper's six cases (Table 3) on the paper's geometry, with
-# disks 5x the paper's size so that `snakemake -j2` finishes on two cores in about an
+# disks 3x the paper's size so that `snakemake -j2` finishes on two cores well within an
 # hour. Keys not given take the schema defaults (workflow/schemas/config.schema.yaml),
 # which equal the package defaults. SI units.
 profile: default
 description: >-
-  Paper geometry and cases (Table 3) at particle_scale 5; openings scaled with the
+  Paper geometry and cases (Table 3) at particle_scale 3; openings scaled with the
   particles so each keeps the paper's opening-to-diameter ratio.
 
 particles:
-  particle_scale: 5.0   # radii 30-45 mm instead of 6-9 mm: the finest that finishes in 60 min here
+  particle_scale: 3.0   # radii 18-27 mm instead of 6-9 mm
 
 bed:
-  stress_cell: 0.4      # m: about 5 mean diameters, so each cell averages ~30 disks
+  stress_cell: 0.4      # m: about 9 mean diameters, so each cell averages ~80 disks
 
 leakage:
   stress_cell: 0.4      # m, Love-Weber cells for the stress maps and peaks
@@ -19,6 +19,9 @@ leakage:
   # The opening grows with the disks, so each keeps the paper's W/d ratio
   # (13, 15, 17 cm over the 15 mm mean diameter: 8.7, 10, 11.3).
   scale_opening_with_particles: true
+  # Openings 3x wider drain 3^1.5 = 5.2x faster (Beverloo): the 62.5 s of the paper's
+  # 3e6 steps become 12.0 s here, at which the pits have drained as far as the paper's.
+  time_scaling: beverloo
   replicates: 1
 
 shear:

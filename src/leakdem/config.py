@@ -261,7 +261,10 @@ class LeakageConfig:
     Love-Weber averaging cell (m); surface_bin_diameters : surface-profile bin width in
     mean diameters; fabric_region : (x0, x1, z0, z1) m where contact fabric is counted;
     scale_opening_with_particles : multiply the opening by particle_scale, keeping the
-    paper's opening-to-diameter ratio; settlement_threshold_diameters : settlement that
+    paper's opening-to-diameter ratio; time_scaling : ``none`` or ``beverloo`` (with scaled
+    openings, the duration is divided by particle_scale^1.5: a 2D discharge through an
+    opening carries (W - k d)^1.5, so scaled openings drain the same fraction that much
+    sooner); settlement_threshold_diameters : settlement that
     counts as measurable (stage detection, lead time); surge_rise : fractional rise of the
     shoulder stress that counts as a surge; replicates : independent seeds per case;
     min_opening_diameters : openings narrower than this many mean diameters are
@@ -277,6 +280,7 @@ class LeakageConfig:
     surface_bin_diameters: float = 2.0
     fabric_region: tuple = (2.5, 5.5, 1.5, 4.0)
     scale_opening_with_particles: bool = True
+    time_scaling: str = "none"
     settlement_threshold_diameters: float = 1.0
     surge_rise: float = 0.05
     replicates: int = 1
@@ -292,6 +296,8 @@ class LeakageConfig:
             _positive(f"leakage.{k}", getattr(self, k))
         if self.snapshots < 4:
             raise ConfigError("leakage.snapshots", self.snapshots, "at least 4 snapshots")
+        if self.time_scaling not in ("none", "beverloo"):
+            raise ConfigError("leakage.time_scaling", self.time_scaling, "one of ['beverloo', 'none']")
         if self.replicates < 1:
             raise ConfigError("leakage.replicates", self.replicates, "an integer >= 1")
         fr = self.fabric_region
@@ -386,7 +392,14 @@ class RunConfig:
         return case.defect_width * scale
 
     def duration(self) -> float:
-        """Leakage duration (s)."""
-        if self.leakage.duration > 0:
-            return self.leakage.duration
-        return self.leakage.paper_steps * paper_timestep(self.scene)
+        """Leakage duration (s), after the optional Beverloo time scaling."""
+        lk = self.leakage
+        base = lk.duration if lk.duration > 0 else lk.paper_steps * paper_timestep(self.scene)
+        return base / self.time_factor()
+
+    def time_factor(self) -> float:
+        """How much faster than the paper the scaled openings drain (1: no scaling)."""
+        lk = self.leakage
+        if lk.time_scaling == "beverloo" and lk.scale_opening_with_particles:
+            return self.scene.particles.particle_scale ** 1.5
+        return 1.0

@@ -280,6 +280,13 @@ properties:
         description: multiply the opening by particle_scale, keeping the paper's opening-to-diameter ratio
         type: boolean
         default: true
+      time_scaling:
+        description: "none, or beverloo: with scaled openings, divide the duration by particle_scale^1.5,
+          since a 2D discharge through an opening W carries (W - k d)^1.5 (Beverloo), so the same
+          fraction drains in that much less time"
+        type: string
+        enum: [none, beverloo]
+        default: none
       settlement_threshold_diameters:
         description: settlement that counts as measurable (mean diameters)
         type: number

@@ -294,7 +294,10 @@ class CaseRun:
         # Fail on a missing or foreign bed before any work.
         self.sim0 = load_bed_state(self.bed_path, expect_scale=sc.particles.particle_scale)
         self.fingerprint = case_fingerprint(run, self.case, self.bed_path) + f"-r{replicate}"
-        self.paper_dt = paper_timestep(sc)
+        # Seconds per equivalent paper step: the paper-style step, shortened by the time
+        # scaling of scaled openings (1 without it).
+        self.time_factor = run.time_factor()
+        self.paper_dt = paper_timestep(sc) / self.time_factor
 
     def _setup(self):
         sc = self.run.scene
@@ -476,10 +479,13 @@ class CaseRun:
             f.attrs["replicate"] = self.replicate
             f.attrs["particle_scale"] = run.scene.particles.particle_scale
             f.attrs["timings_json"] = json.dumps(timings)
+            f.attrs["time_factor"] = self.time_factor
             f.attrs["step_time_mapping"] = (
-                f"1 step = {sim.dt:.6g} s here; paper-style timestep {self.paper_dt:.6g} s "
-                f"(timestep_safety x critical step of the paper's smallest disk), so "
-                f"{sim.time:.4g} s = {sim.time / self.paper_dt:.4g} PFC steps")
+                f"1 step = {sim.dt:.6g} s here; paper-style timestep "
+                f"{self.paper_dt * self.time_factor:.6g} s (timestep_safety x critical step of the "
+                f"paper's smallest disk), time scaling x{self.time_factor:.4g} "
+                f"(leakage.time_scaling = {run.leakage.time_scaling}), so {sim.time:.4g} s here = "
+                f"{sim.time / self.paper_dt:.4g} PFC steps of the paper")
             for k, v in summary.items():
                 f.attrs[k] = v
             recorder.write(f)
