@@ -233,7 +233,7 @@ def fig_flow_field(study: Study, path):
     cb = fig.colorbar(tp, ax=ax, shrink=0.8)
     cb.set_label("hydraulic head h (m)")
     c = v[tri].mean(axis=1)
-    i = -grad  # seepage direction
+    i = grad  # the snapshot stores the hydraulic gradient i = -grad h: the seepage direction
     mag = np.hypot(i[:, 0], i[:, 1])
     step = max(1, len(c) // 500)
     sel = np.arange(0, len(c), step)

@@ -101,6 +101,12 @@ class Recorder:
         a = p.alive
         self.surface_x, self.h0 = ms.surface_profile(p.x, p.z, p.r, x_range=self.x_range,
                                                      bin_width=self.bin_width, alive=a)
+        # The pipe is solid ground too: where the sand above it is gone, the surface is
+        # its crown, not the highest grain left beside it.
+        dx = self.surface_x - self.g.pipe_x
+        rp = self.g.pipe_radius
+        self.floor = np.where(np.abs(dx) < rp, self.g.pipe_z + np.sqrt(np.maximum(rp * rp - dx * dx, 0.0)),
+                              -np.inf)
         c = sim.contacts()
         self.fabric_edges = None
         self.counts0 = self._fabric(c)[0]
@@ -131,7 +137,7 @@ class Recorder:
         s["removed_count"].append(int(eroded.sum()))
         s["removed_mass"].append(float(np.asarray(log_["mass"])[eroded].sum()) if eroded.any() else 0.0)
         _, h = ms.surface_profile(p.x, p.z, p.r, x_range=self.x_range, bin_width=self.bin_width, alive=a)
-        settle = self.h0 - h
+        settle = self.h0 - np.fmax(h, self.floor)
         self.surface_s.append(settle)
         finite = np.isfinite(settle)
         if finite.any():
@@ -198,7 +204,7 @@ class Recorder:
             snap["vertices"] = cp.vertices
             snap["triangles"] = cp.triangles
             snap["head"] = cp.head
-            snap["gradient"] = cp.hydraulic_gradient
+            snap["gradient"] = cp.hydraulic_gradient  # i = -grad h (the seepage direction)
             snap["porosity_cells"] = cp.porosity
         return snap
 
