@@ -103,6 +103,6 @@ def test_changes_reach_exactly_their_dependants(workflow_copy, fake_cli_env):
 
     # The particle size changes everything.
     def scale(c):
-        c["particles"]["particle_scale"] = 3.0
+        c["particles"]["particle_scale"] = c["particles"]["particle_scale"] + 1.0
     plan = _replan(cwd, env, _edited_config(cwd, scale, "scale.yaml"))
     assert plan["bed"] == 1 and plan["case"] == 5 and plan["shear_test"] == 4
