@@ -12,7 +12,6 @@ import time
 from pathlib import Path
 
 import numba
-import numpy as np
 
 from .config import SceneConfig
 from .scenes.bed import generate_bed, load_bed_state, write_bed
@@ -96,4 +95,3 @@ if __name__ == "__main__":  # pragma: no cover
     a = ap.parse_args()
     recs = run_benchmark(a.scale, steps=a.steps)
     print(format_table(recs))
-    _ = np

@@ -285,7 +285,6 @@ def stress_rows(field, cfg: SceneConfig, x_exclusion=None):
     cell = field.grid.dx
     keep = (X > cell) & (X < g.width - cell) & ~((np.abs(X - g.pipe_x) < x_exclusion)
                                                  & (Z < g.crown + x_exclusion))
-    szz = np.where(keep, field.szz, np.nan)
     n = keep.sum(axis=1)
     mean = np.where(n > 0, np.nansum(np.where(keep, field.szz, 0.0), axis=1) / np.maximum(n, 1), np.nan)
     return field.z, mean

@@ -18,7 +18,6 @@ import hashlib
 import json
 import logging
 import math
-import os
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -533,4 +532,3 @@ def run_case(run: RunConfig, case_name, bed_path, out_path, resume=False, work_d
 
 
 __all__ = ["CaseRun", "run_case", "seepage_params", "case_fingerprint", "Recorder", "KIND"]
-_ = os
