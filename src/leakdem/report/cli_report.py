@@ -6,7 +6,6 @@ main CLI turns into exit code 2). All three read artefacts only and never simula
 """
 from __future__ import annotations
 
-import argparse
 import json
 import logging
 import sys
@@ -111,29 +110,10 @@ def add_report_parsers(subparsers):
     return subparsers
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="leakdem-report", description="figures, claims and report (SI units)")
-    ap.add_argument("-q", "--quiet", action="store_true", help="only warnings and errors")
-    ap.add_argument("-v", "--verbose", action="store_true", help="debug output")
-    add_report_parsers(ap.add_subparsers(dest="command", metavar="COMMAND"))
-    return ap
-
-
 def main(argv=None) -> int:
-    """Stand-alone entry (``python -m leakdem.report.cli_report``), the same handlers."""
-    from ..errors import ConfigError
-    ap = build_parser()
-    args = ap.parse_args(argv)
-    if not getattr(args, "func", None):
-        ap.print_help()
-        return EXIT_OK
-    level = logging.WARNING if args.quiet else (logging.DEBUG if args.verbose else logging.INFO)
-    logging.basicConfig(level=level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    try:
-        return args.func(args)
-    except ConfigError as exc:
-        log.error("bad input: %s", exc)
-        return 2
+    """The same commands through the ``leakdem`` entry point (one parser, one error policy)."""
+    from ..cli import main as leakdem_main
+    return leakdem_main(argv)
 
 
 if __name__ == "__main__":  # pragma: no cover
