@@ -196,9 +196,11 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
             if px * px + pz * pz < pipe[2] * pipe[2]:
                 alive[i] = False
                 removed_step[i] = step
+                flags[2] = 1  # benign race: tells the caller there is something to log
         if nx_ < domain[0] or nx_ > domain[1] or nz_ < domain[2] or nz_ > domain[3]:
             alive[i] = False
             removed_step[i] = -step - 1  # escaped the domain, not eroded
+            flags[2] = 1
 
 
 @nb.njit(parallel=True, cache=True)

@@ -61,13 +61,16 @@ def cell_sort(x, z, alive, xmin, zmin, cell, ncx, ncz):
 
 
 @nb.njit(parallel=True, cache=True)
-def _count_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin, counts):
+def _scan_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin, fill, counts, nb_start, nb_j):
+    """One pass over the 3 x 3 cell stencil of every particle: with ``fill`` False count
+    each particle's partners into ``counts``, with ``fill`` True write them into ``nb_j``
+    at ``nb_start`` (the same scan both times, so counts and contents agree)."""
     n = x.shape[0]
     for a in nb.prange(n):
         c = cell_of[a]
         cz0 = c // ncx
         cx0 = c - cz0 * ncx
-        cnt = 0
+        k = nb_start[a] if fill else 0
         for dz in range(-1, 2):
             czz = cz0 + dz
             if czz < 0 or czz >= ncz:
@@ -82,34 +85,11 @@ def _count_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin, counts):
                     ddx = x[b] - x[a]
                     ddz = z[b] - z[a]
                     if ddx * ddx + ddz * ddz < cut * cut:
-                        cnt += 1
-        counts[a] = cnt
-
-
-@nb.njit(parallel=True, cache=True)
-def _fill_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin, nb_start, nb_j):
-    n = x.shape[0]
-    for a in nb.prange(n):
-        c = cell_of[a]
-        cz0 = c // ncx
-        cx0 = c - cz0 * ncx
-        k = nb_start[a]
-        for dz in range(-1, 2):
-            czz = cz0 + dz
-            if czz < 0 or czz >= ncz:
-                continue
-            for dx in range(-1, 2):
-                cxx = cx0 + dx
-                if cxx < 0 or cxx >= ncx:
-                    continue
-                cc = czz * ncx + cxx
-                for b in range(max(cell_start[cc], a + 1), cell_start[cc + 1]):
-                    cut = r[a] + r[b] + skin
-                    ddx = x[b] - x[a]
-                    ddz = z[b] - z[a]
-                    if ddx * ddx + ddz * ddz < cut * cut:
-                        nb_j[k] = b
+                        if fill:
+                            nb_j[k] = b
                         k += 1
+        if not fill:
+            counts[a] = k
 
 
 @nb.njit(parallel=True, cache=True)
@@ -196,10 +176,12 @@ def build_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin):
     """Half neighbour list in CSR form: ``(nb_start, nb_j)`` with ``nb_j > a``."""
     n = x.shape[0]
     counts = np.empty(n, np.int64)
-    _count_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin, counts)
+    unused_j = np.empty(0, np.int32)
+    _scan_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin, False, counts,
+                np.zeros(n + 1, np.int64), unused_j)
     nb_start = _csr_from_counts(counts)
     nb_j = np.empty(nb_start[-1], np.int32)
-    _fill_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin, nb_start, nb_j)
+    _scan_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin, True, counts, nb_start, nb_j)
     return nb_start, nb_j
 
 

@@ -299,8 +299,11 @@ class Simulation:
         return int(mask.sum())
 
     # ------------------------------------------------------------------ lists
-    def rebuild(self) -> None:
-        """Compact, spatially sort and rebuild the neighbour and wall lists."""
+    def rebuild(self, evaluate: bool = True) -> None:
+        """Compact, spatially sort and rebuild the neighbour and wall lists.
+
+        With ``evaluate`` the contact forces are recomputed for the new list, so contact
+        queries stay valid; ``run`` skips that, since its next step computes them anyway."""
         p = self.p
         cell = 2.0 * self.rmax + self.skin
         xmin, xmax, zmin, zmax = self.domain
@@ -326,9 +329,8 @@ class Simulation:
         self.flags[1] = 0
         self.n_rebuilds += 1
         self._lists_valid = True
-        # Forces for the new list at the current positions (no motion): keeps contact
-        # queries valid right after a rebuild.
-        self._evaluate_forces()
+        if evaluate:
+            self._evaluate_forces()
 
     def _evaluate_forces(self) -> None:
         """Contact outputs at the current state without advancing (history untouched)."""
@@ -365,7 +367,7 @@ class Simulation:
                 stop = min(stop, (self.step // interval + 1) * interval)
             while self.step < stop:
                 if not self._lists_valid:
-                    self.rebuild()
+                    self.rebuild(evaluate=False)
                 done = self._advance(stop - self.step)
                 if progress is not None and done:
                     progress(done)
@@ -400,6 +402,9 @@ class Simulation:
         return done
 
     def _log_removals(self, before: int) -> None:
+        if self.flags[2] == 0:  # nothing removed in this chunk: skip the O(N) scan
+            return
+        self.flags[2] = 0
         p = self.p
         new = (~p.alive) & ((p.removed_step > before) | (p.removed_step < -before - 1))
         if not new.any():

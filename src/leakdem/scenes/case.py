@@ -53,20 +53,23 @@ def _unit(name):
 
 
 def seepage_params(run: RunConfig, case, width):
-    """The seepage model's parameters for a case (mesh sizes scale with the particles)."""
+    """The seepage model's parameters for a case (mesh sizes scale with the particles).
+
+    Keys that ``SeepageConfig`` and ``SeepageParams`` share pass through by name; geometry,
+    water table and opening come from the scene and the case."""
+    from dataclasses import fields
+
     from ..seepage import SeepageParams
     g = run.scene.geometry
     sp = run.seepage
     d = run.scene.particles.mean_diameter
+    names = {f.name for f in fields(SeepageParams)}
+    shared = {f.name: getattr(sp, f.name) for f in fields(sp) if f.name in names}
+    shared["porosity_tol"] = sp.porosity_tol or None  # 0 in the config means off
     return SeepageParams(
-        width=g.width, height=g.height, gwl=case.gwl, xc=g.pipe_x, zc=g.pipe_z, rp=g.pipe_radius,
-        defect_width=width, h_far=sp.cell_far_diameters * d,
-        h_defect=min(sp.cell_defect_diameters * d, 0.5 * width), refine_radius=sp.refine_radius,
-        d_p=d, C0=sp.C0, rho_w=sp.rho_w, mu=sp.mu, n_min=sp.n_min, n_max=sp.n_max,
-        porosity_method=sp.porosity_method, force_model=sp.force_model,
-        coupling_interval=sp.coupling_interval, porosity_tol=sp.porosity_tol or None,
-        porosity_check_interval=sp.porosity_check_interval, solver=sp.solver,
-        tolerance=sp.tolerance)
+        **shared, width=g.width, height=g.height, gwl=case.gwl, xc=g.pipe_x, zc=g.pipe_z,
+        rp=g.pipe_radius, defect_width=width, h_far=sp.cell_far_diameters * d,
+        h_defect=min(sp.cell_defect_diameters * d, 0.5 * width), d_p=d)
 
 
 def case_fingerprint(run: RunConfig, case, bed_path) -> str:
