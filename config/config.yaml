@@ -36,3 +36,16 @@ cases:
   "4": {defect_width: 0.15, gwl: 0.0}
   "5": {defect_width: 0.15, gwl: 3.0}
   "6": {defect_width: 0.15, gwl: 4.0}
+
+# The speed/accuracy study (`snakemake -j2 convergence`, not part of the default target):
+# case 2 rerun with one knob at a time, each against its finest value; the baseline's
+# replicates give the noise floor. About 2 h on two cores.
+convergence:
+  case: "2"
+  particle_scale: [4.0, 3.0, 2.0]
+  timestep_safety: [0.8, 0.5, 0.3]
+  coupling_interval: [400, 100, 25]
+  mesh_factor: [1.0, 0.5]
+  stress_cell: [0.4, 0.2]
+  replicates: 3
+  tolerance: 0.10

@@ -109,9 +109,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=cmd_case)
 
     from .report.cli_report import add_report_parsers
+    from .report.convergence import add_convergence_parser
     from .scenes.shear import add_shear_parser
     add_shear_parser(sub)
     add_report_parsers(sub)
+    add_convergence_parser(sub)
     return ap
 
 

@@ -433,10 +433,57 @@ properties:
     type: object
     default: {}
   convergence:
-    description: convergence-study settings, passed to the package unchanged (no workflow rule uses them
-      yet)
+    description: the speed/accuracy study (target `convergence`); one knob varied at a time on one case
     type: object
     default: {}
+    additionalProperties: false
+    properties:
+      case:
+        description: name of the case to vary (a key of cases; it needs water)
+        type: string
+        default: '2'
+      particle_scale:
+        description: disk-size multipliers to run (-); the smallest is the reference
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 2
+        default: [4.0, 3.0, 2.0]
+      timestep_safety:
+        description: fractions of the critical timestep to run (-); the smallest is the reference
+        type: array
+        items: {type: number, exclusiveMinimum: 0, maximum: 1}
+        minItems: 2
+        default: [0.8, 0.5, 0.3]
+      coupling_interval:
+        description: DEM steps between seepage solves to run; the smallest is the reference
+        type: array
+        items: {type: integer, minimum: 1}
+        minItems: 2
+        default: [400, 100, 25]
+      mesh_factor:
+        description: multipliers of both fluid-cell sizes (seepage.cell_far_diameters and
+          cell_defect_diameters) to run (-); the smallest is the reference
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 2
+        default: [1.0, 0.5]
+      stress_cell:
+        description: Love-Weber cell sizes to run (m); the smallest is the reference
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 2
+        default: [0.4, 0.2]
+      replicates:
+        description: realisations of the baseline; their spread is the noise floor
+        type: integer
+        minimum: 2
+        default: 3
+      tolerance:
+        description: accepted relative deviation from the finest setting (-)
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        default: 0.1
   description:
     description: free text describing the profile, copied into the report
     type: string

@@ -173,6 +173,7 @@ class Simulation:
         self.removed = {k: [] for k in ("id", "step", "time", "mass", "x", "z", "kind")}
         self._lists_valid = False
         self.n_rebuilds = 0
+        self.particle_steps = 0  # sum over steps of the live particle count: the cost measure
         empty_i = np.zeros(1, np.int64)
         self.nb_start, self.nb_j = empty_i, np.zeros(0, np.int32)
         self.hist = np.zeros((0, 2))
@@ -199,8 +200,9 @@ class Simulation:
         return (min(xs) - 1.0, max(xs) + 1.0, min(zs) - 1.0, max(zs) + 1.0)
 
     def reset_clock(self) -> None:
-        """Start counting steps and time from zero (e.g. at the start of leakage)."""
+        """Start counting steps, time and particle-steps from zero (e.g. at the start of leakage)."""
         self.step = 0
+        self.particle_steps = 0
         self.time = 0.0
         self.clock_step = 0
         self.clock_time = 0.0
@@ -382,6 +384,7 @@ class Simulation:
         p = self.p
         m = self.model
         before = self.step
+        n_alive = int(p.alive.sum())
         done, code = kernels.advance(
             n, self.step, p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.inertia, p.alive, p.ext_fx,
             p.ext_fz, p.fx, p.fz, p.tq, p.xref, p.zref, p.removed_step, p.status,
@@ -393,6 +396,7 @@ class Simulation:
             m.friction, m.rolling_friction, m.dashpot_code, self.dt, self.gravity[0],
             self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio)
         self.step += done
+        self.particle_steps += done * n_alive
         self.time = self.clock_time + (self.step - self.clock_step) * self.dt
         self._log_removals(before)
         if code == kernels.UNSTABLE:
@@ -520,7 +524,7 @@ class Simulation:
                      "pipe", "domain", "flags")
     _STATE_SCALARS = ("step", "time", "clock_step", "clock_time", "dt", "dt_critical", "skin", "local_damping",
                       "max_overlap_ratio", "timestep_safety", "rmax", "n_rebuilds",
-                      "energy_check_interval")
+                      "energy_check_interval", "particle_steps")
 
     def save_checkpoint(self, path, attrs: dict | None = None) -> None:
         """Write the complete state to HDF5 (atomically: temp file then rename).
@@ -584,7 +588,7 @@ class Simulation:
         for name in cls._STATE_ARRAYS:
             setattr(sim, name, s[name][()])
         for name in cls._STATE_SCALARS:
-            if name in ("clock_step", "clock_time") and name not in s.attrs:
+            if name in ("clock_step", "clock_time", "particle_steps") and name not in s.attrs:
                 continue  # older files: the clock starts at the saved step
             v = s.attrs[name]
             setattr(sim, name, v.item() if hasattr(v, "item") else v)
@@ -593,6 +597,7 @@ class Simulation:
         sim.step = int(sim.step)
         sim.clock_step = int(sim.clock_step)
         sim.n_rebuilds = int(sim.n_rebuilds)
+        sim.particle_steps = int(getattr(sim, "particle_steps", 0))
         sim.energy_check_interval = int(sim.energy_check_interval)
         sim.gravity = tuple(float(v) for v in s.attrs["gravity"])
         sim._lists_valid = bool(s.attrs["lists_valid"])

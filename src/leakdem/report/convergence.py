@@ -1,0 +1,364 @@
+"""The speed/accuracy trade: one knob at a time against its finest setting.
+
+The study reruns one case (the baseline, case 2 of Table 3) with every knob that buys
+speed set to each of a few values while the others keep the profile's values:
+
+* ``particle_scale``   disk size (the bed is regenerated; openings, mesh cells and,
+  with Beverloo time scaling, the duration follow the particles),
+* ``timestep_safety``  fraction of the critical step (the bed is regenerated too),
+* ``coupling_interval`` DEM steps between seepage solves,
+* ``mesh_factor``      multiplies both fluid-cell sizes (``seepage.cell_far_diameters``
+  and ``seepage.cell_defect_diameters``),
+* ``stress_cell``      Love-Weber averaging cell (m); changes the measurement only,
+
+plus ``replicates`` independent realisations of the baseline whose spread is the noise
+floor: a deviation smaller than the spread is not an error of the knob.
+
+Each knob's reference is its finest value (smallest scale, step, interval, cell). For
+every run the study reports its cost (wall seconds, particle-steps, peak memory) and the
+relative deviation of max settlement, pit width, removed mass, domain peak vertical
+stress and the fabric retentions R_H, R_V (all at the end of the run) from the
+reference.
+"""
+from __future__ import annotations
+
+import copy
+import json
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from ..config import section_from_dict
+from ..errors import ConfigError
+
+__all__ = ["ConvergenceConfig", "Variant", "plan_variants", "read_run", "summarise", "write_outputs",
+           "METRICS", "KNOBS"]
+
+# Knob -> (config section, key); mesh_factor scales two keys (below).
+KNOBS = {
+    "particle_scale": ("particles", "particle_scale"),
+    "timestep_safety": ("dem", "timestep_safety"),
+    "coupling_interval": ("seepage", "coupling_interval"),
+    "mesh_factor": ("seepage", None),
+    "stress_cell": ("leakage", "stress_cell"),
+}
+MESH_KEYS = ("cell_far_diameters", "cell_defect_diameters")
+# Knobs that change the bed (its scene): those variants generate their own.
+SCENE_KNOBS = ("particle_scale", "timestep_safety")
+# Result -> (series name, unit, label)
+METRICS = {
+    "max_settlement": ("max_settlement", "m", "max settlement"),
+    "pit_width": ("pit_width", "m", "pit width"),
+    "removed_mass": ("removed_mass", "kg/m", "removed mass"),
+    "peak_szz": ("peak_szz", "Pa", "domain peak vertical stress"),
+    "R_H": ("R_H", "1", "R_H"),
+    "R_V": ("R_V", "1", "R_V"),
+}
+
+
+@dataclass(frozen=True)
+class ConvergenceConfig:
+    """Settings of the convergence study (``snakemake -j2 convergence``).
+
+    case : name of the case to vary (a key of ``cases``); particle_scale : disk-size
+    multipliers (-); timestep_safety : fractions of the critical step (-);
+    coupling_interval : DEM steps between seepage solves; mesh_factor : multipliers of
+    both fluid-cell sizes (-); stress_cell : Love-Weber cell sizes (m); replicates :
+    realisations of the baseline (>= 2) giving the noise floor; tolerance : the accepted
+    relative deviation from the finest setting (-).
+    """
+
+    case: str = "2"
+    particle_scale: tuple = (4.0, 3.0, 2.0)
+    timestep_safety: tuple = (0.8, 0.5, 0.3)
+    coupling_interval: tuple = (400, 100, 25)
+    mesh_factor: tuple = (1.0, 0.5)
+    stress_cell: tuple = (0.4, 0.2)
+    replicates: int = 3
+    tolerance: float = 0.10
+
+    def __post_init__(self):
+        limits = {"particle_scale": (0.0, math.inf, "disk-size multipliers > 0"),
+                  "timestep_safety": (0.0, 1.0, "fractions of the critical step in (0, 1]"),
+                  "coupling_interval": (0.0, math.inf, "whole numbers of steps >= 1"),
+                  "mesh_factor": (0.0, math.inf, "cell-size multipliers > 0"),
+                  "stress_cell": (0.0, math.inf, "cell sizes > 0 m")}
+        for knob, (lo, hi, allowed) in limits.items():
+            values = getattr(self, knob)
+            key = f"convergence.{knob}"
+            if not isinstance(values, (tuple, list)) or len(values) < 2:
+                raise ConfigError(key, values, f"a list of at least two values ({allowed})")
+            for v in values:
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not (lo < v <= hi):
+                    raise ConfigError(key, list(values), allowed)
+                if knob == "coupling_interval" and (not float(v).is_integer() or v < 1):
+                    raise ConfigError(key, list(values), allowed)
+            if len(set(values)) != len(values):
+                raise ConfigError(key, list(values), "distinct values")
+        if not self.replicates >= 2:
+            raise ConfigError("convergence.replicates", self.replicates,
+                              "at least 2 realisations of the baseline (their spread is the noise floor)")
+        if not 0.0 < self.tolerance < 1.0:
+            raise ConfigError("convergence.tolerance", self.tolerance, "a fraction in (0, 1)")
+
+    @classmethod
+    def from_dict(cls, data) -> "ConvergenceConfig":
+        data = dict(data or {})
+        if "case" in data and not isinstance(data["case"], str):
+            data["case"] = str(data["case"])  # YAML may give 2 for "2"
+        return section_from_dict(cls, data, "convergence")
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
+
+
+def _label(v) -> str:
+    return format(float(v), "g")
+
+
+@dataclass
+class Variant:
+    """One run of the study: its name, knob and value, full config and replicate."""
+
+    name: str
+    knob: str            # "base", a knob name or "replicate"
+    value: float
+    config: dict
+    replicate: int = 0
+    own_bed: bool = False
+
+    @property
+    def settings(self) -> str:
+        """What its result depends on, as sorted JSON (the workflow's rerun trigger)."""
+        c = {k: v for k, v in self.config.items() if k not in ("convergence", "sweep", "description",
+                                                                  "profile", "shear")}
+        c["replicate"] = self.replicate
+        return json.dumps(c, sort_keys=True)
+
+
+def _baseline_value(config: dict, knob: str) -> float:
+    section, key = KNOBS[knob]
+    if knob == "mesh_factor":
+        return 1.0
+    return config[section][key]
+
+
+def plan_variants(config: dict, conv: ConvergenceConfig) -> dict[str, Variant]:
+    """Every run of the study, by name; a value equal to the profile's is the baseline run.
+
+    ``config`` is the profile's complete (validated, defaults filled) config mapping."""
+    if conv.case not in config["cases"]:
+        raise ConfigError("convergence.case", conv.case, f"one of the configured cases {sorted(config['cases'])}")
+    if config["cases"][conv.case]["gwl"] <= 0:
+        raise ConfigError("convergence.case", conv.case,
+                          "a case with water (gwl > 0), so that coupling interval and mesh size matter")
+    base_cfg = copy.deepcopy(config)
+    base_cfg["cases"] = {conv.case: copy.deepcopy(config["cases"][conv.case])}
+    base_cfg["leakage"] = dict(base_cfg["leakage"], replicates=1)
+    plan = {"base": Variant("base", "base", math.nan, base_cfg)}
+    for knob in KNOBS:
+        section, key = KNOBS[knob]
+        base = _baseline_value(config, knob)
+        for v in getattr(conv, knob):
+            if math.isclose(float(v), float(base), rel_tol=1e-12):
+                continue  # the baseline run itself
+            cfg = copy.deepcopy(base_cfg)
+            if knob == "mesh_factor":
+                for k in MESH_KEYS:
+                    cfg["seepage"][k] = config["seepage"][k] * float(v)
+            else:
+                cfg[section][key] = int(v) if knob == "coupling_interval" else float(v)
+            name = f"{knob}-{_label(v)}"
+            plan[name] = Variant(name, knob, float(v), cfg, own_bed=knob in SCENE_KNOBS)
+    for k in range(1, conv.replicates):
+        name = f"replicate-{k}"
+        plan[name] = Variant(name, "replicate", float(k), copy.deepcopy(base_cfg), replicate=k)
+    return plan
+
+
+# ---------------------------------------------------------------------------- results
+def read_run(path) -> dict:
+    """End-of-run results and cost of one case artefact."""
+    path = Path(path)
+    with h5py.File(path, "r") as f:
+        if f.attrs.get("kind") != "leakdem-case":
+            raise ConfigError("convergence artefact", str(path), "a leakdem case artefact")
+        s = f["series"]
+        out = {m: float(s[name][-1]) for m, (name, _, _) in METRICS.items()}
+        for k in ("wall_seconds", "particle_steps", "peak_rss_mb", "steps", "dt", "duration",
+                  "n_particles_initial"):
+            v = f.attrs.get(k, np.nan)
+            out[k] = float(v)
+    return out
+
+
+def _rel(value, ref):
+    if not (math.isfinite(value) and math.isfinite(ref)):
+        return math.nan
+    scale = abs(ref)
+    return abs(value - ref) / scale if scale > 0 else (0.0 if value == ref else math.inf)
+
+
+def summarise(plan: dict[str, Variant], runs: dict[str, dict], conv: ConvergenceConfig):
+    """Table rows (one per run) with cost and deviations, and the noise floor per metric.
+
+    Deviation of a knob's run: relative to that knob's finest run. The baseline run is
+    listed once per knob (as that knob's profile value). The noise floor of a metric is
+    the largest relative deviation of a replicate from the replicates' mean."""
+    reps = [runs["base"]] + [runs[n] for n, v in plan.items() if v.knob == "replicate"]
+    noise = {}
+    for m in METRICS:
+        vals = np.array([r[m] for r in reps])
+        mean = float(np.mean(vals))
+        noise[m] = max(_rel(float(x), mean) for x in vals)
+    rows = []
+    base = plan["base"].config
+    for knob in KNOBS:
+        entries = [(n, v.value) for n, v in plan.items() if v.knob == knob]
+        entries.append(("base", float(_baseline_value(base, knob))))
+        entries.sort(key=lambda e: e[1])
+        ref_name = entries[0][0]  # finest: the smallest value of every knob
+        ref = runs[ref_name]
+        for name, value in entries:
+            r = runs[name]
+            row = {"knob": knob, "value": value, "run": name, "reference": ref_name,
+                   "is_default": name == "base"}
+            row.update({k: r[k] for k in ("wall_seconds", "particle_steps", "peak_rss_mb")})
+            for m in METRICS:
+                row[m] = r[m]
+                row[f"dev_{m}"] = _rel(r[m], ref[m])
+            rows.append(row)
+    for name in [n for n, v in plan.items() if v.knob == "replicate"]:
+        r = runs[name]
+        row = {"knob": "replicate", "value": plan[name].value, "run": name, "reference": "base",
+               "is_default": False}
+        row.update({k: r[k] for k in ("wall_seconds", "particle_steps", "peak_rss_mb")})
+        for m in METRICS:
+            row[m] = r[m]
+            row[f"dev_{m}"] = _rel(r[m], runs["base"][m])
+        rows.append(row)
+    return rows, noise
+
+
+def recommend(rows, noise, conv: ConvergenceConfig) -> dict:
+    """Per knob: the cheapest value whose every result is within the tolerance of the
+    finest run, or within the noise floor where that is wider (R_H, R_V are small
+    fractions, so their relative spread is large)."""
+    out = {}
+    for knob in KNOBS:
+        mine = [r for r in rows if r["knob"] == knob]
+        ok = [r for r in mine
+              if all(not math.isfinite(r[f"dev_{m}"]) or r[f"dev_{m}"] <= max(conv.tolerance, noise[m])
+                     for m in METRICS)]
+        best = min(ok, key=lambda r: r["wall_seconds"]) if ok else None
+        out[knob] = {"value": best["value"] if best else None, "run": best["run"] if best else None,
+                     "failing": {r["run"]: [m for m in METRICS if r[f"dev_{m}"] > max(conv.tolerance, noise[m])]
+                                 for r in mine if r not in ok}}
+    return out
+
+
+def _fmt(v, unit=""):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    return f"{v:.4g}{unit}"
+
+
+def write_outputs(plan, runs, conv: ConvergenceConfig, out_dir, profile: str = "") -> dict:
+    """convergence.csv (one row per run), convergence.md (tables and recommendation) and
+    convergence.png (cost against deviation, one panel per result)."""
+    import pandas as pd
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows, noise = summarise(plan, runs, conv)
+    rec = recommend(rows, noise, conv)
+    df = pd.DataFrame(rows)
+    df.to_csv(out_dir / "convergence.csv", index=False)
+
+    lines = [f"# Speed/accuracy trade{f' ({profile})' if profile else ''}", "",
+             f"Case {conv.case}; one knob varied at a time, every other setting as in the profile. "
+             "Deviation: relative to the knob's finest value (marked *ref*), all results at the end of "
+             f"the run. Tolerance {100 * conv.tolerance:.0f} %. Noise floor: largest relative deviation of "
+             f"one of {conv.replicates} realisations of the baseline from their mean.", "",
+             "| result | noise floor |", "|---|---|"]
+    lines += [f"| {METRICS[m][2]} | {100 * noise[m]:.1f} % |" for m in METRICS]
+    lines += [""]
+    head = ("| knob | value | wall s | particle-steps | peak MB | "
+            + " | ".join(METRICS[m][2] for m in METRICS) + " |")
+    lines += [head, "|" + "---|" * (5 + len(METRICS))]
+    for r in rows:
+        tag = " (profile)" if r["is_default"] else ""
+        tag += " *ref*" if r["run"] == r["reference"] else ""
+        devs = " | ".join(f"{_fmt(r[m])} ({100 * r[f'dev_{m}']:.1f} %)" if math.isfinite(r[f"dev_{m}"])
+                          else _fmt(r[m]) for m in METRICS)
+        lines.append(f"| {r['knob']} | {_fmt(r['value'])}{tag} | {r['wall_seconds']:.0f} | "
+                     f"{r['particle_steps']:.3g} | {r['peak_rss_mb']:.0f} | {devs} |")
+    lines += ["", "## Cheapest setting within tolerance (or noise floor where wider)", ""]
+    for knob, v in rec.items():
+        fails = "; ".join(f"{run}: {', '.join(ms)}" for run, ms in v["failing"].items()) or "none"
+        lines.append(f"- {knob}: {_fmt(v['value'])} (outside: {fails})")
+    (out_dir / "convergence.md").write_text("\n".join(lines) + "\n")
+
+    _plot(df, noise, conv, out_dir / "convergence.png")
+    return {"rows": rows, "noise": noise, "recommendation": rec}
+
+
+def _plot(df, noise, conv, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 3, figsize=(12, 7), sharex=True)
+    markers = dict(zip(list(KNOBS) + ["replicate"], "osD^vx"))
+    for ax, m in zip(axes.flat, METRICS):
+        for knob, grp in df.groupby("knob", sort=False):
+            dev = 100 * grp[f"dev_{m}"].to_numpy(float)
+            ax.scatter(grp["wall_seconds"], np.clip(dev, 0.05, None), marker=markers.get(knob, "o"),
+                       label=knob, s=30)
+        ax.axhline(100 * conv.tolerance, color="k", lw=0.8, ls="--")
+        ax.axhspan(0.05, max(100 * noise[m], 0.05), color="0.85", zorder=0)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_title(METRICS[m][2])
+        ax.set_ylabel("deviation from finest (%)")
+    for ax in axes[1]:
+        ax.set_xlabel("wall time of the run (s, one core)")
+    axes.flat[0].legend(fontsize=7)
+    fig.suptitle(f"Cost against error (dashed: {100 * conv.tolerance:.0f} % tolerance; grey: replicate spread)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------- CLI
+def add_convergence_parser(sub) -> None:
+    c = sub.add_parser("convergence", help="tabulate and plot the speed/accuracy study from its case artefacts")
+    c.add_argument("--config", required=True, type=Path, help="the profile's effective config (YAML)")
+    c.add_argument("--run", action="append", default=[], metavar="NAME=ARTEFACT",
+                   help="one run of the study (name as planned, e.g. particle_scale-2) and its case artefact")
+    c.add_argument("--out-dir", required=True, type=Path,
+                   help="where convergence.csv, convergence.md and convergence.png go")
+    c.set_defaults(func=cmd_convergence)
+
+
+def cmd_convergence(args) -> int:
+    import yaml
+
+    config = yaml.safe_load(args.config.read_text())
+    conv = ConvergenceConfig.from_dict(config.get("convergence"))
+    plan = plan_variants(config, conv)
+    paths = {}
+    for item in args.run:
+        name, sep, path = item.partition("=")
+        if not sep or name not in plan:
+            raise ConfigError("--run", item, f"NAME=ARTEFACT with NAME one of {sorted(plan)}")
+        paths[name] = path
+    missing = sorted(set(plan) - set(paths))
+    if missing:
+        raise ConfigError("--run", sorted(paths), f"every planned run; missing {missing}")
+    runs = {n: read_run(p) for n, p in paths.items()}
+    write_outputs(plan, runs, conv, args.out_dir, profile=config.get("profile", ""))
+    return 0
