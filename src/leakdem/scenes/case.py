@@ -18,6 +18,7 @@ import hashlib
 import json
 import logging
 import math
+import resource
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -474,6 +475,9 @@ class CaseRun:
             "max_settlement": float(ser["max_settlement"][-1]),
             "eroded": bool(eroded.any()),
             "wall_seconds": wall, "n_particles_initial": int(round(recorder.mass0 / float(np.mean(p.m)))),
+            "particle_steps": int(sim.particle_steps),
+            # Peak resident memory of this process (Linux reports KiB).
+            "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         }
         with atomic_h5(self.out_path) as f:
             f.attrs["kind"] = KIND
