@@ -253,7 +253,8 @@ def recommend(rows, noise, conv: ConvergenceConfig) -> dict:
         ok = [r for r in mine
               if all(not math.isfinite(r[f"dev_{m}"]) or r[f"dev_{m}"] <= max(conv.tolerance, noise[m])
                      for m in METRICS)]
-        best = min(ok, key=lambda r: r["wall_seconds"]) if ok else None
+        # Cheapest by wall time; on a tie the coarser value (every knob is coarser upwards).
+        best = min(ok, key=lambda r: (r["wall_seconds"], -r["value"])) if ok else None
         out[knob] = {"value": best["value"] if best else None, "run": best["run"] if best else None,
                      "failing": {r["run"]: [m for m in METRICS if r[f"dev_{m}"] > max(conv.tolerance, noise[m])]
                                  for r in mine if r not in ok}}

@@ -1,0 +1,154 @@
+"""The speed/accuracy study: its plan, its arithmetic and its workflow target."""
+from __future__ import annotations
+
+import copy
+import math
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+from snakemake.utils import validate
+
+from conftest import REPO, job_counts, run_snakemake
+from leakdem.errors import ConfigError
+from leakdem.report.convergence import (METRICS, ConvergenceConfig, plan_variants, read_run, summarise,
+                                        write_outputs)
+
+SCHEMA = str(REPO / "workflow/schemas/config.schema.yaml")
+
+
+def _profile(name="config.yaml"):
+    cfg = yaml.safe_load((REPO / "config" / name).read_text())
+    cfg["cases"] = {str(k): v for k, v in cfg["cases"].items()}
+    validate(cfg, SCHEMA)
+    return cfg
+
+
+# ------------------------------------------------------------------ config and plan
+@pytest.mark.parametrize("key,value,fragment", [
+    ("particle_scale", [3.0], "at least two"),
+    ("particle_scale", [3.0, -1.0], "> 0"),
+    ("timestep_safety", [0.5, 1.2], "(0, 1]"),
+    ("coupling_interval", [100, 2.5], "whole numbers"),
+    ("coupling_interval", [100, 0], "whole numbers"),
+    ("mesh_factor", [1.0, 1.0], "distinct"),
+    ("stress_cell", "0.4", "list"),
+    ("replicates", 1, "at least 2"),
+    ("tolerance", 1.5, "(0, 1)"),
+    ("steps", 3, "one of the keys"),
+])
+def test_bad_study_settings_are_refused_by_name(key, value, fragment):
+    with pytest.raises(ConfigError) as exc:
+        ConvergenceConfig.from_dict({key: value})
+    assert f"convergence.{key}" in str(exc.value) and fragment in str(exc.value)
+
+
+def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
+    cfg = _profile()
+    conv = ConvergenceConfig.from_dict(cfg["convergence"])
+    plan = plan_variants(cfg, conv)
+    # The profile's own values (scale 3, safety 0.8, interval 100, factor 1, cell 0.4) are the baseline.
+    assert set(plan) == {"base", "particle_scale-4", "particle_scale-2", "timestep_safety-0.5",
+                         "timestep_safety-0.3", "coupling_interval-400", "coupling_interval-25",
+                         "mesh_factor-0.5", "stress_cell-0.2", "replicate-1", "replicate-2"}
+    base = plan["base"].config
+    assert list(base["cases"]) == ["2"]
+    for name, v in plan.items():
+        diff = {(s, k) for s in ("particles", "dem", "seepage", "leakage")
+                for k in base[s] if v.config[s][k] != base[s][k]}
+        want = {"base": set(), "replicate": set(),
+                "particle_scale": {("particles", "particle_scale")},
+                "timestep_safety": {("dem", "timestep_safety")},
+                "coupling_interval": {("seepage", "coupling_interval")},
+                "mesh_factor": {("seepage", "cell_far_diameters"), ("seepage", "cell_defect_diameters")},
+                "stress_cell": {("leakage", "stress_cell")}}[v.knob]
+        assert diff == want, name
+        assert v.own_bed == (v.knob in ("particle_scale", "timestep_safety"))
+    m = plan["mesh_factor-0.5"].config["seepage"]
+    assert m["cell_far_diameters"] == pytest.approx(0.5 * base["seepage"]["cell_far_diameters"])
+    assert plan["replicate-2"].replicate == 2 and plan["replicate-2"].settings != plan["base"].settings
+    assert len({v.settings for v in plan.values()}) == len(plan)
+
+
+def test_plan_refuses_a_dry_or_unknown_case():
+    cfg = _profile()
+    with pytest.raises(ConfigError, match="convergence.case"):
+        plan_variants(cfg, ConvergenceConfig(case="4"))  # gwl 0: nothing to couple
+    with pytest.raises(ConfigError, match="convergence.case"):
+        plan_variants(cfg, ConvergenceConfig(case="7"))
+
+
+# ------------------------------------------------------------------ arithmetic
+def _artefact(path, values, wall, psteps):
+    with h5py.File(path, "w") as f:
+        f.attrs["kind"] = "leakdem-case"
+        f.attrs["wall_seconds"] = wall
+        f.attrs["particle_steps"] = psteps
+        f.attrs["peak_rss_mb"] = 200.0
+        for k in ("steps", "dt", "duration", "n_particles_initial"):
+            f.attrs[k] = 1.0
+        s = f.create_group("series")
+        for m, (name, _, _) in METRICS.items():
+            s[name] = np.array([0.0, 0.5 * values[m], values[m]])
+    return path
+
+
+def test_deviations_noise_floor_and_recommendation(tmp_path):
+    cfg = _profile()
+    conv = ConvergenceConfig(particle_scale=(4.0, 3.0, 2.0), timestep_safety=(0.8, 0.4),
+                             coupling_interval=(100, 25), mesh_factor=(1.0, 0.5), stress_cell=(0.4, 0.2),
+                             replicates=3, tolerance=0.1)
+    plan = plan_variants(cfg, conv)
+    truth = {m: 1.0 for m in METRICS}
+    # Particle scale: the finest run (2) is the truth, scale 3 (the baseline) is 5 % off in
+    # settlement, scale 4 25 % off. Every other knob agrees with the baseline.
+    special = {"particle_scale-2": {"max_settlement": 1.0 / 1.05},
+               "particle_scale-4": {"max_settlement": 1.25 / 1.05},
+               "replicate-1": {"removed_mass": 1.02}, "replicate-2": {"removed_mass": 0.98}}
+    costs = {"particle_scale-4": 10.0, "particle_scale-2": 1000.0}
+    runs = {}
+    for name in plan:
+        vals = dict(truth, **special.get(name, {}))
+        runs[name] = read_run(_artefact(tmp_path / f"{name}.h5", vals, costs.get(name, 100.0), 1e9))
+    rows, noise = summarise(plan, runs, conv)
+    assert noise["removed_mass"] == pytest.approx(0.02)
+    assert noise["max_settlement"] == 0.0
+    ps = {r["run"]: r for r in rows if r["knob"] == "particle_scale"}
+    assert ps["particle_scale-2"]["reference"] == "particle_scale-2"
+    assert ps["base"]["dev_max_settlement"] == pytest.approx(0.05)
+    assert ps["particle_scale-4"]["dev_max_settlement"] == pytest.approx(0.25)
+    assert ps["base"]["is_default"] and not ps["particle_scale-4"]["is_default"]
+    out = write_outputs(plan, runs, conv, tmp_path / "out", profile="default")
+    rec = out["recommendation"]
+    assert rec["particle_scale"]["value"] == 3.0  # cheapest within 10 %: scale 4 is 25 % off
+    assert rec["particle_scale"]["failing"] == {"particle_scale-4": ["max_settlement"]}
+    assert rec["coupling_interval"]["value"] == 100  # equal results and cost: the coarser value
+    for f in ("convergence.csv", "convergence.md", "convergence.png"):
+        assert (tmp_path / "out" / f).stat().st_size > 0
+    md = (tmp_path / "out" / "convergence.md").read_text()
+    assert "25.0 %" in md and "(profile)" in md
+
+
+def test_read_run_refuses_a_foreign_file(tmp_path):
+    p = tmp_path / "x.h5"
+    with h5py.File(p, "w") as f:
+        f.attrs["kind"] = "leakdem-bed"
+    with pytest.raises(ConfigError, match="case artefact"):
+        read_run(p)
+
+
+# ------------------------------------------------------------------ workflow target
+def test_convergence_target_plans_every_run(workflow_copy):
+    out = run_snakemake(workflow_copy, "-n", "convergence", "--quiet", "rules").stdout
+    counts = job_counts(out)
+    assert counts["convergence_case"] == 11
+    assert counts["convergence_bed"] == 4  # particle scale 4 and 2, timestep 0.5 and 0.3
+    assert counts["convergence"] == 1
+    cfg = yaml.safe_load((workflow_copy / "results/default/convergence/configs/mesh_factor-0.5.yaml").read_text())
+    assert cfg["seepage"]["cell_far_diameters"] == pytest.approx(0.5 * 6.67)
+
+
+def test_default_target_does_not_include_the_study(workflow_copy):
+    out = run_snakemake(workflow_copy, "-n", "--quiet", "rules").stdout
+    assert "convergence" not in job_counts(out)
