@@ -4,7 +4,7 @@ All functions are pure and act on numpy arrays in SI units (2D plane strain,
 forces per metre run, z up). See each module's docstring for the definitions
 and sign conventions:
 
-* :mod:`.stress`       Love-Weber stress on cells / in circles, peaks, shoulders
+* :mod:`.stress`       Love-Weber stress on cells / in circles / per particle, peaks, shoulders
 * :mod:`.fabric`       contact-normal histograms, retention R = N/N0, R_H, R_V
 * :mod:`.surface`      surface profile, settlement, pit width and depth
 * :mod:`.pit`          pit flank angles to the horizontal (claim C14)
@@ -22,8 +22,8 @@ from .pit import Flank, PitFlanks, fit_line_tls, flank_angles, pit_outline
 from .stages import (LeadTime, Stages, SurgeSummary, collapse_time, detect_stages,
                      first_crossing, lead_time, onset_time, settlement_rate, surge_summary,
                      surge_time)
-from .stress import (Grid, Peak, Shoulders, StressField, make_grid, peak_stress,
-                     shoulder_peaks, stress_circles, stress_grid, wall_cell_mask)
+from .stress import (Grid, Peak, Shoulders, StressField, make_grid, particle_stress,
+                     peak_stress, shoulder_peaks, stress_circles, stress_grid, wall_cell_mask)
 from .surface import (PitMetrics, SurfaceProfile, pit_metrics, settlement_profile,
                       surface_profile)
 
@@ -35,7 +35,8 @@ __all__ = [
     "Flank", "PitFlanks", "fit_line_tls", "flank_angles", "pit_outline",
     "LeadTime", "Stages", "SurgeSummary", "collapse_time", "detect_stages", "first_crossing",
     "lead_time", "onset_time", "settlement_rate", "surge_summary", "surge_time",
-    "Grid", "Peak", "Shoulders", "StressField", "make_grid", "peak_stress", "shoulder_peaks",
+    "Grid", "Peak", "Shoulders", "StressField", "make_grid", "particle_stress", "peak_stress",
+    "shoulder_peaks",
     "stress_circles", "stress_grid", "wall_cell_mask",
     "PitMetrics", "SurfaceProfile", "pit_metrics", "settlement_profile", "surface_profile",
 ]

@@ -56,6 +56,7 @@ __all__ = [
     "make_grid",
     "stress_grid",
     "stress_circles",
+    "particle_stress",
     "wall_cell_mask",
     "peak_stress",
     "shoulder_peaks",
@@ -374,6 +375,82 @@ def stress_circles(cx, cz, fx, fz, lx, lz, centres, radius, *, wall=None):
         out[2, k] = vxz[inside].sum() / area
         out[3, k] = inside.sum()
     return out[0], out[1], out[2], out[3].astype(np.int64)
+
+
+def particle_stress(x, z, r, i, j, cx, cz, fx, fz, *, wall=None):
+    """Love-Weber stress of each particle from the contacts it takes part in.
+
+    ``sigma_p = -(1/A_p) * sum_c f_c (x) (x_c - x_p)`` summed over the contacts
+    ``c`` of particle ``p``, with ``f_c`` the force ON ``p`` (N/m), ``x_c`` the
+    contact point and ``x_p`` the particle centre (m). The minus sign makes
+    compression positive, as in :func:`stress_grid`. The shear component is
+    symmetrised, ``sxz = (s_xz + s_zx) / 2``.
+
+    ``A_p = pi r_p^2`` is the disk's own area, so this is the stress inside the
+    grain. It is larger than a continuum (cell) stress of the packing by about
+    ``1 / (1 - n)``: ``sum_p A_p sigma_p`` equals the cell sum ``sum_c f (x) l``
+    over the same contacts, so a cell average is ``sum_p A_p sigma_p / A_cell``.
+    The disk area is used rather than a porosity-inflated one because it needs
+    no local porosity estimate and keeps that identity exact.
+
+    Parameters
+    ----------
+    x, z, r : array_like, shape (np,)
+        Particle centres and radii (m).
+    i, j : array_like of int, shape (nc,)
+        Indices of the two particles of each particle-particle contact.
+    cx, cz : array_like, shape (nc,)
+        Contact points (m).
+    fx, fz : array_like, shape (nc,)
+        Force on ``j`` from ``i`` (N/m); ``i`` receives the opposite force.
+    wall : tuple of 5 array_like, optional
+        Wall contacts ``(p, cx, cz, fx, fz)``: particle index, contact point (m)
+        and force on the particle (N/m).
+
+    Returns
+    -------
+    sxx, szz, sxz : ndarray, shape (np,)
+        Stress (Pa, compression positive); 0 for a particle without contacts.
+
+    Examples
+    --------
+    A disk of radius r squeezed between two opposite forces F along x carries
+    ``sxx = 2 F r / (pi r^2)``.
+    """
+    x = ck.as_1d("x", x)
+    n = x.size
+    z, r = ck.as_1d("z", z, size=n), ck.as_1d("r", r, size=n)
+    i = ck.as_1d("i", i, dtype=np.int64)
+    nc = i.size
+    j = ck.as_1d("j", j, dtype=np.int64, size=nc)
+    cx, cz, fx, fz = (ck.as_1d(nm, a, size=nc) for nm, a in
+                      (("cx", cx), ("cz", cz), ("fx", fx), ("fz", fz)))
+    # Each contact acts on j with +f and on i with -f.
+    who = [j, i]
+    gx, gz = [fx, -fx], [fz, -fz]
+    px, pz = [cx, cx], [cz, cz]
+    if wall is not None:
+        if len(wall) != 5:
+            raise ValueError("wall must be a tuple (p, cx, cz, fx, fz) of particle index, "
+                             f"contact point and force on the particle; got {len(wall)} items")
+        wp = ck.as_1d("wall[0] (p)", wall[0], dtype=np.int64)
+        wcx, wcz, wfx, wfz = (ck.as_1d(f"wall[{q + 1}]", a, size=wp.size)
+                              for q, a in enumerate(wall[1:]))
+        who.append(wp)
+        gx.append(wfx)
+        gz.append(wfz)
+        px.append(wcx)
+        pz.append(wcz)
+    who = np.concatenate(who)
+    if who.size and (who.min() < 0 or who.max() >= n):
+        raise ValueError(f"contact particle indices must lie in [0, {n}); got {who.min()}..{who.max()}")
+    gx, gz = np.concatenate(gx), np.concatenate(gz)
+    bx, bz = np.concatenate(px) - x[who], np.concatenate(pz) - z[who]
+    area = np.pi * r * r
+    sxx = -np.bincount(who, weights=gx * bx, minlength=n) / area
+    szz = -np.bincount(who, weights=gz * bz, minlength=n) / area
+    sxz = -0.5 * np.bincount(who, weights=gx * bz + gz * bx, minlength=n) / area
+    return sxx, szz, sxz
 
 
 def wall_cell_mask(grid, *, box=None, circles=(), margin=0.0):

@@ -202,6 +202,11 @@ class Recorder:
                 "vx": p.vx[a], "vz": p.vz[a], "layer": p.layer[a],
                 "ci_x": p.x[c.i], "ci_z": p.z[c.i], "cj_x": p.x[c.j], "cj_z": p.z[c.j], "fn": c.fn,
                 "sx": field.x, "sz": field.z, "szz": field.szz}
+        # Per-particle Love-Weber stress (wall contacts included), for particle colouring.
+        psxx, pszz, psxz = ms.particle_stress(
+            p.x, p.z, p.r, c.i, c.j, c.cx, c.cz, c.fx, c.fz,
+            wall=(c.wall_p, c.wall_cx, c.wall_cz, c.wall_fx, c.wall_fz))
+        snap["particle_sxx"], snap["particle_szz"], snap["particle_sxz"] = psxx[a], pszz[a], psxz[a]
         cp = self.coupling
         if cp is not None and cp.active and cp.head is not None:
             snap["vertices"] = cp.vertices
@@ -254,7 +259,8 @@ class Recorder:
 
 def _snapshot_unit(key):
     return {"fn": "N/m", "szz": "Pa", "head": "m", "gradient": "1", "layer": "1", "triangles": "1",
-            "porosity_cells": "1", "vx": "m/s", "vz": "m/s"}.get(key, "m")
+            "porosity_cells": "1", "vx": "m/s", "vz": "m/s", "particle_sxx": "Pa",
+            "particle_szz": "Pa", "particle_sxz": "Pa"}.get(key, "m")
 
 
 def _write_coupling_state(group, coupling):
