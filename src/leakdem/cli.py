@@ -72,6 +72,20 @@ def cmd_case(args):
     return EXIT_OK
 
 
+def cmd_export(args):
+    from .export import export_artefact
+    summary = export_artefact(args.artefact, args.out, snapshot=args.snapshot)
+    print(json.dumps(summary))
+    return EXIT_OK
+
+
+def cmd_info(args):
+    from .export import describe, format_info
+    d = describe(args.artefact)
+    print(json.dumps(d, indent=1, allow_nan=False) if args.json else format_info(d))
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="leakdem",
@@ -107,6 +121,29 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replicate index: 0 is the case itself; k > 0 adds a seeded velocity "
                         "perturbation (1e-5 m/s) so the chaotic flow gives an independent realisation")
     c.set_defaults(func=cmd_case)
+
+    e = sub.add_parser(
+        "export", help="write VTK files for ParaView from a bed or case artefact",
+        description="Write VTK XML files for ParaView: particles (.vtp; radius m, displacement m, "
+                    "velocity m/s, layer, stress Pa), contact network (.vtp; normal force N/m), "
+                    "seepage mesh (.vtu; head m, hydraulic gradient -, porosity -, permeability m/s) "
+                    "and one .pvd time series per data set with the simulated time in s. Points are "
+                    "(x, z, 0) in m: ParaView's XY view shows the section upright.")
+    e.add_argument("artefact", metavar="ARTEFACT", type=Path,
+                   help="bed or case artefact (.h5, kind leakdem-bed or leakdem-case)")
+    e.add_argument("--out", required=True, type=Path, help="output folder (created if missing)")
+    e.add_argument("--snapshot", type=int, metavar="K",
+                   help="case only: export snapshot index K (0 = onset, -1 = end; default all)")
+    e.set_defaults(func=cmd_export)
+
+    i = sub.add_parser(
+        "info", help="describe an artefact: kind, version, seed, config, summary, datasets",
+        description="Print what a leakdem artefact holds: kind, leakdem version, seed, how it was "
+                    "created, the config it came from, its summary attributes (SI units) and every "
+                    "group and dataset with shape, dtype and unit. Reads metadata only.")
+    i.add_argument("artefact", metavar="ARTEFACT", type=Path, help="any leakdem artefact (.h5)")
+    i.add_argument("--json", action="store_true", help="machine-readable JSON (NaN written as null)")
+    i.set_defaults(func=cmd_info)
 
     from .report.cli_report import add_report_parsers
     from .report.convergence import add_convergence_parser
