@@ -217,3 +217,17 @@ def test_bad_inputs_write_nothing(artefacts, tmp_path):
     afile.write_text("")
     with pytest.raises(ConfigError, match="--out"):
         export_artefact(wet, afile)
+
+
+def test_partly_older_artefact_is_reported_as_mixed(artefacts, tmp_path):
+    # A run resumed from a checkpoint of older code holds the stress in later snapshots only.
+    _, _, wet, _ = artefacts
+    old = tmp_path / "mixed.h5"
+    shutil.copy(wet, old)
+    with h5py.File(old, "a") as f:
+        for name in ("particle_sxx", "particle_szz", "particle_sxz"):
+            del f["snapshots/00"][name]
+    s = export_artefact(old, tmp_path / "vtk")
+    assert s["particle_stress"] == "mixed"
+    assert _read(tmp_path / "vtk" / "mixed_particles_00.vtp").GetPointData().GetArray("szz_cells")
+    assert _read(tmp_path / "vtk" / "mixed_particles_01.vtp").GetPointData().GetArray("stress")

@@ -241,7 +241,7 @@ def export_case(path, out_dir, snapshot=None) -> dict:
     path = Path(path)
     stem = path.stem
     written = {"particles": [], "contacts": [], "fluid": []}
-    fallback = False
+    fallback = 0
     with open_leakdem(path, ("leakdem-case",)) as f:
         keys = _snapshot_keys(f, snapshot, path)
         out = _out_dir(out_dir)  # only once the input is known to be good
@@ -253,7 +253,7 @@ def export_case(path, out_dir, snapshot=None) -> dict:
             if "particle_szz" in s:
                 stress = (s["particle_sxx"], s["particle_szz"], s["particle_sxz"])
             else:
-                fallback = True
+                fallback += 1
                 szz_cells = _sample_cells(s["sx"], s["sz"], s["szz"], s["x"], s["z"])
             pd = particles_polydata(s["x"], s["z"], s["r"], s["ux"], s["uz"], s["vx"], s["vz"],
                                     s["layer"], stress=stress, szz_cells=szz_cells, time=t)
@@ -266,15 +266,18 @@ def export_case(path, out_dir, snapshot=None) -> dict:
                                 s["porosity_cells"], K, time=t)
                 written["fluid"].append((t, write_vtk(ug, out / f"{stem}_fluid_{key}.vtu")))
     if fallback:
-        log.warning("%s holds no per-particle stress (written before it was recorded): the particle "
-                    "files carry szz_cells, the cell field szz at each particle centre", path.name)
+        # Older artefacts (or a run resumed from an older checkpoint) lack it in some snapshots.
+        log.warning("%s: %d of %d snapshots hold no per-particle stress (written before it was "
+                    "recorded): their particle files carry szz_cells, the cell field szz at each "
+                    "particle centre", path.name, fallback, len(keys))
     files, series = [], []
     for kind, entries in written.items():
         if entries:
             files += [str(p) for _, p in entries]
             series.append(str(write_pvd(out / f"{stem}_{kind}.pvd", entries)))
     return {"artefact": str(path), "kind": "leakdem-case", "snapshots": keys, "files": files,
-            "time_series": series, "particle_stress": "cells" if fallback else "particles"}
+            "time_series": series, "particle_stress": ("particles" if not fallback else
+                                                 "cells" if fallback == len(keys) else "mixed")}
 
 
 def export_bed(path, out_dir) -> dict:
