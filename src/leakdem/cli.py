@@ -25,6 +25,8 @@ log = logging.getLogger("leakdem")
 def _setup_logging(args):
     level = logging.WARNING if args.quiet else (logging.DEBUG if args.verbose else logging.INFO)
     logging.basicConfig(level=level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    from . import progress
+    progress.enable(not args.quiet)
 
 
 def _threads(n):

@@ -35,6 +35,7 @@ from ..errors import ConfigError
 from ..io import atomic_h5, provenance, write_dataset
 from ..measure import coordination_number, stress_grid
 from ..measure.porosity import solid_raster
+from ..progress import bar as bar_
 
 log = logging.getLogger(__name__)
 
@@ -99,13 +100,17 @@ def interior_porosity(x, z, r, cfg: SceneConfig, top=None):
     return float(1.0 - solid[keep].mean())
 
 
-def _relax(sim: Simulation, tol: float, max_steps: int, check_every: int, label: str) -> float:
+def _relax(sim: Simulation, tol: float, max_steps: int, check_every: int, label: str,
+           bar=None) -> float:
     ratio = math.inf
     done = 0
     while done < max_steps:
         sim.run(check_every)
         done += check_every
         ratio = sim.unbalanced_force_ratio()
+        if bar is not None:
+            bar.update(check_every)
+            bar.set_postfix_str(f"{label}, force ratio {ratio:.1e} -> {tol:.0e}", refresh=False)
         if ratio < tol:
             break
     log.info("%s: %d steps, mean unbalanced-force ratio %.3g", label, done, ratio)
@@ -113,7 +118,7 @@ def _relax(sim: Simulation, tol: float, max_steps: int, check_every: int, label:
 
 
 def expand_and_compact(sim: Simulation, shrink: float, porosity_of, bc, report: dict,
-                       progress=None) -> float:
+                       progress=None, bar=None) -> float:
     """Grow radii by ``1 / shrink`` (frictionless sim, no gravity), relax, then correct
     the radii until ``porosity_of(sim)`` is within half the tolerance of ``bc.porosity``.
 
@@ -126,9 +131,12 @@ def expand_and_compact(sim: Simulation, shrink: float, porosity_of, bc, report: 
     for _ in range(n_growth):
         sim.scale_radii(factor)
         sim.run(per)
+        if bar is not None:
+            bar.update(per)
+            bar.set_postfix_str("radius expansion", refresh=False)
         if progress:
             progress("expansion", sim)
-    _relax(sim, 1e-3, bc.max_steps, 1000, "compaction")
+    _relax(sim, 1e-3, bc.max_steps, 1000, "compaction", bar)
     correction = 1.0
     n_int = porosity_of(sim)
     for _ in range(4):
@@ -137,7 +145,7 @@ def expand_and_compact(sim: Simulation, shrink: float, porosity_of, bc, report: 
         f = math.sqrt((1.0 - bc.porosity) / (1.0 - n_int))
         correction *= f
         sim.scale_radii(f)
-        _relax(sim, 1e-3, bc.max_steps, 1000, "porosity correction")
+        _relax(sim, 1e-3, bc.max_steps, 1000, "porosity correction", bar)
         n_int = porosity_of(sim)
     sim.set_timestep(None)  # masses grew: the critical step did too
     c = sim.contacts()
@@ -201,7 +209,20 @@ def generate_bed(cfg: SceneConfig, progress=None):
                      domain=_domain(cfg))
     alive_porosity = lambda sm: interior_porosity(  # noqa: E731
         sm.p.x[sm.p.alive], sm.p.z[sm.p.alive], sm.p.r[sm.p.alive], cfg, top=fill_h)
-    expand_and_compact(sim, shrink, alive_porosity, bc, report, progress)
+    # The step count is not known in advance (each stage runs to equilibrium): the bar
+    # counts steps and shows the stage and its unbalanced-force ratio.
+    with bar_(desc="bed") as bar:
+        expand_and_compact(sim, shrink, alive_porosity, bc, report, progress, bar)
+        sim, n_cut, ratio = _deposit(sim, cfg, bar)
+    return _finish(sim, cfg, report, t0, n_cut, ratio)
+
+
+def _deposit(sim: Simulation, cfg: SceneConfig, bar):
+    """Deposit the compacted disks under gravity, level the surface, equilibrate again;
+    returns the new simulation, the number of disks cut by levelling and the final
+    unbalanced-force ratio."""
+    g, pc, bc = cfg.geometry, cfg.particles, cfg.bed
+    rmin, rmax = pc.radius_range
 
     # 3: deposition with the real contact model and gravity, lid removed.
     p = sim.p
@@ -210,10 +231,15 @@ def generate_bed(cfg: SceneConfig, progress=None):
     sim = Simulation(particles, _walls(cfg), cfg.contact, timestep_safety=cfg.dem.timestep_safety,
                      local_damping=bc.local_damping, skin=cfg.dem.skin_factor * 0.5 * (rmin + rmax),
                      domain=_domain(cfg))
-    _relax(sim, bc.ratio_tolerance, bc.max_steps, 1000, "deposition")
+    _relax(sim, bc.ratio_tolerance, bc.max_steps, 1000, "deposition", bar)
     # 4: level the surface and equilibrate again.
     n_cut = sim.delete(sim.p.z > g.height)
-    ratio = _relax(sim, bc.ratio_tolerance, bc.max_steps, 1000, "levelled bed")
+    ratio = _relax(sim, bc.ratio_tolerance, bc.max_steps, 1000, "levelled bed", bar)
+    return sim, n_cut, ratio
+
+
+def _finish(sim: Simulation, cfg: SceneConfig, report: dict, t0: float, n_cut: int, ratio: float):
+    g, bc = cfg.geometry, cfg.bed
     report["n_deleted_by_levelling"] = n_cut
     report["unbalanced_force_ratio"] = ratio
     report["steps_total"] = int(sim.step)

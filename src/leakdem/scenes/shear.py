@@ -45,6 +45,7 @@ from ..dem import Particles, Simulation, Walls
 from ..errors import ConfigError
 from ..io import atomic_h5, provenance, write_dataset
 from ..measure.porosity import porosity as raster_porosity
+from ..progress import bar as progress_bar
 from .bed import _draw_radii, expand_and_compact
 
 log = logging.getLogger(__name__)
@@ -225,7 +226,9 @@ def run_shear_test(sample: Simulation, geom: dict, cfg: SceneConfig, sc: ShearCo
     k_steps = sc.record_every
     n_sub = max(1, int(round(k_steps / SERVO_UPDATE_STEPS)))
     subs = [k_steps // n_sub + (1 if j < k_steps % n_sub else 0) for j in range(n_sub)]
+    bar = progress_bar(total=n_chunks * k_steps, desc=f"shear {sigma_n / 1e3:g} kPa")
     for _ in range(n_chunks):
+        bar.update(k_steps)
         f_sum = 0.0
         for ks in subs:
             z0 = sim.wgeom[top, 1]
@@ -244,6 +247,7 @@ def run_shear_test(sample: Simulation, geom: dict, cfg: SceneConfig, sc: ShearCo
         rec["top_z"].append(sim.wgeom[top, 1])
         if progress:
             progress(sim)
+    bar.close()
     out = {k: np.asarray(v_) for k, v_ in rec.items()}
     tau = out["tau"]
     u = out["u"]
