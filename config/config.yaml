@@ -39,10 +39,10 @@ cases:
 
 # The speed/accuracy study (`snakemake -j2 convergence`, not part of the default target):
 # case 2 rerun with one knob at a time, each against its finest value; the baseline's
-# replicates give the noise floor. About 2 h on two cores.
+# replicates give the noise floor. About 1 h on two quiet cores.
 convergence:
   case: "2"
-  particle_scale: [4.0, 3.0, 2.0]
+  particle_scale: [5.0, 4.0, 3.0, 2.5]
   timestep_safety: [0.8, 0.5, 0.3]
   coupling_interval: [400, 100, 25]
   mesh_factor: [1.0, 0.5]

@@ -428,10 +428,30 @@ properties:
     pattern: ^[A-Za-z0-9_-]+$
     default: default
   sweep:
-    description: parameter-sweep settings, passed to the package unchanged (no workflow rule uses them
-      yet)
+    description: parameter sweep (target `sweep`); every defect width with every water level becomes a
+      case named sweep_W<width>_gwl<level>; empty lists sweep nothing
     type: object
     default: {}
+    additionalProperties: false
+    properties:
+      defect_widths:
+        description: opening widths at the paper's scale (m), scaled like cases.*.defect_width
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        uniqueItems: true
+        default: []
+      gwls:
+        description: groundwater levels above the model bottom (m); 0 = no water
+        type: array
+        items: {type: number, minimum: 0}
+        uniqueItems: true
+        default: []
+      replicates:
+        description: independent seeds per sweep case (one workflow job each; leakage.replicates applies to
+          the explicit cases only)
+        type: integer
+        minimum: 1
+        default: 1
   convergence:
     description: the speed/accuracy study (target `convergence`); one knob varied at a time on one case
     type: object
@@ -447,7 +467,7 @@ properties:
         type: array
         items: {type: number, exclusiveMinimum: 0}
         minItems: 2
-        default: [4.0, 3.0, 2.0]
+        default: [5.0, 4.0, 3.0, 2.5]
       timestep_safety:
         description: fractions of the critical timestep to run (-); the smallest is the reference
         type: array

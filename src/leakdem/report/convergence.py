@@ -72,7 +72,7 @@ class ConvergenceConfig:
     """
 
     case: str = "2"
-    particle_scale: tuple = (4.0, 3.0, 2.0)
+    particle_scale: tuple = (5.0, 4.0, 3.0, 2.5)
     timestep_safety: tuple = (0.8, 0.5, 0.3)
     coupling_interval: tuple = (400, 100, 25)
     mesh_factor: tuple = (1.0, 0.5)
