@@ -131,6 +131,16 @@ def test_deviations_noise_floor_and_recommendation(tmp_path):
     assert "25.0 %" in md and "(profile)" in md
 
 
+def test_read_run_takes_cpu_seconds_from_the_snakemake_benchmark(tmp_path):
+    art = _artefact(tmp_path / "a.h5", {m: 1.0 for m in METRICS}, 120.0, 5e8)
+    tsv = tmp_path / "case_a.tsv"
+    tsv.write_text("s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+                   "120.5\t0:02:00\t250.0\t600.0\t100.0\t150.0\t0.0\t10.0\t60.0\t95.25\n")
+    r = read_run(art, tsv)
+    assert r["cpu_seconds"] == 95.25 and r["wall_seconds"] == 120.0 and r["particle_steps"] == 5e8
+    assert math.isnan(read_run(art)["cpu_seconds"])
+
+
 def test_read_run_refuses_a_foreign_file(tmp_path):
     p = tmp_path / "x.h5"
     with h5py.File(p, "w") as f:

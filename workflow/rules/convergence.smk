@@ -95,4 +95,5 @@ else:
         log:
             f"{CONV}/logs/convergence.log",
         shell:
-            "leakdem convergence --config {params.config} {params.runs} --out-dir {CONV} > {log} 2>&1"
+            "leakdem convergence --config {params.config} {params.runs} --out-dir {CONV}"
+            " --benchmark-dir {CONV}/benchmarks > {log} 2>&1"

@@ -48,6 +48,7 @@ KNOBS = {
 MESH_KEYS = ("cell_far_diameters", "cell_defect_diameters")
 # Knobs that change the bed (its scene): those variants generate their own.
 SCENE_KNOBS = ("particle_scale", "timestep_safety")
+COST = ("wall_seconds", "cpu_seconds", "particle_steps", "peak_rss_mb")
 # Result -> (series name, unit, label)
 METRICS = {
     "max_settlement": ("max_settlement", "m", "max settlement"),
@@ -180,8 +181,11 @@ def plan_variants(config: dict, conv: ConvergenceConfig) -> dict[str, Variant]:
 
 
 # ---------------------------------------------------------------------------- results
-def read_run(path) -> dict:
-    """End-of-run results and cost of one case artefact."""
+def read_run(path, benchmark=None) -> dict:
+    """End-of-run results and cost of one case artefact.
+
+    ``benchmark``: the job's Snakemake benchmark file, whose ``cpu_time`` (s) is the cost
+    least disturbed by other work on the machine; without it the CPU time is unknown."""
     path = Path(path)
     with h5py.File(path, "r") as f:
         if f.attrs.get("kind") != "leakdem-case":
@@ -192,6 +196,11 @@ def read_run(path) -> dict:
                   "n_particles_initial"):
             v = f.attrs.get(k, np.nan)
             out[k] = float(v)
+    out["cpu_seconds"] = math.nan
+    if benchmark is not None and Path(benchmark).exists():
+        import pandas as pd
+        b = pd.read_csv(benchmark, sep="\t")
+        out["cpu_seconds"] = float(b["cpu_time"].iloc[-1])
     return out
 
 
@@ -226,7 +235,7 @@ def summarise(plan: dict[str, Variant], runs: dict[str, dict], conv: Convergence
             r = runs[name]
             row = {"knob": knob, "value": value, "run": name, "reference": ref_name,
                    "is_default": name == "base"}
-            row.update({k: r[k] for k in ("wall_seconds", "particle_steps", "peak_rss_mb")})
+            row.update({k: r[k] for k in COST})
             for m in METRICS:
                 row[m] = r[m]
                 row[f"dev_{m}"] = _rel(r[m], ref[m])
@@ -235,12 +244,17 @@ def summarise(plan: dict[str, Variant], runs: dict[str, dict], conv: Convergence
         r = runs[name]
         row = {"knob": "replicate", "value": plan[name].value, "run": name, "reference": "base",
                "is_default": False}
-        row.update({k: r[k] for k in ("wall_seconds", "particle_steps", "peak_rss_mb")})
+        row.update({k: r[k] for k in COST})
         for m in METRICS:
             row[m] = r[m]
             row[f"dev_{m}"] = _rel(r[m], runs["base"][m])
         rows.append(row)
     return rows, noise
+
+
+def _cost(row) -> float:
+    """CPU seconds where known (least disturbed by other work), else wall seconds."""
+    return row["cpu_seconds"] if math.isfinite(row["cpu_seconds"]) else row["wall_seconds"]
 
 
 def recommend(rows, noise, conv: ConvergenceConfig) -> dict:
@@ -254,7 +268,7 @@ def recommend(rows, noise, conv: ConvergenceConfig) -> dict:
               if all(not math.isfinite(r[f"dev_{m}"]) or r[f"dev_{m}"] <= max(conv.tolerance, noise[m])
                      for m in METRICS)]
         # Cheapest by wall time; on a tie the coarser value (every knob is coarser upwards).
-        best = min(ok, key=lambda r: (r["wall_seconds"], -r["value"])) if ok else None
+        best = min(ok, key=lambda r: (_cost(r), -r["value"])) if ok else None
         out[knob] = {"value": best["value"] if best else None, "run": best["run"] if best else None,
                      "failing": {r["run"]: [m for m in METRICS if r[f"dev_{m}"] > max(conv.tolerance, noise[m])]
                                  for r in mine if r not in ok}}
@@ -287,16 +301,16 @@ def write_outputs(plan, runs, conv: ConvergenceConfig, out_dir, profile: str = "
              "| result | noise floor |", "|---|---|"]
     lines += [f"| {METRICS[m][2]} | {100 * noise[m]:.1f} % |" for m in METRICS]
     lines += [""]
-    head = ("| knob | value | wall s | particle-steps | peak MB | "
+    head = ("| knob | value | wall s | CPU s | particle-steps | peak MB | "
             + " | ".join(METRICS[m][2] for m in METRICS) + " |")
-    lines += [head, "|" + "---|" * (5 + len(METRICS))]
+    lines += [head, "|" + "---|" * (6 + len(METRICS))]
     for r in rows:
         tag = " (profile)" if r["is_default"] else ""
         tag += " *ref*" if r["run"] == r["reference"] else ""
         devs = " | ".join(f"{_fmt(r[m])} ({100 * r[f'dev_{m}']:.1f} %)" if math.isfinite(r[f"dev_{m}"])
                           else _fmt(r[m]) for m in METRICS)
         lines.append(f"| {r['knob']} | {_fmt(r['value'])}{tag} | {r['wall_seconds']:.0f} | "
-                     f"{r['particle_steps']:.3g} | {r['peak_rss_mb']:.0f} | {devs} |")
+                     f"{_fmt(r['cpu_seconds'])} | {r['particle_steps']:.3g} | {r['peak_rss_mb']:.0f} | {devs} |")
     lines += ["", "## Cheapest setting within tolerance (or noise floor where wider)", ""]
     for knob, v in rec.items():
         fails = "; ".join(f"{run}: {', '.join(ms)}" for run, ms in v["failing"].items()) or "none"
@@ -317,7 +331,7 @@ def _plot(df, noise, conv, path):
     for ax, m in zip(axes.flat, METRICS):
         for knob, grp in df.groupby("knob", sort=False):
             dev = 100 * grp[f"dev_{m}"].to_numpy(float)
-            ax.scatter(grp["wall_seconds"], np.clip(dev, 0.05, None), marker=markers.get(knob, "o"),
+            ax.scatter([_cost(r) for _, r in grp.iterrows()], np.clip(dev, 0.05, None), marker=markers.get(knob, "o"),
                        label=knob, s=30)
         ax.axhline(100 * conv.tolerance, color="k", lw=0.8, ls="--")
         ax.axhspan(0.05, max(100 * noise[m], 0.05), color="0.85", zorder=0)
@@ -326,7 +340,7 @@ def _plot(df, noise, conv, path):
         ax.set_title(METRICS[m][2])
         ax.set_ylabel("deviation from finest (%)")
     for ax in axes[1]:
-        ax.set_xlabel("wall time of the run (s, one core)")
+        ax.set_xlabel("cost of the run (CPU s, one core)")
     axes.flat[0].legend(fontsize=7)
     fig.suptitle(f"Cost against error (dashed: {100 * conv.tolerance:.0f} % tolerance; grey: replicate spread)")
     fig.tight_layout()
@@ -342,6 +356,8 @@ def add_convergence_parser(sub) -> None:
                    help="one run of the study (name as planned, e.g. particle_scale-2) and its case artefact")
     c.add_argument("--out-dir", required=True, type=Path,
                    help="where convergence.csv, convergence.md and convergence.png go")
+    c.add_argument("--benchmark-dir", type=Path,
+                   help="Snakemake benchmark files case_NAME.tsv, for the CPU seconds of each run")
     c.set_defaults(func=cmd_convergence)
 
 
@@ -360,6 +376,7 @@ def cmd_convergence(args) -> int:
     missing = sorted(set(plan) - set(paths))
     if missing:
         raise ConfigError("--run", sorted(paths), f"every planned run; missing {missing}")
-    runs = {n: read_run(p) for n, p in paths.items()}
+    bench = args.benchmark_dir
+    runs = {n: read_run(p, bench / f"case_{n}.tsv" if bench else None) for n, p in paths.items()}
     write_outputs(plan, runs, conv, args.out_dir, profile=config.get("profile", ""))
     return 0
