@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from pathlib import Path
 
@@ -165,6 +166,11 @@ def main(argv=None) -> int:
     _setup_logging(args)
     try:
         return args.func(args)
+    except BrokenPipeError:
+        # Output piped into a reader that stopped early (`leakdem info x.h5 | head`): not
+        # an error; silence the flush at exit that would raise again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
     except ConfigError as exc:
         log.error("bad input: %s", exc)
         return EXIT_BAD_INPUT
