@@ -150,10 +150,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .report.cli_report import add_report_parsers
     from .report.convergence import add_convergence_parser
+    from .report.sweep import add_sweep_parser
     from .scenes.shear import add_shear_parser
     add_shear_parser(sub)
     add_report_parsers(sub)
     add_convergence_parser(sub)
+    add_sweep_parser(sub)
     return ap
 
 

@@ -250,6 +250,52 @@ class CaseSpec:
 
 
 @dataclass(frozen=True)
+class SweepConfig:
+    """A parameter sweep: every opening in ``defect_widths`` (m, at the paper's scale,
+    like ``cases.*.defect_width``) with every groundwater level in ``gwls`` (m) becomes a
+    case named ``sweep_W<width>_gwl<level>``, run ``replicates`` times. Empty lists (the
+    default) sweep nothing. Checks against the box and the pipe are in ``RunConfig``."""
+
+    defect_widths: tuple = ()
+    gwls: tuple = ()
+    replicates: int = 1
+
+    def __post_init__(self):
+        for k in ("defect_widths", "gwls"):
+            for v in getattr(self, k):
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                    raise ConfigError(f"sweep.{k}", v, "a list of finite numbers (m)")
+        object.__setattr__(self, "defect_widths", tuple(float(v) for v in self.defect_widths))
+        object.__setattr__(self, "gwls", tuple(float(v) for v in self.gwls))
+        if self.active:
+            for k in ("defect_widths", "gwls"):
+                values = getattr(self, k)
+                if not values:
+                    raise ConfigError(f"sweep.{k}", list(values),
+                                      "a non-empty list when the other sweep list is given")
+                if len(set(values)) != len(values):
+                    raise ConfigError(f"sweep.{k}", list(values), "distinct values")
+        for w in self.defect_widths:
+            if not w > 0:
+                raise ConfigError("sweep.defect_widths", w, "opening widths > 0 m")
+        for g in self.gwls:
+            if g < 0:
+                raise ConfigError("sweep.gwls", g, "groundwater levels >= 0 m (0 = no water)")
+        if self.replicates < 1:
+            raise ConfigError("sweep.replicates", self.replicates, "an integer >= 1")
+
+    @property
+    def active(self) -> bool:
+        return bool(self.defect_widths or self.gwls)
+
+    def cases(self) -> dict:
+        """``{name: CaseSpec}``, openings outer, water levels inner, in the given order."""
+        from .report.cases import sweep_case_name
+        return {sweep_case_name(w, g): CaseSpec(defect_width=w, gwl=g)
+                for w in self.defect_widths for g in self.gwls}
+
+
+@dataclass(frozen=True)
 class LeakageConfig:
     """The leakage stage (Sec. 3).
 
@@ -356,7 +402,8 @@ class RunConfig:
     scene: SceneConfig
     leakage: LeakageConfig
     seepage: SeepageConfig
-    cases: dict
+    cases: dict  # the explicit cases, then the sweep's
+    sweep: SweepConfig = field(default_factory=SweepConfig)
 
     SECTIONS = ("geometry", "particles", "contact", "dem", "bed", "shear", "leakage", "seepage",
                 "cases", "profile", "sweep", "convergence", "description")
@@ -371,11 +418,20 @@ class RunConfig:
         if not isinstance(cases_raw, dict) or not cases_raw:
             raise ConfigError("cases", cases_raw, "a mapping of case names to {defect_width, gwl}")
         cases = {str(k): section_from_dict(CaseSpec, v, f"cases.{k}") for k, v in cases_raw.items()}
+        sweep = section_from_dict(SweepConfig, data.get("sweep"), "sweep")
+        # A profile may name a sweep case itself (the workflow's effective config does
+        # not, but a hand-written one might); only with the sweep's own settings.
+        for name, spec in sweep.cases().items():
+            if cases.setdefault(name, spec) != spec:
+                raise ConfigError(f"cases.{name}", dataclasses.asdict(cases[name]),
+                                  f"the sweep's settings for this name ({dataclasses.asdict(spec)}) "
+                                  "or another case name")
         run = cls(scene=SceneConfig.from_dict(data),
                   leakage=section_from_dict(LeakageConfig, data.get("leakage"), "leakage"),
                   seepage=section_from_dict(SeepageConfig, data.get("seepage"), "seepage"),
-                  cases=cases)
+                  cases=cases, sweep=sweep)
         g = run.scene.geometry
+        run._check_sweep()
         for name, c in cases.items():
             w = run.opening_width(c)
             if w >= g.pipe_diameter:
@@ -385,6 +441,34 @@ class RunConfig:
             if c.gwl > g.height:
                 raise ConfigError(f"cases.{name}.gwl", c.gwl, f"a level within the box (<= {g.height} m)")
         return run
+
+    def _check_sweep(self):
+        """The sweep's values against the box and the pipe, named by their sweep key (the
+        per-case checks would name a generated case the user never wrote)."""
+        g = self.scene.geometry
+        # No particle passes an opening narrower than the smallest disk; a configured
+        # floor in mean diameters may ask for more.
+        min_w = max(self.leakage.min_opening_diameters * self.scene.particles.mean_diameter,
+                    2.0 * self.scene.particles.radius_range[0])
+        for w in self.sweep.defect_widths:
+            model_w = self.opening_width(CaseSpec(defect_width=w))
+            if model_w >= g.pipe_diameter:
+                raise ConfigError("sweep.defect_widths", w,
+                                  f"openings narrower than the pipe ({g.pipe_diameter} m) after scaling "
+                                  f"by particle_scale ({model_w:.3g} m here)")
+            # Refused here, not only when the case starts, so a sweep fails before any
+            # job is submitted.
+            if model_w < min_w:
+                raise ConfigError("sweep.defect_widths", w,
+                                  f"openings of at least {min_w:.3g} m in the model (the smallest disk, "
+                                  f"or leakage.min_opening_diameters mean diameters); this one is {model_w:.3g} m")
+        for lvl in self.sweep.gwls:
+            if lvl > g.height:
+                raise ConfigError("sweep.gwls", lvl, f"levels within the box (<= {g.height} m)")
+
+    def sweep_cases(self) -> dict:
+        """``{name: CaseSpec}`` of the sweep alone (empty without a sweep)."""
+        return {name: self.cases[name] for name in self.sweep.cases()}
 
     def opening_width(self, case: CaseSpec) -> float:
         """The model's opening (m): scaled with the particles when so configured."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import re
 
-__all__ = ["case_key", "parse_case_key", "sigma_label", "case_keys", "KEY_PATTERN",
+__all__ = ["case_key", "parse_case_key", "sigma_label", "case_keys", "sweep_case_name", "KEY_PATTERN",
            "SIGMA_PATTERN"]
 
 KEY_PATTERN = r"W[0-9.]+_gwl[0-9.]+_r[0-9]+"
@@ -59,6 +59,14 @@ def case_keys(cases: dict, replicates: int = 1) -> dict:
     """``{case name: [key of replicate 0, 1, ...]}`` in the config's order."""
     return {str(name): [case_key(spec, r) for r in range(int(replicates))]
             for name, spec in cases.items()}
+
+
+def sweep_case_name(defect_width: float, gwl: float) -> str:
+    """The name of one point of a parameter sweep, e.g. ``sweep_W0.2_gwl3``.
+
+    Unlike a case key it carries no replicate: a sweep case has ``sweep.replicates``
+    artefacts, one key each."""
+    return f"sweep_W{_num(defect_width)}_gwl{_num(gwl)}"
 
 
 def sigma_label(sigma_n: float) -> str:
