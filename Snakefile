@@ -27,6 +27,7 @@ include: "workflow/rules/shear.smk"
 include: "workflow/rules/bed.smk"
 include: "workflow/rules/cases.smk"
 include: "workflow/rules/report.smk"
+include: "workflow/rules/sweep.smk"
 include: "workflow/rules/convergence.smk"
 
 

@@ -8,6 +8,9 @@ rule bed:
         config=CFG,
         settings=settings(*SCENE, drop=SCENE_DROP),
     threads: 2
+    resources:
+        mem_mb=ARTEFACT_MEM_MB,
+        runtime=bed_runtime,
     log:
         f"{R}/logs/bed.log",
     benchmark:

@@ -19,6 +19,9 @@ rule case:
         work=lambda wc: f"{R}/work/{wc.key}",
         settings=lambda wc: case_settings(wc.key),
     threads: 1
+    resources:
+        mem_mb=ARTEFACT_MEM_MB,
+        runtime=case_runtime,
     log:
         f"{R}/logs/cases/{{key}}.log",
     benchmark:

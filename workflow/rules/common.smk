@@ -7,6 +7,7 @@
 # key reruns nothing.
 
 import json
+import math
 import os
 import shutil
 import sys
@@ -14,14 +15,14 @@ from pathlib import Path
 
 import yaml
 
-from leakdem.config import RunConfig
+from leakdem.config import RunConfig, paper_timestep
 from leakdem.report.cases import KEY_PATTERN, SIGMA_PATTERN, case_key, parse_case_key, sigma_label
 from leakdem.report.figures import FIGURES
 from leakdem.scenes.shear import ShearConfig
 
 # Second check, by the package itself (cross-key rules: opening narrower than the pipe,
 # water table inside the box, ...). Raises a ConfigError naming the key.
-RunConfig.from_dict(config)
+RUN = RunConfig.from_dict(config)
 ShearConfig.from_dict(config["shear"])
 
 PROFILE = config["profile"]
@@ -88,11 +89,19 @@ BED = f"{R}/bed.h5"
 REPLICATES = int(config["leakage"]["replicates"])
 CASE_KEYS = {name: [case_key(spec, r) for r in range(REPLICATES)]
              for name, spec in config["cases"].items()}
+# The sweep's cases (sweep_W<w>_gwl<g>, sweep.replicates each) join the same table, so a
+# sweep point equal to an explicit case shares its artefact and job. Figures, claims and
+# the report keep to the explicit cases: a sweep would reshape their W and GWL series.
+SWEEP_KEYS = {name: [case_key(spec, r) for r in range(RUN.sweep.replicates)]
+              for name, spec in RUN.sweep_cases().items()}
+CASE_SPECS = {**config["cases"],
+              **{name: {"defect_width": s.defect_width, "gwl": s.gwl} for name, s in RUN.sweep_cases().items()}}
 KEY_CASE = {}
-for _name, _keys in CASE_KEYS.items():
+for _name, _keys in (*CASE_KEYS.items(), *SWEEP_KEYS.items()):
     for _k in _keys:
         KEY_CASE.setdefault(_k, _name)
-CASE_FILES = [f"{R}/cases/{k}.h5" for k in KEY_CASE]
+CASE_FILES = list(dict.fromkeys(f"{R}/cases/{k}.h5" for keys in CASE_KEYS.values() for k in keys))
+SWEEP_FILES = list(dict.fromkeys(f"{R}/cases/{k}.h5" for keys in SWEEP_KEYS.values() for k in keys))
 
 
 def case_settings(key):
@@ -100,7 +109,7 @@ def case_settings(key):
     number of replicates, which only adds jobs), seepage when there is water, and the
     case's own opening, water level and replicate."""
     case = parse_case_key(key)
-    spec = config["cases"][KEY_CASE[key]]
+    spec = CASE_SPECS[KEY_CASE[key]]
     sections = SCENE + ("leakage",) + (("seepage",) if spec["gwl"] > 0 else ())
     base = json.loads(settings(*sections, drop=SCENE_DROP + ("leakage.replicates",)))
     base["case"] = {"defect_width": spec["defect_width"], "gwl": spec["gwl"],
@@ -127,3 +136,55 @@ if shutil.which("leakdem") is None:
 # The CLI's engine threads follow the rule's `threads:`; passive OpenMP waiting keeps
 # two jobs on two cores from slowing each other (TOOLCHAIN-NOTES).
 ENV = "NUMBA_NUM_THREADS={threads} OMP_NUM_THREADS={threads} OMP_WAIT_POLICY=passive"
+
+
+# Cluster resources (mem_mb; runtime in minutes), from the profile's size so a paper-scale
+# run asks for more. Local runs ignore them unless given --resources. Calibrated on the
+# default profile (particle_scale 3: 16,300 disks, 233,632 steps; a case 6-9.5 min and
+# 230-255 MB, the bed 30 s and 190 MB) and on particle_scale 1 (146,000 disks; a case
+# ~1 GB, the bed 10 min). A retry (--retries) gets `attempt` times the runtime.
+def _n_particles():
+    """Disks in the box: solid area over the mean disk area."""
+    g, p = RUN.scene.geometry, RUN.scene.particles
+    a, b = p.radius_range
+    area = (g.width * g.height - math.pi * g.pipe_radius ** 2) * (1.0 - RUN.scene.bed.porosity)
+    return area / (math.pi * (a * a + a * b + b * b) / 3.0)
+
+
+N_PARTICLES = _n_particles()
+# A case's DEM steps: the run's step is ~0.8 x the paper-style step x particle_scale
+# (measured 5.15e-5 s at scale 3 against 3 x 2.08e-5 s).
+CASE_STEPS = RUN.duration() / (0.8 * paper_timestep(RUN.scene) * RUN.scene.particles.particle_scale)
+# Particle-steps per second on one core: the slowest we measured (6.7 M/s, with another
+# job beside it; 10-12 M/s alone), so a request is ~2x the expected time (paper scale:
+# ~24 h asked, ~14 h expected on one thread).
+CORE_RATE = 6.5e6
+
+
+def _mem_mb(base_mb=250.0, per_particle_kb=5.5, floor=1000):
+    """Peak memory of a job that holds the whole bed, x 1.5, in steps of 100 MB."""
+    est = base_mb + per_particle_kb * N_PARTICLES / 1000.0
+    return max(floor, int(math.ceil(1.5 * est / 100.0)) * 100)
+
+
+def case_runtime(wildcards, threads, attempt):
+    # Two threads run at ~1.9x one (README: DEM throughput); seepage, start-up and
+    # output add a fixed 10 minutes.
+    rate = CORE_RATE * (1.0 + 0.9 * (threads - 1))
+    return attempt * int(math.ceil(10 + N_PARTICLES * CASE_STEPS / rate / 60.0))
+
+
+def bed_runtime(wildcards, attempt):
+    # Measured 30 s at 17,000 disks and 622 s at 146,000: ~N^1.5; x3 and 10 minutes spare.
+    est_s = 30.0 * (N_PARTICLES / 17000.0) ** 1.5
+    return attempt * int(math.ceil(10 + 3.0 * est_s / 60.0))
+
+
+def report_runtime(wildcards, attempt):
+    # Figures, claims and the report read snapshots of every disk: 6 s at scale 3.
+    return attempt * int(math.ceil(10 + 20.0 * N_PARTICLES / 146000.0))
+
+
+ARTEFACT_MEM_MB = _mem_mb()
+# Shear tests and the fit are small and fixed-size (the shear box is in mean diameters).
+SMALL_MEM_MB = 1000

@@ -13,6 +13,9 @@ rule figures:
         cases=case_args(),
         outdir=FIGURE_DIR,
     threads: 1
+    resources:
+        mem_mb=ARTEFACT_MEM_MB,
+        runtime=report_runtime,
     log:
         f"{R}/logs/figures.log",
     benchmark:
@@ -34,6 +37,9 @@ rule claims:
         config=CFG,
         cases=case_args(),
     threads: 1
+    resources:
+        mem_mb=ARTEFACT_MEM_MB,
+        runtime=report_runtime,
     log:
         f"{R}/logs/claims.log",
     benchmark:
@@ -58,6 +64,9 @@ rule report:
         figdir=FIGURE_DIR,
         benchmarks=f"{R}/benchmarks",
     threads: 1
+    resources:
+        mem_mb=ARTEFACT_MEM_MB,
+        runtime=report_runtime,
     log:
         f"{R}/logs/report.log",
     benchmark:

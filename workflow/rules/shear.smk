@@ -10,6 +10,10 @@ rule shear_test:
         settings=settings("particles", "contact", "dem", "bed", "shear",
                           drop=SCENE_DROP + ("shear.normal_stresses",)),
     threads: 1
+    # 10-40 s measured; the box is fixed in mean diameters, so this holds at every scale.
+    resources:
+        mem_mb=SMALL_MEM_MB,
+        runtime=lambda wc, attempt: 20 * attempt,
     log:
         f"{R}/logs/shear/sigma_{{sigma}}.log",
     benchmark:
@@ -25,6 +29,9 @@ rule shear_fit:
     output:
         SHEAR,
     threads: 1
+    resources:
+        mem_mb=SMALL_MEM_MB,
+        runtime=10,
     log:
         f"{R}/logs/shear_fit.log",
     benchmark:
