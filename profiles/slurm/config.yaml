@@ -1,0 +1,53 @@
+# Snakemake profile for SLURM clusters (snakemake-executor-plugin-slurm 2.x):
+#
+#   pip install -e '.[cluster]'          # the plugin, into the environment that has leakdem
+#   snakemake --profile profiles/slurm --configfile config/paper.yaml
+#   snakemake --profile profiles/slurm --configfile my-sweep.yaml sweep
+#
+# Run it from the repository root on a login node, inside a terminal multiplexer (tmux,
+# screen): this Snakemake process submits every job with sbatch and waits for them. The
+# compute nodes must see the repository and the virtual environment at the same paths.
+#
+# Edit before the first run: slurm_account and slurm_partition below (delete a line to
+# use your cluster's default). Memory (mem_mb) and wall time (runtime, minutes) come from
+# the rules themselves and grow with the profile's particle count (workflow/rules/
+# common.smk: a case asks ~20 min at particle_scale 3 and ~24 h at the paper's scale on
+# one core); a value under set-resources replaces a rule's own.
+
+executor: slurm
+jobs: 100                  # jobs queued or running at once
+latency-wait: 60           # seconds to wait for outputs to appear on a shared filesystem
+retries: 1                 # a retry gets twice the runtime (the rules scale it by attempt)
+keep-going: true           # one failed sweep point does not stop the others
+rerun-incomplete: true
+printshellcmds: true
+
+default-resources:
+  slurm_account: CHANGE_ME_account
+  slurm_partition: CHANGE_ME_partition
+  # Only for rules that declare none (the convergence study's): 2 GB, 1 h.
+  mem_mb: 2000
+  runtime: 60
+
+# Threads per job (numba threads, and the --cpus-per-task the plugin asks for). A case
+# runs ~1.9x faster on two threads than on one, and its runtime request follows; one
+# thread gives the most cases per core-hour, two the shortest wall time.
+set-threads:
+  bed: 2
+  case: 1
+  shear_test: 1
+
+set-resources:
+  # Examples (uncomment and edit): a partition for the long cases, extra sbatch flags.
+  # case:
+  #   slurm_partition: CHANGE_ME_long_partition
+  #   slurm_extra: "'--qos=long'"
+  convergence_case:          # cases at particle_scale 2-4: up to ~2 h on one core
+    mem_mb: 2000
+    runtime: 240
+  convergence_bed:
+    mem_mb: 2000
+    runtime: 60
+
+# SLURM's own output of each job (beside the rule's log under results/<profile>/logs/).
+slurm-logdir: results/slurm-logs
