@@ -313,8 +313,11 @@ class LeakageConfig:
     sooner); settlement_threshold_diameters : settlement that
     counts as measurable (stage detection, lead time); surge_rise : fractional rise of the
     shoulder stress that counts as a surge; replicates : independent seeds per case;
-    min_opening_diameters : openings narrower than this many mean diameters are
-    refused (they jam instead of eroding).
+    min_opening_diameters : an optional stricter floor, in mean diameters, below which
+    openings are refused (0: off; an opening narrower than the smallest particle diameter
+    is always refused, as no particle can pass it); jam_ratio : openings narrower than this
+    many mean diameters log a warning that arches will jam them, so jamming rather than
+    erosion governs the run.
     """
 
     paper_steps: float = 3.0e6
@@ -330,7 +333,11 @@ class LeakageConfig:
     settlement_threshold_diameters: float = 1.0
     surge_rise: float = 0.05
     replicates: int = 1
-    min_opening_diameters: float = 2.0
+    min_opening_diameters: float = 0.0
+    # Measured by benchmarks/bench_jamming.py (dry 1.6 m x 0.8 m box, 0.4 m pipe, 2x disks,
+    # five beds): openings of W/d 1-5 jammed after a few grains (bar a trickle at 3), 6 and 7
+    # jammed on one bed in five, 8 to 12 flowed on every bed.
+    jam_ratio: float = 8.0
 
     def __post_init__(self):
         if not self.paper_steps > 0 and not self.duration > 0:
@@ -338,8 +345,11 @@ class LeakageConfig:
         if self.duration < 0:
             raise ConfigError("leakage.duration", self.duration, "seconds >= 0 (0: use paper_steps)")
         for k in ("output_interval", "checkpoint_interval", "stress_cell", "surface_bin_diameters",
-                  "settlement_threshold_diameters", "surge_rise", "min_opening_diameters"):
+                  "settlement_threshold_diameters", "surge_rise", "jam_ratio"):
             _positive(f"leakage.{k}", getattr(self, k))
+        if not (math.isfinite(self.min_opening_diameters) and self.min_opening_diameters >= 0):
+            raise ConfigError("leakage.min_opening_diameters", self.min_opening_diameters,
+                              "a number of mean diameters >= 0 (0: off)")
         if self.snapshots < 4:
             raise ConfigError("leakage.snapshots", self.snapshots, "at least 4 snapshots")
         if self.time_scaling not in ("none", "beverloo"):

@@ -135,7 +135,7 @@ def test_bad_case_inputs_are_refused_before_work(small, tmp_path):
     bad.write_bytes(b"not hdf5")
     with pytest.raises(ConfigError, match="artefact"):
         run_case(run, "wet", bad, tmp_path / "x.h5")
-    narrow = RunConfig.from_dict({**SMALL, "cases": {"n": {"defect_width": 0.02, "gwl": 1.2}}})
+    narrow = RunConfig.from_dict({**SMALL, "cases": {"n": {"defect_width": 0.01, "gwl": 1.2}}})
     with pytest.raises(ConfigError, match="jam"):
         run_case(narrow, "n", bed, tmp_path / "x.h5")
     coarse = RunConfig.from_dict({**SMALL, "particles": {"particle_scale": 3.0}})

@@ -300,9 +300,17 @@ properties:
         type: integer
         default: 1
       min_opening_diameters:
-        description: openings narrower than this are refused (mean diameters)
+        description: optional stricter floor below which openings are refused (mean diameters;
+          0 = off); an opening narrower than the smallest particle diameter is always refused
         type: number
-        default: 2.0
+        minimum: 0
+        default: 0.0
+      jam_ratio:
+        description: openings narrower than this log a warning that jamming, not erosion, will
+          govern the run (mean diameters; measured by benchmarks/bench_jamming.py)
+        type: number
+        exclusiveMinimum: 0
+        default: 8.0
   seepage:
     description: Seepage (paper Sec. 2.2); used only by cases with gwl > 0.
     type: object

@@ -449,10 +449,16 @@ class Simulation:
         # the domain into motion; ten times that is a blow-up.
         bound = 10.0 * float(self.p.m[alive].sum()) * g * height + 1e-12
         if not math.isfinite(ke) or ke > bound:
+            # Name the most energetic particle, as the kernel's checks name theirs.
+            p = self.p
+            e = 0.5 * (p.m * (p.vx ** 2 + p.vz ** 2) + p.inertia * p.w ** 2)
+            i = int(np.argmax(np.where(alive, np.nan_to_num(e, nan=np.inf), -1.0)))
+            pid = int(p.ids[i])
             raise InstabilityError(
                 f"simulation unstable at step {self.step}: kinetic energy {ke:.4g} J/m exceeds "
-                f"{bound:.4g} J/m (10 x the potential energy of the domain)", step=self.step,
-                quantity="kinetic energy")
+                f"{bound:.4g} J/m (10 x the potential energy of the domain); most energetic: "
+                f"particle id {pid} (x = {p.x[i]:.4g} m, z = {p.z[i]:.4g} m) with {e[i]:.4g} J/m",
+                step=self.step, particle_id=pid, quantity="kinetic energy")
 
     # ------------------------------------------------------------------ queries
     @property

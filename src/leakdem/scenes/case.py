@@ -301,11 +301,28 @@ class CaseRun:
         sc = run.scene
         self.width = run.opening_width(self.case)
         d = sc.particles.mean_diameter
-        if self.width < run.leakage.min_opening_diameters * d:
+        lk = run.leakage
+        d_min = 2.0 * sc.particles.radius_range[0]
+        floor = max(d_min, lk.min_opening_diameters * d)
+        if self.width < floor:
             raise ConfigError(f"cases.{case_name}.defect_width", self.case.defect_width,
-                              f"an opening of at least {run.leakage.min_opening_diameters} mean diameters "
-                              f"({run.leakage.min_opening_diameters * d:.3g} m here; the model opening is "
-                              f"{self.width:.3g} m): narrower openings jam instead of eroding")
+                              f"a model opening of at least {floor:.3g} m (the smallest particle diameter, "
+                              f"{d_min:.3g} m, or leakage.min_opening_diameters = {lk.min_opening_diameters} "
+                              f"mean diameters); the model opening is {self.width:.3g} m, which no particle "
+                              f"can pass: it is jammed from the start")
+        if self.width < lk.jam_ratio * d:
+            log.warning("case %s: the opening (%.3g m) is %.2f mean diameters wide, below leakage.jam_ratio = %g: "
+                        "arches jam openings this narrow (benchmarks/bench_jamming.py), so jamming rather "
+                        "than erosion is likely to govern this run", case_name, self.width, self.width / d,
+                        lk.jam_ratio)
+        # Seepage settings the seepage model refuses (a water table a hair above the crown)
+        # are bad input too: refused here, before any work, not when the run starts.
+        from ..seepage import SeepageParamError
+        try:
+            seepage_params(run, self.case, self.width)
+        except SeepageParamError as exc:
+            raise ConfigError(f"cases.{case_name}", asdict(self.case),
+                              f"settings the seepage model accepts ({exc})") from None
         # Fail on a missing or foreign bed before any work.
         self.sim0 = load_bed_state(self.bed_path, expect_scale=sc.particles.particle_scale)
         self.fingerprint = case_fingerprint(run, self.case, self.bed_path) + f"-r{replicate}"
@@ -394,6 +411,9 @@ class CaseRun:
         def checkpoint(s):
             if s.step >= n_total:
                 return
+            # A blow-up not yet caught by the periodic energy check must not become the
+            # newest checkpoint (the two newest are kept; the older good one would go).
+            s._check_energy()
             t0 = time.perf_counter()
             self._save_checkpoint(s, recorder, coupling, timings)
             timings["checkpoint"] += time.perf_counter() - t0
@@ -480,6 +500,9 @@ class CaseRun:
             "mass_balance_error": (mass_now + float(removed["mass"].sum()) - recorder.mass0) / recorder.mass0,
             "max_settlement": float(ser["max_settlement"][-1]),
             "eroded": bool(eroded.any()),
+            # No particle eroded in the last quarter of the run: jammed by an arch, or
+            # nothing left to erode.
+            "flow_arrested": bool(not (eroded & (removed["time"] > 0.75 * sim.time)).any()),
             "wall_seconds": wall, "n_particles_initial": int(round(recorder.mass0 / float(np.mean(p.m)))),
             "particle_steps": int(sim.particle_steps),
             # Peak resident memory of this process (Linux reports KiB).
