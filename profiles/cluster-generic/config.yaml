@@ -38,7 +38,7 @@ rerun-incomplete: true
 printshellcmds: true
 
 default-resources:
-  # Only for rules that declare none (the convergence study's): 2 GB, 1 h.
+  # Only for rules that declare none: 2 GB, 1 h.
   mem_mb: 2000
   runtime: 60
 
@@ -46,7 +46,7 @@ set-threads:
   bed: 2
   case: 1                         # 2 threads: ~1.9x faster; the runtime request follows
 
-set-resources:
-  convergence_case:               # cases at particle_scale 2-4: up to ~2 h on one core
-    mem_mb: 2000
-    runtime: 240
+# A value here replaces a rule's own request, e.g.:
+# set-resources:
+#   case:
+#     runtime: 600

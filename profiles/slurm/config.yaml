@@ -25,7 +25,7 @@ printshellcmds: true
 default-resources:
   slurm_account: CHANGE_ME_account
   slurm_partition: CHANGE_ME_partition
-  # Only for rules that declare none (the convergence study's): 2 GB, 1 h.
+  # Only for rules that declare none: 2 GB, 1 h.
   mem_mb: 2000
   runtime: 60
 
@@ -42,12 +42,6 @@ set-resources:
   # case:
   #   slurm_partition: CHANGE_ME_long_partition
   #   slurm_extra: "'--qos=long'"
-  convergence_case:          # cases at particle_scale 2-4: up to ~2 h on one core
-    mem_mb: 2000
-    runtime: 240
-  convergence_bed:
-    mem_mb: 2000
-    runtime: 60
 
 # SLURM's own output of each job (beside the rule's log under results/<profile>/logs/).
 slurm-logdir: results/slurm-logs

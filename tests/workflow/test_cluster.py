@@ -185,19 +185,20 @@ def test_profile_names_only_existing_rules_and_resources(profile):
     assert {"bed", "case", "shear_test", "shear_fit", "figures", "claims", "report", "sweep"} <= set(rules)
     declared = set().union(*rules.values())
     assert declared == {"mem_mb", "runtime"}
-    for rule in prof.get("set-threads", {}):
+    for rule in prof.get("set-threads") or {}:
         assert rule in rules, rule
-    for rule, res in prof.get("set-resources", {}).items():
+    for rule, res in (prof.get("set-resources") or {}).items():
         assert rule in rules, rule
         for name in res:
             # A rule's own mem_mb/runtime is computed from the profile: a value here
             # would silently replace it, so only rules that declare none get one.
             assert name in SLURM_RESOURCES or (name in declared and not rules[rule]), (rule, name)
-    for name in prof.get("default-resources", {}):
+    for name in prof.get("default-resources") or {}:
         assert name in declared | SLURM_RESOURCES, name
-    # Every rule that runs a command declares what it needs, except the study rules.
+    # Every rule that runs a simulation or reads the artefacts declares what it needs;
+    # the study tables are small.
     for rule, res in rules.items():
-        if rule not in ("all", "sweep") and not rule.startswith("convergence"):
+        if rule not in ("all", "sweep", "convergence"):
             assert res == {"mem_mb", "runtime"}, rule
 
 

@@ -143,18 +143,23 @@ ENV = "NUMBA_NUM_THREADS={threads} OMP_NUM_THREADS={threads} OMP_WAIT_POLICY=pas
 # default profile (particle_scale 3: 16,300 disks, 233,632 steps; a case 6-9.5 min and
 # 230-255 MB, the bed 30 s and 190 MB) and on particle_scale 1 (146,000 disks; a case
 # ~1 GB, the bed 10 min). A retry (--retries) gets `attempt` times the runtime.
-def _n_particles():
+def _n_particles(run):
     """Disks in the box: solid area over the mean disk area."""
-    g, p = RUN.scene.geometry, RUN.scene.particles
+    g, p = run.scene.geometry, run.scene.particles
     a, b = p.radius_range
-    area = (g.width * g.height - math.pi * g.pipe_radius ** 2) * (1.0 - RUN.scene.bed.porosity)
+    area = (g.width * g.height - math.pi * g.pipe_radius ** 2) * (1.0 - run.scene.bed.porosity)
     return area / (math.pi * (a * a + a * b + b * b) / 3.0)
 
 
-N_PARTICLES = _n_particles()
-# A case's DEM steps: the run's step is ~0.8 x the paper-style step x particle_scale
-# (measured 5.15e-5 s at scale 3 against 3 x 2.08e-5 s).
-CASE_STEPS = RUN.duration() / (0.8 * paper_timestep(RUN.scene) * RUN.scene.particles.particle_scale)
+def _case_steps(run):
+    """A case's DEM steps: the step is ~timestep_safety x the paper-style step x
+    particle_scale (measured 5.15e-5 s at scale 3 and safety 0.8 against 3 x 2.08e-5 s)."""
+    sc = run.scene
+    return run.duration() / (sc.dem.timestep_safety * paper_timestep(sc) * sc.particles.particle_scale)
+
+
+N_PARTICLES = _n_particles(RUN)
+CASE_STEPS = _case_steps(RUN)
 # Particle-steps per second on one core: the slowest we measured (6.7 M/s, with another
 # job beside it; 10-12 M/s alone), so a request is ~2x the expected time (paper scale:
 # ~24 h asked, ~14 h expected on one thread).
@@ -167,17 +172,26 @@ def _mem_mb(base_mb=250.0, per_particle_kb=5.5, floor=1000):
     return max(floor, int(math.ceil(1.5 * est / 100.0)) * 100)
 
 
-def case_runtime(wildcards, threads, attempt):
-    # Two threads run at ~1.9x one (README: DEM throughput); seepage, start-up and
-    # output add a fixed 10 minutes.
+def run_minutes(run, threads, attempt):
+    """Runtime request of a case of ``run``. Two threads run at ~1.9x one (README: DEM
+    throughput); seepage, start-up and output add a fixed 10 minutes."""
     rate = CORE_RATE * (1.0 + 0.9 * (threads - 1))
-    return attempt * int(math.ceil(10 + N_PARTICLES * CASE_STEPS / rate / 60.0))
+    return attempt * int(math.ceil(10 + _n_particles(run) * _case_steps(run) / rate / 60.0))
+
+
+def bed_minutes(run, attempt):
+    """Measured 30 s at 17,000 disks and 622 s at 146,000: ~N^1.5; x3 and 10 minutes spare
+    (the bed's steps scale with 0.8 / timestep_safety too)."""
+    est_s = 30.0 * (_n_particles(run) / 17000.0) ** 1.5 * 0.8 / run.scene.dem.timestep_safety
+    return attempt * int(math.ceil(10 + 3.0 * est_s / 60.0))
+
+
+def case_runtime(wildcards, threads, attempt):
+    return run_minutes(RUN, threads, attempt)
 
 
 def bed_runtime(wildcards, attempt):
-    # Measured 30 s at 17,000 disks and 622 s at 146,000: ~N^1.5; x3 and 10 minutes spare.
-    est_s = 30.0 * (N_PARTICLES / 17000.0) ** 1.5
-    return attempt * int(math.ceil(10 + 3.0 * est_s / 60.0))
+    return bed_minutes(RUN, attempt)
 
 
 def report_runtime(wildcards, attempt):

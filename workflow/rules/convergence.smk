@@ -31,6 +31,10 @@ def conv_config(wc):
     return f"{CONV}/configs/{wc.variant}.yaml"
 
 
+def conv_run(wc):
+    return RunConfig.from_dict(CONV_PLAN[wc.variant].config)
+
+
 def conv_bed(wc):
     return f"{CONV}/beds/{wc.variant}.h5" if CONV_PLAN[wc.variant].own_bed else BED
 
@@ -42,6 +46,9 @@ rule convergence_bed:
         config=conv_config,
         settings=lambda wc: CONV_PLAN[wc.variant].settings,
     threads: 1
+    resources:
+        mem_mb=ARTEFACT_MEM_MB,
+        runtime=lambda wc, attempt: bed_minutes(conv_run(wc), attempt),
     log:
         f"{CONV}/logs/bed_{{variant}}.log",
     benchmark:
@@ -64,6 +71,9 @@ rule convergence_case:
         settings=lambda wc: CONV_PLAN[wc.variant].settings,
     # One core per run: the cost figures are single-core wall times.
     threads: 1
+    resources:
+        mem_mb=ARTEFACT_MEM_MB,
+        runtime=lambda wc, threads, attempt: run_minutes(conv_run(wc), threads, attempt),
     log:
         f"{CONV}/logs/case_{{variant}}.log",
     benchmark:

@@ -159,6 +159,7 @@ def plan_variants(config: dict, conv: ConvergenceConfig) -> dict[str, Variant]:
     base_cfg = copy.deepcopy(config)
     base_cfg["cases"] = {conv.case: copy.deepcopy(config["cases"][conv.case])}
     base_cfg["leakage"] = dict(base_cfg["leakage"], replicates=1)
+    base_cfg["sweep"] = {}  # the study runs one case; the profile's sweep is not part of it
     plan = {"base": Variant("base", "base", math.nan, base_cfg)}
     for knob in KNOBS:
         section, key = KNOBS[knob]
