@@ -68,3 +68,11 @@ def test_good_defaults_load():
     run = RunConfig.from_dict({})
     assert sorted(run.cases) == ["1", "2", "3", "4", "5", "6"]
     assert run.duration() == pytest.approx(62.52, rel=1e-3)  # 3e6 paper steps
+
+
+@pytest.mark.parametrize("safety", [0.2, 0.5, 1.0])
+def test_simulated_time_does_not_depend_on_the_timestep_knob(safety):
+    """The paper's steps map to seconds through a fixed 0.8 x critical step: a finer
+    timestep runs more steps over the same 62.5 s, not fewer seconds."""
+    run = RunConfig.from_dict({"dem": {"timestep_safety": safety}})
+    assert run.duration() == pytest.approx(62.52, rel=1e-3)

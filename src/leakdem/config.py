@@ -300,7 +300,8 @@ class LeakageConfig:
     """The leakage stage (Sec. 3).
 
     paper_steps : duration in the paper's PFC steps, mapped to seconds through the
-    paper-style timestep (safety x critical step of the paper's smallest disk);
+    paper-style timestep (0.8 x the critical step of the paper's smallest disk, for any
+    dem.timestep_safety);
     duration : seconds, overrides paper_steps when > 0; output_interval : s between
     time-series samples; snapshots : number of full snapshots (>= 4: onset, 1/3, 2/3,
     end); checkpoint_interval : s of simulated time between checkpoints; stress_cell :
@@ -397,12 +398,18 @@ class SeepageConfig:
             raise ConfigError("seepage.coupling_interval", self.coupling_interval, "an integer >= 1 step")
 
 
+# The safety factor of the paper-style step that maps the paper's PFC steps to seconds.
+# It is fixed, not dem.timestep_safety: making our step finer must not shorten the
+# simulated time.
+PAPER_TIMESTEP_SAFETY = 0.8
+
+
 def paper_timestep(cfg: "SceneConfig") -> float:
-    """The paper-style timestep (s): ``timestep_safety`` x the PFC-style critical step of
-    the paper's smallest disk (particle_scale 1), the mapping from PFC steps to seconds."""
+    """The paper-style timestep (s): 0.8 x the PFC-style critical step of the paper's
+    smallest disk (particle_scale 1), the mapping from PFC steps to seconds."""
     from .dem import Particles, critical_timestep
     p = Particles.create([0.0], [0.0], [cfg.particles.r_min], cfg.particles.density)
-    return cfg.dem.timestep_safety * critical_timestep(p, cfg.contact)
+    return PAPER_TIMESTEP_SAFETY * critical_timestep(p, cfg.contact)
 
 
 @dataclass(frozen=True)

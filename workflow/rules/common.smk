@@ -15,7 +15,7 @@ from pathlib import Path
 
 import yaml
 
-from leakdem.config import RunConfig, paper_timestep
+from leakdem.config import PAPER_TIMESTEP_SAFETY, RunConfig, paper_timestep
 from leakdem.report.cases import KEY_PATTERN, SIGMA_PATTERN, case_key, parse_case_key, sigma_label
 from leakdem.report.figures import FIGURES
 from leakdem.scenes.shear import ShearConfig
@@ -152,10 +152,11 @@ def _n_particles(run):
 
 
 def _case_steps(run):
-    """A case's DEM steps: the step is ~timestep_safety x the paper-style step x
+    """A case's DEM steps: the step is ~timestep_safety / 0.8 x the paper-style step x
     particle_scale (measured 5.15e-5 s at scale 3 and safety 0.8 against 3 x 2.08e-5 s)."""
     sc = run.scene
-    return run.duration() / (sc.dem.timestep_safety * paper_timestep(sc) * sc.particles.particle_scale)
+    step = sc.dem.timestep_safety / PAPER_TIMESTEP_SAFETY * paper_timestep(sc) * sc.particles.particle_scale
+    return run.duration() / step
 
 
 N_PARTICLES = _n_particles(RUN)

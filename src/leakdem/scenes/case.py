@@ -523,7 +523,7 @@ class CaseRun:
             f.attrs["time_factor"] = self.time_factor
             f.attrs["step_time_mapping"] = (
                 f"1 step = {sim.dt:.6g} s here; paper-style timestep "
-                f"{self.paper_dt * self.time_factor:.6g} s (timestep_safety x critical step of the "
+                f"{self.paper_dt * self.time_factor:.6g} s (0.8 x the critical step of the "
                 f"paper's smallest disk), time scaling x{self.time_factor:.4g} "
                 f"(leakage.time_scaling = {run.leakage.time_scaling}), so {sim.time:.4g} s here = "
                 f"{sim.time / self.paper_dt:.4g} PFC steps of the paper")
