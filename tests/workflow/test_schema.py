@@ -104,3 +104,15 @@ def test_workflow_refuses_a_bad_config(workflow_copy):
     bad.write_text("profile: bad\nparticles: {particle_scale: 8.0}\n")
     proc = run_snakemake(workflow_copy, "-n", "--configfile", "config/bad.yaml", check=False)
     assert proc.returncode != 0 and "defect_width" in proc.stdout + proc.stderr
+
+
+def test_readme_documents_every_config_key():
+    """The README's configuration table names every key of the schema (one level into
+    the study sections), so the user's manual cannot fall behind the code."""
+    readme = (REPO / "README.md").read_text()
+    missing = []
+    for section, node in SCHEMA["properties"].items():
+        props = node.get("properties") if section != "cases" else None
+        keys = [f"{section}.{k}" for k in props] if props else [section]
+        missing += [k for k in keys if f"`{k}`" not in readme]
+    assert not missing, f"README lacks {missing}"
