@@ -65,7 +65,7 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
                 "mesh_factor": {("seepage", "cell_far_diameters"), ("seepage", "cell_defect_diameters")},
                 "stress_cell": {("leakage", "stress_cell")}}[v.knob]
         assert diff == want, name
-        assert v.own_bed == (v.knob in ("particle_scale", "timestep_safety"))
+        assert v.own_bed == (v.knob == "particle_scale")
     m = plan["mesh_factor-0.5"].config["seepage"]
     assert m["cell_far_diameters"] == pytest.approx(0.5 * base["seepage"]["cell_far_diameters"])
     assert plan["replicate-2"].replicate == 2 and plan["replicate-2"].settings != plan["base"].settings
@@ -154,7 +154,7 @@ def test_convergence_target_plans_every_run(workflow_copy):
     out = run_snakemake(workflow_copy, "-n", "convergence", "--quiet", "rules").stdout
     counts = job_counts(out)
     assert counts["convergence_case"] == 12
-    assert counts["convergence_bed"] == 5  # particle scale 5, 4 and 2.5, timestep 0.5 and 0.3
+    assert counts["convergence_bed"] == 3  # particle scale 5, 4 and 2.5
     assert counts["convergence"] == 1
     cfg = yaml.safe_load((workflow_copy / "results/default/convergence/configs/mesh_factor-0.5.yaml").read_text())
     assert cfg["seepage"]["cell_far_diameters"] == pytest.approx(0.5 * 6.67)

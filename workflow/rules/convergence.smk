@@ -1,8 +1,8 @@
 # The speed/accuracy study (`snakemake -j2 convergence`): the baseline case rerun with
 # one knob at a time changed (particle scale, timestep, coupling interval, fluid mesh,
 # stress cell), plus replicates of the baseline as the noise floor. Every run has its own
-# effective config under results/<profile>/convergence/configs/; runs that change the
-# scene (particle scale, timestep) generate their own bed, the others use the profile's.
+# effective config under results/<profile>/convergence/configs/; runs at another particle
+# scale generate their own bed, the others start from the profile's.
 # Not part of the default target: it costs about 6x the default reproduction.
 
 import re

@@ -5,7 +5,9 @@ speed set to each of a few values while the others keep the profile's values:
 
 * ``particle_scale``   disk size (the bed is regenerated; openings, mesh cells and,
   with Beverloo time scaling, the duration follow the particles),
-* ``timestep_safety``  fraction of the critical step (the bed is regenerated too),
+* ``timestep_safety``  fraction of the critical step of the leakage stage; the run starts
+  from the profile's bed, since a bed regenerated with another step is another packing
+  (measured: one such packing jams the opening of case 2 for good, at any step),
 * ``coupling_interval`` DEM steps between seepage solves,
 * ``mesh_factor``      multiplies both fluid-cell sizes (``seepage.cell_far_diameters``
   and ``seepage.cell_defect_diameters``),
@@ -46,8 +48,9 @@ KNOBS = {
     "stress_cell": ("leakage", "stress_cell"),
 }
 MESH_KEYS = ("cell_far_diameters", "cell_defect_diameters")
-# Knobs that change the bed (its scene): those variants generate their own.
-SCENE_KNOBS = ("particle_scale", "timestep_safety")
+# Knobs whose runs need a bed of their own (the disks differ). A timestep variant starts
+# from the profile's equilibrium bed, so the knob is not confounded with the packing.
+SCENE_KNOBS = ("particle_scale",)
 COST = ("wall_seconds", "cpu_seconds", "particle_steps", "peak_rss_mb")
 # Result -> (series name, unit, label)
 METRICS = {
