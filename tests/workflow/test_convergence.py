@@ -106,14 +106,16 @@ def test_deviations_noise_floor_and_recommendation(tmp_path):
     # settlement, scale 4 25 % off. Every other knob agrees with the baseline.
     special = {"particle_scale-2": {"max_settlement": 1.0 / 1.05},
                "particle_scale-4": {"max_settlement": 1.25 / 1.05},
-               "replicate-1": {"removed_mass": 1.02}, "replicate-2": {"removed_mass": 0.98}}
+               "replicate-1": {"removed_mass": 1.02, "R_V": 1.3}, "replicate-2": {"removed_mass": 0.98, "R_V": 0.8},
+               # R_V differs by 50 % between realisations: 40 % off is not a verdict on the knob.
+               "coupling_interval-25": {"R_V": 1.4}}
     costs = {"particle_scale-4": 10.0, "particle_scale-2": 1000.0}
     runs = {}
     for name in plan:
         vals = dict(truth, **special.get(name, {}))
         runs[name] = read_run(_artefact(tmp_path / f"{name}.h5", vals, costs.get(name, 100.0), 1e9))
     rows, noise = summarise(plan, runs, conv)
-    assert noise["removed_mass"] == pytest.approx(0.02)
+    assert noise["removed_mass"] == pytest.approx(0.04)  # (1.02 - 0.98) / 1.0
     assert noise["max_settlement"] == 0.0
     ps = {r["run"]: r for r in rows if r["knob"] == "particle_scale"}
     assert ps["particle_scale-2"]["reference"] == "particle_scale-2"
@@ -124,7 +126,10 @@ def test_deviations_noise_floor_and_recommendation(tmp_path):
     rec = out["recommendation"]
     assert rec["particle_scale"]["value"] == 3.0  # cheapest within 10 %: scale 4 is 25 % off
     assert rec["particle_scale"]["failing"] == {"particle_scale-4": ["max_settlement"]}
+    assert rec["particle_scale"]["per_result"]["max_settlement"] == 3.0
+    assert rec["particle_scale"]["per_result"]["removed_mass"] == 4.0  # scale 4 is exact there
     assert rec["coupling_interval"]["value"] == 100  # equal results and cost: the coarser value
+    assert noise["R_V"] == pytest.approx(0.5 / (3.1 / 3)) and rec["coupling_interval"]["failing"] == {}
     for f in ("convergence.csv", "convergence.md", "convergence.png"):
         assert (tmp_path / "out" / f).stat().st_size > 0
     md = (tmp_path / "out" / "convergence.md").read_text()

@@ -220,13 +220,16 @@ def summarise(plan: dict[str, Variant], runs: dict[str, dict], conv: Convergence
 
     Deviation of a knob's run: relative to that knob's finest run. The baseline run is
     listed once per knob (as that knob's profile value). The noise floor of a metric is
-    the largest relative deviation of a replicate from the replicates' mean."""
+    the range of the replicates over their mean: the largest difference two realisations
+    of the same settings show, against which a deviation (itself a difference of two
+    runs) is compared."""
     reps = [runs["base"]] + [runs[n] for n, v in plan.items() if v.knob == "replicate"]
     noise = {}
     for m in METRICS:
         vals = np.array([r[m] for r in reps])
-        mean = float(np.mean(vals))
-        noise[m] = max(_rel(float(x), mean) for x in vals)
+        mean = abs(float(np.mean(vals)))
+        spread = float(vals.max() - vals.min())
+        noise[m] = spread / mean if mean > 0 else (0.0 if spread == 0 else math.inf)
     rows = []
     base = plan["base"].config
     for knob in KNOBS:
@@ -261,21 +264,33 @@ def _cost(row) -> float:
     return row["cpu_seconds"] if math.isfinite(row["cpu_seconds"]) else row["wall_seconds"]
 
 
+def judged(noise, conv: ConvergenceConfig) -> list:
+    """The results the tolerance can judge: those whose replicates differ by less than it.
+    A result whose realisations already differ by more is not resolvable at that
+    tolerance, whatever the setting."""
+    return [m for m in METRICS if noise[m] < conv.tolerance]
+
+
+def _cheapest(rows):
+    # By cost; on a tie the coarser value (every knob is coarser upwards).
+    return min(rows, key=lambda r: (_cost(r), -r["value"])) if rows else None
+
+
 def recommend(rows, noise, conv: ConvergenceConfig) -> dict:
-    """Per knob: the cheapest value whose every result is within the tolerance of the
-    finest run, or within the noise floor where that is wider (R_H, R_V are small
-    fractions, so their relative spread is large)."""
+    """Per knob: the cheapest value that keeps every judged result within the tolerance
+    of the finest run, which judged results the others miss, and per result the cheapest
+    value within the tolerance."""
+    ms = judged(noise, conv)
     out = {}
     for knob in KNOBS:
         mine = [r for r in rows if r["knob"] == knob]
-        ok = [r for r in mine
-              if all(not math.isfinite(r[f"dev_{m}"]) or r[f"dev_{m}"] <= max(conv.tolerance, noise[m])
-                     for m in METRICS)]
-        # Cheapest by wall time; on a tie the coarser value (every knob is coarser upwards).
-        best = min(ok, key=lambda r: (_cost(r), -r["value"])) if ok else None
+        within = lambda r, m: not math.isfinite(r[f"dev_{m}"]) or r[f"dev_{m}"] <= conv.tolerance  # noqa: E731
+        best = _cheapest([r for r in mine if all(within(r, m) for m in ms)])
+        per = {m: _cheapest([r for r in mine if within(r, m)]) for m in METRICS}
         out[knob] = {"value": best["value"] if best else None, "run": best["run"] if best else None,
-                     "failing": {r["run"]: [m for m in METRICS if r[f"dev_{m}"] > max(conv.tolerance, noise[m])]
-                                 for r in mine if r not in ok}}
+                     "failing": {r["run"]: [m for m in ms if not within(r, m)]
+                                 for r in mine if not all(within(r, m) for m in ms)},
+                     "per_result": {m: (r["value"] if r else None) for m, r in per.items()}}
     return out
 
 
@@ -300,10 +315,13 @@ def write_outputs(plan, runs, conv: ConvergenceConfig, out_dir, profile: str = "
     lines = [f"# Speed/accuracy trade{f' ({profile})' if profile else ''}", "",
              f"Case {conv.case}; one knob varied at a time, every other setting as in the profile. "
              "Deviation: relative to the knob's finest value (marked *ref*), all results at the end of "
-             f"the run. Tolerance {100 * conv.tolerance:.0f} %. Noise floor: largest relative deviation of "
-             f"one of {conv.replicates} realisations of the baseline from their mean.", "",
-             "| result | noise floor |", "|---|---|"]
-    lines += [f"| {METRICS[m][2]} | {100 * noise[m]:.1f} % |" for m in METRICS]
+             f"the run. Tolerance {100 * conv.tolerance:.0f} %. Noise floor: range of {conv.replicates} "
+             "realisations of the baseline over their mean; a result whose noise floor exceeds the "
+             "tolerance cannot be judged at it. Cost: CPU seconds from the job's benchmark where "
+             "recorded (else wall seconds).", "",
+             "| result | noise floor | judged at the tolerance |", "|---|---|---|"]
+    ms = judged(noise, conv)
+    lines += [f"| {METRICS[m][2]} | {100 * noise[m]:.1f} % | {'yes' if m in ms else 'no'} |" for m in METRICS]
     lines += [""]
     head = ("| knob | value | wall s | CPU s | particle-steps | peak MB | "
             + " | ".join(METRICS[m][2] for m in METRICS) + " |")
@@ -315,10 +333,15 @@ def write_outputs(plan, runs, conv: ConvergenceConfig, out_dir, profile: str = "
                           else _fmt(r[m]) for m in METRICS)
         lines.append(f"| {r['knob']} | {_fmt(r['value'])}{tag} | {r['wall_seconds']:.0f} | "
                      f"{_fmt(r['cpu_seconds'])} | {r['particle_steps']:.3g} | {r['peak_rss_mb']:.0f} | {devs} |")
-    lines += ["", "## Cheapest setting within tolerance (or noise floor where wider)", ""]
+    lines += ["", f"## Cheapest value within {100 * conv.tolerance:.0f} % of the finest, per result", "",
+              "| knob | " + " | ".join(METRICS[m][2] for m in METRICS) + " |",
+              "|---|" + "---|" * len(METRICS)]
     for knob, v in rec.items():
-        fails = "; ".join(f"{run}: {', '.join(ms)}" for run, ms in v["failing"].items()) or "none"
-        lines.append(f"- {knob}: {_fmt(v['value'])} (outside: {fails})")
+        lines.append(f"| {knob} | " + " | ".join(_fmt(v["per_result"][m]) for m in METRICS) + " |")
+    lines += ["", "## Cheapest value keeping every judged result within the tolerance", ""]
+    for knob, v in rec.items():
+        fails = "; ".join(f"{run}: {', '.join(x)}" for run, x in v["failing"].items()) or "none"
+        lines.append(f"- {knob}: {_fmt(v['value'])} (runs outside: {fails})")
     (out_dir / "convergence.md").write_text("\n".join(lines) + "\n")
 
     _plot(df, noise, conv, out_dir / "convergence.png")
