@@ -45,7 +45,7 @@ convergence:
   particle_scale: [5.0, 4.0, 3.0, 2.5]
   timestep_safety: [0.8, 0.5, 0.3]
   coupling_interval: [400, 100, 25]
-  mesh_factor: [1.0, 0.5]
+  mesh_factor: [1.0, 0.5, 0.25]
   stress_cell: [0.4, 0.2]
   replicates: 3
   tolerance: 0.10

@@ -52,7 +52,8 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
     assert set(plan) == {"base", "particle_scale-5", "particle_scale-4", "particle_scale-2.5",
                          "timestep_safety-0.5",
                          "timestep_safety-0.3", "coupling_interval-400", "coupling_interval-25",
-                         "mesh_factor-0.5", "stress_cell-0.2", "replicate-1", "replicate-2"}
+                         "mesh_factor-0.5", "mesh_factor-0.25", "stress_cell-0.2", "replicate-1",
+                         "replicate-2"}
     base = plan["base"].config
     assert list(base["cases"]) == ["2"]
     for name, v in plan.items():
@@ -158,7 +159,7 @@ def test_read_run_refuses_a_foreign_file(tmp_path):
 def test_convergence_target_plans_every_run(workflow_copy):
     out = run_snakemake(workflow_copy, "-n", "convergence", "--quiet", "rules").stdout
     counts = job_counts(out)
-    assert counts["convergence_case"] == 12
+    assert counts["convergence_case"] == 13
     assert counts["convergence_bed"] == 3  # particle scale 5, 4 and 2.5
     assert counts["convergence"] == 1
     cfg = yaml.safe_load((workflow_copy / "results/default/convergence/configs/mesh_factor-0.5.yaml").read_text())
