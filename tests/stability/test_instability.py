@@ -70,7 +70,7 @@ def test_unstable_case_keeps_its_last_good_checkpoint(tiny, monkeypatch, how):
         sim = Simulation.read_state(f["state"])
     assert sim.step == done["step"]
     assert np.all(np.isfinite(sim.p.x)) and np.all(np.isfinite(sim.p.vz))
-    sim._check_energy()  # the surviving checkpoint is a good state
+    sim.check_energy()  # the surviving checkpoint is a good state
     # ... and a resumed run finishes from it (the breakage was injected, not in the state).
     monkeypatch.undo()
     summary = CaseRun(run, "dry", tiny.bed, out, progress=False).execute(resume=True)

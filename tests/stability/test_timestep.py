@@ -35,4 +35,4 @@ def test_stiff_contacts_above_the_critical_estimate():
     probe.run(10_000)
     assert np.all(np.isfinite(probe.p.x)) and np.all(np.isfinite(probe.p.vz))
     assert probe.p.z.max() < 0.16 and probe.p.z.min() > 0.0
-    probe._check_energy()
+    probe.check_energy()

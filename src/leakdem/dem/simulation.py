@@ -374,7 +374,7 @@ class Simulation:
                 if progress is not None and done:
                     progress(done)
             if self.step >= next_energy:
-                self._check_energy()
+                self.check_energy()
                 next_energy = self.step + self.energy_check_interval
             for interval, fn in observers:
                 if self.step % interval == 0:
@@ -440,7 +440,9 @@ class Simulation:
             f"critical estimate {self.dt_critical:.3g} s", step=self.step + 1, particle_id=pid,
             quantity=what)
 
-    def _check_energy(self):
+    def check_energy(self):
+        """Raise InstabilityError if the kinetic energy is non-finite or above 10 x the
+        potential energy of the domain (run() calls it every energy_check_interval steps)."""
         ke = self.kinetic_energy()
         alive = self.p.alive
         height = self.domain[3] - self.domain[2]

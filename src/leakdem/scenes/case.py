@@ -413,7 +413,7 @@ class CaseRun:
                 return
             # A blow-up not yet caught by the periodic energy check must not become the
             # newest checkpoint (the two newest are kept; the older good one would go).
-            s._check_energy()
+            s.check_energy()
             t0 = time.perf_counter()
             self._save_checkpoint(s, recorder, coupling, timings)
             timings["checkpoint"] += time.perf_counter() - t0
