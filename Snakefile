@@ -7,7 +7,9 @@
 # A profile file is complete on its own: with --configfile, config/config.yaml is NOT
 # read, and every key the profile leaves out takes the schema default (which equals the
 # package default). `--config key=value` still overrides single values on top.
-# Everything a profile produces lies under results/<profile>/.
+# Everything a profile produces lies under results/<profile>/. A profile whose settings
+# differ from the artefacts already there is refused before any job is planned (dry runs
+# included); `--config overwrite=true` asks for the replacement.
 
 from snakemake.utils import min_version, validate
 
@@ -15,6 +17,14 @@ min_version("9.0")
 
 if not workflow.overwrite_configfiles:
     configfile: "config/config.yaml"
+
+# A profile file without `profile:` would land in results/default/ (refused: leakdem.profiles).
+from leakdem.profiles import require_profile_name
+require_profile_name(config, " and ".join(map(str, workflow.overwrite_configfiles or ["config/config.yaml"])))
+
+# `--config overwrite=true` arrives as a string.
+if isinstance(config.get("overwrite"), str):
+    config["overwrite"] = {"true": True, "false": False}.get(config["overwrite"].lower(), config["overwrite"])
 
 # Case names may be written unquoted in YAML (1: ...): make them strings before checking.
 if isinstance(config.get("cases"), dict):

@@ -423,7 +423,7 @@ class RunConfig:
     sweep: SweepConfig = field(default_factory=SweepConfig)
 
     SECTIONS = ("geometry", "particles", "contact", "dem", "bed", "shear", "leakage", "seepage",
-                "cases", "profile", "sweep", "convergence", "description")
+                "cases", "profile", "sweep", "convergence", "description", "overwrite")
 
     @classmethod
     def from_dict(cls, data: dict) -> "RunConfig":

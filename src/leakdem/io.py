@@ -54,6 +54,13 @@ def _jsonable(v):
     return str(v)
 
 
+def _umask() -> int:
+    """The process umask (read by setting and restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 @contextmanager
 def atomic_h5(path):
     """Open ``path`` for writing through a temporary file renamed into place on success.
@@ -67,6 +74,9 @@ def atomic_h5(path):
     try:
         with h5py.File(tmp, "w") as f:
             yield f
+        # mkstemp creates 0600; an artefact gets the mode any new file would (umask honoured),
+        # so a group on a shared cluster can read it.
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -162,6 +162,9 @@ def test_convergence_target_plans_every_run(workflow_copy):
     assert counts["convergence_case"] == 13
     assert counts["convergence_bed"] == 3  # particle scale 5, 4 and 2.5
     assert counts["convergence"] == 1
+    # A dry run writes no config; the run itself (here the variant's summary, -S) does.
+    assert not (workflow_copy / "results").exists()
+    run_snakemake(workflow_copy, "-S", "convergence", "--quiet")
     cfg = yaml.safe_load((workflow_copy / "results/default/convergence/configs/mesh_factor-0.5.yaml").read_text())
     assert cfg["seepage"]["cell_far_diameters"] == pytest.approx(0.5 * 6.67)
 

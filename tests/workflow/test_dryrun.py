@@ -22,6 +22,7 @@ def test_paper_profile_plans_every_job(workflow_copy):
     out = run_snakemake(workflow_copy, "-n", "--configfile", "config/paper.yaml").stdout
     assert job_counts(out) == _expected(4, 5)
     assert "results/paper/report.md" in out
+    run_snakemake(workflow_copy, "-S", "--configfile", "config/paper.yaml")  # records it; a dry run does not
     eff = yaml.safe_load((workflow_copy / "results/paper/config.yaml").read_text())
     assert eff["particles"]["particle_scale"] == 1.0
     assert eff["leakage"]["paper_steps"] == 3.0e6
@@ -30,6 +31,7 @@ def test_paper_profile_plans_every_job(workflow_copy):
 def test_smoke_profile_is_not_merged_with_the_default(workflow_copy):
     out = run_snakemake(workflow_copy, "-n", "--configfile", "config/smoke.yaml").stdout
     assert job_counts(out) == _expected(2, 3)
+    run_snakemake(workflow_copy, "-S", "--configfile", "config/smoke.yaml")
     eff = yaml.safe_load((workflow_copy / "results/smoke/config.yaml").read_text())
     assert set(eff["cases"]) == {"1", "2", "4"}          # not the default's six
     assert eff["particles"]["particle_scale"] == 2.0
@@ -49,7 +51,9 @@ def _run_all(cwd, env, *args):
 
 
 def _replan(cwd, env, cfg_file):
-    return job_counts(run_snakemake(cwd, "-n", "--configfile", cfg_file, env=env).stdout)
+    # Other settings beside finished artefacts are refused unless the user asks.
+    return job_counts(run_snakemake(cwd, "-n", "--configfile", cfg_file, "--config", "overwrite=true",
+                                    env=env).stdout)
 
 
 def _edited_config(cwd, edit, name="edited.yaml"):

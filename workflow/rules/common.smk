@@ -42,7 +42,13 @@ def _write_effective_config(path, cfg):
         p.write_text(text)
 
 
-_write_effective_config(CFG, config)
+# Refuse settings that differ from the artefacts already in the folder, unless asked to
+# replace them; a dry run plans only, so it records nothing.
+from leakdem.profiles import OVERWRITE_KEY, check_results_folder, is_dry_run
+check_results_folder(config, R)
+DRY_RUN = workflow.dryrun or is_dry_run(sys.argv)
+if not DRY_RUN:
+    _write_effective_config(CFG, {k: v for k, v in config.items() if k != OVERWRITE_KEY})
 
 wildcard_constraints:
     sigma=SIGMA_PATTERN,

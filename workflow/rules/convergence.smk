@@ -20,7 +20,8 @@ try:
     CONV_ERROR = ""
 except ConfigError as exc:
     CONV_PLAN, CONV_ERROR = {"base": None}, str(exc)
-for _v in CONV_PLAN.values() if not CONV_ERROR else ():
+# A dry run plans only: it writes no config (the jobs that read them do not run).
+for _v in CONV_PLAN.values() if not (CONV_ERROR or DRY_RUN) else ():
     _write_effective_config(f"{CONV}/configs/{_v.name}.yaml", _v.config)
 
 wildcard_constraints:

@@ -516,3 +516,8 @@ properties:
     description: free text describing the profile, copied into the report
     type: string
     default: ''
+  overwrite:
+    description: replace the artefacts of results/<profile>/ although they were made with other
+      settings (give it on the command line, --config overwrite=true; never recorded)
+    type: boolean
+    default: false

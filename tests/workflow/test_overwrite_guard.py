@@ -1,0 +1,106 @@
+"""A finished run is never replaced by accident (leakdem.profiles).
+
+A profile file without ``profile:``, or whose settings differ from the artefacts already
+in its folder, is refused before any job is planned; ``--config overwrite=true`` asks
+for the replacement."""
+from __future__ import annotations
+
+import os
+import stat
+
+import pytest
+import yaml
+
+from conftest import job_counts, run_snakemake
+from leakdem.errors import ConfigError
+from leakdem.profiles import check_results_folder, is_dry_run, require_profile_name, settings_differences
+
+
+def _write(cwd, name, cfg):
+    (cwd / "config" / name).write_text(yaml.safe_dump(cfg))
+    return f"config/{name}"
+
+
+def test_sweep_only_file_is_refused_and_plans_nothing(workflow_copy):
+    prof = _write(workflow_copy, "my-sweep.yaml", {"sweep": {"defect_widths": [0.13, 0.2], "gwls": [3.0]}})
+    proc = run_snakemake(workflow_copy, "-n", "sweep", "--configfile", prof, check=False)
+    assert proc.returncode != 0
+    err = proc.stdout + proc.stderr
+    assert "profile" in err and "my-sweep.yaml" in err and "results/default" in err
+    assert not (workflow_copy / "results").exists()   # nothing recorded, nothing planned
+
+
+def test_documented_sweep_profile_plans_its_own_folder(workflow_copy):
+    # The README's recipe: a copy of config/config.yaml with its own name and a sweep.
+    cfg = yaml.safe_load((workflow_copy / "config/config.yaml").read_text())
+    cfg["profile"] = "my-sweep"
+    cfg["sweep"] = {"defect_widths": [0.13, 0.2], "gwls": [3.0, 4.0]}
+    prof = _write(workflow_copy, "my-sweep.yaml", cfg)
+    out = run_snakemake(workflow_copy, "-n", "sweep", "--configfile", prof).stdout
+    assert "results/my-sweep/cases/W0.2_gwl3_r0.h5" in out and "results/default" not in out
+    # A dry run records nothing: no effective config, no convergence configs.
+    assert not (workflow_copy / "results").exists()
+
+
+def test_changed_settings_refused_beside_finished_artefacts(workflow_copy, fake_cli_env):
+    cwd, env = workflow_copy, fake_cli_env
+    run_snakemake(cwd, "-j2", env=env)
+    record = (cwd / "results/default/config.yaml").read_text()
+    cfg = yaml.safe_load((cwd / "config/config.yaml").read_text())
+    cfg["particles"]["particle_scale"] = 5.0
+    changed = _write(cwd, "changed.yaml", cfg)
+    for args in (("-n",), ("-j2",)):
+        proc = run_snakemake(cwd, *args, "--configfile", changed, env=env, check=False)
+        err = proc.stdout + proc.stderr
+        assert proc.returncode != 0, args
+        assert "particles.particle_scale: 3.0 -> 5.0" in err and "overwrite=true" in err
+    assert (cwd / "results/default/config.yaml").read_text() == record
+    # Asked for: planned (a dry run still records nothing), then run.
+    plan = job_counts(run_snakemake(cwd, "-n", "--configfile", changed, "--config", "overwrite=true",
+                                    env=env).stdout)
+    assert plan["bed"] == 1 and plan["case"] == 5
+    assert (cwd / "results/default/config.yaml").read_text() == record
+    run_snakemake(cwd, "-j2", "--configfile", changed, "--config", "overwrite=true", env=env)
+    new = yaml.safe_load((cwd / "results/default/config.yaml").read_text())
+    assert new["particles"]["particle_scale"] == 5.0 and "overwrite" not in new
+    # The same settings again: no refusal, nothing to do.
+    assert job_counts(run_snakemake(cwd, "-n", "--configfile", changed, env=env).stdout) == {}
+
+
+def test_threads_and_description_are_not_settings(workflow_copy, fake_cli_env):
+    cwd, env = workflow_copy, fake_cli_env
+    run_snakemake(cwd, "-j2", env=env)
+    out = run_snakemake(cwd, "-n", "--config", "description=other words", env=env).stdout
+    assert job_counts(out) == {}
+
+
+def test_guard_functions():
+    with pytest.raises(ConfigError, match="profile"):
+        require_profile_name({"sweep": {}}, "x.yaml")
+    require_profile_name({"profile": "a"}, "x.yaml")
+    d = settings_differences({"a": {"b": 1, "c": 2}, "dem": {"threads": 1}},
+                             {"a": {"b": 1, "c": 3}, "dem": {"threads": 2}, "overwrite": True})
+    assert d == [("a.c", 2, 3)]
+    assert is_dry_run(["snakemake", "-n"]) and is_dry_run(["snakemake", "-j2", "-np"])
+    assert is_dry_run(["snakemake", "--dry-run"]) and not is_dry_run(["snakemake", "-j2", "-p"])
+
+
+def test_guard_passes_an_empty_or_unrecorded_folder(tmp_path):
+    check_results_folder({"profile": "x"}, tmp_path / "none")
+    (tmp_path / "config.yaml").write_text("profile: x\nparticles: {particle_scale: 3}\n")
+    check_results_folder({"profile": "x", "particles": {"particle_scale": 5}}, tmp_path)  # no artefact yet
+    (tmp_path / "bed.h5").write_text("")
+    with pytest.raises(ConfigError, match="particle_scale"):
+        check_results_folder({"profile": "x", "particles": {"particle_scale": 5}}, tmp_path)
+    check_results_folder({"profile": "x", "particles": {"particle_scale": 5}, "overwrite": True}, tmp_path)
+
+
+def test_artefacts_honour_the_umask(tmp_path):
+    from leakdem.io import atomic_h5
+    old = os.umask(0o027)
+    try:
+        with atomic_h5(tmp_path / "a.h5") as f:
+            f.attrs["kind"] = "x"
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "a.h5").stat().st_mode) == 0o640
