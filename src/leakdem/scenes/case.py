@@ -97,6 +97,10 @@ class Recorder:
         self.series = {k: [] for k in SERIES}
         self.surface_s = []
         self.fabric_counts = []
+        # The vertical-stress map of every sample (small: cells of leakage.stress_cell), so
+        # any claim can be read at any evaluation horizon, not only at the snapshots.
+        self.stress_szz = []
+        self.stress_x = self.stress_z = None
         self.snapshots = []
         self.x_range = (0.0, self.g.width)
         self.bin_width = self.lk.surface_bin_diameters * self.d
@@ -113,11 +117,19 @@ class Recorder:
         c = sim.contacts()
         self.fabric_edges = None
         self.counts0 = self._fabric(c)[0]
+        # The paper counts contacts over its soil domain (Sec. 3.3.1) and draws force chains
+        # in the window of its Figure 11 (x 1.5-6.5 m, z 0.5-3.5 m of the 8 x 4 m box, here
+        # as fractions of the box): both are recorded beside leakage.fabric_region.
+        W, H = self.g.width, self.g.height
+        self.fabric_windows = {"domain": (0.0, W, 0.0, H),
+                               "figure11": (1.5 / 8.0 * W, 6.5 / 8.0 * W, 0.5 / 4.0 * H, 3.5 / 4.0 * H)}
+        self.window_counts0 = {k: self._fabric(c, w)[0] for k, w in self.fabric_windows.items()}
+        self.window_counts = {k: [] for k in self.fabric_windows}
         self.mass0 = float(p.m[a].sum())
 
-    def _fabric(self, c):
+    def _fabric(self, c, region=None):
         counts, edges = ms.angle_histogram(c.nx, c.nz, bin_width=5.0, cx=c.cx, cz=c.cz,
-                                           region=tuple(self.lk.fabric_region))
+                                           region=tuple(self.lk.fabric_region if region is None else region))
         self.fabric_edges = edges
         return counts, edges
 
@@ -157,6 +169,8 @@ class Recorder:
         pk = ms.peak_vertical_displacement(p.z, p.z0, alive=a)
         s["peak_disp"].append(float(pk.value))
         field = self._stress(c)
+        self.stress_x, self.stress_z = field.x, field.z
+        self.stress_szz.append(np.asarray(field.szz, float))
         exclude = ms.wall_cell_mask(field, box=(0.0, g.width, 0.0),
                                     circles=[(g.pipe_x, g.pipe_z, g.pipe_radius)])
         peak = ms.peak_stress(field.x, field.z, field.szz, exclude=exclude)
@@ -174,6 +188,8 @@ class Recorder:
         s["coordination"].append(float(ms.coordination_number(c.i, c.j, len(p), alive=a, wall_p=c.wall_p)))
         counts, edges = self._fabric(c)
         self.fabric_counts.append(counts)
+        for k, w in self.fabric_windows.items():
+            self.window_counts[k].append(self._fabric(c, w)[0])
         R = ms.retention(counts, self.counts0)
         rh, rv, dhv = ms.sector_means(R, edges)
         s["R_H"].append(float(rh))
@@ -234,6 +250,19 @@ class Recorder:
                       "1", "contacts per bin, one row per sample")
         write_dataset(fab, "t", np.asarray(self.series["t"]), "s")
         fab.attrs["region"] = tuple(self.lk.fabric_region)
+        for k, w in self.fabric_windows.items():
+            write_dataset(fab, f"counts0_{k}", self.window_counts0[k], "1",
+                          f"contacts at the start of leakage in x {w[0]:.3g}-{w[1]:.3g} m, z {w[2]:.3g}-{w[3]:.3g} m")
+            write_dataset(fab, f"counts_{k}", np.asarray(self.window_counts[k]).reshape(len(self.window_counts[k]), -1),
+                          "1", "contacts per bin, one row per sample")
+            fab.attrs[f"region_{k}"] = tuple(w)
+        if self.stress_szz:
+            sts = f.create_group("stress")
+            write_dataset(sts, "x", self.stress_x, "m", "cell centres")
+            write_dataset(sts, "z", self.stress_z, "m", "cell centres")
+            write_dataset(sts, "szz", np.asarray(self.stress_szz), "Pa",
+                          "Love-Weber vertical stress (compression positive), one map [z, x] per sample")
+            write_dataset(sts, "t", np.asarray(self.series["t"]), "s")
         sn = f.create_group("snapshots")
         for k, snap in enumerate(self.snapshots):
             g = sn.create_group(f"{k:02d}")
@@ -248,6 +277,13 @@ class Recorder:
         self.series["step"] = [int(v) for v in self.series["step"]]
         self.surface_s = list(f["surface/s"][()])
         self.fabric_counts = list(f["fabric/counts"][()])
+        for k in self.fabric_windows:
+            if f"fabric/counts_{k}" in f:
+                self.window_counts0[k] = f[f"fabric/counts0_{k}"][()]
+                self.window_counts[k] = list(f[f"fabric/counts_{k}"][()])
+        if "stress" in f:
+            self.stress_x, self.stress_z = f["stress/x"][()], f["stress/z"][()]
+            self.stress_szz = list(f["stress/szz"][()])
         self.snapshots = []
         for k in sorted(f["snapshots"]):
             g = f["snapshots"][k]
