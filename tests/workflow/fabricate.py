@@ -23,9 +23,12 @@ def _ds(g, name, data, units):
     return d
 
 
-def _config(geom=GEOM, scale=2.0, cases=None):
-    return {"profile": "test", "geometry": dict(geom), "particles": {"particle_scale": scale},
-            "cases": cases or {}}
+def _config(geom=GEOM, scale=2.0, cases=None, paper_steps=None):
+    out = {"profile": "test", "geometry": dict(geom), "particles": {"particle_scale": scale},
+           "cases": cases or {}}
+    if paper_steps is not None:
+        out["leakage"] = {"paper_steps": paper_steps}
+    return out
 
 
 def _provenance(f, cfg, seed=1):
@@ -161,18 +164,29 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
     nt = 61
     t = np.linspace(0.0, duration, nt)
     T = duration
-    t_onset, t_slow = 0.05 * T, (0.30 - 0.4 * (W - 0.15)) * T
-    t_collapse = (0.60 - 0.5 * (W - 0.15)) * T
-    S_final = 0.08 * H * inten
-    S = np.where(t < t_slow, 0.0, S_final * np.clip((t - t_slow) / (T - t_slow), 0, 1) ** 1.5)
+    # The domain peak rises to its surge at 0.1 T, then falls linearly; the baseline (W 15
+    # cm, GWL 4 m) has fallen by the paper's 13.2 % at 0.7 T: the calibrated horizon. The
+    # GWL 3 and 0 m cases reach the paper's 60 kPa there. Settlement has one time course
+    # for every case, scaled by the paper's ratios, so they hold at any time.
+    t_h = 0.7 * T
+    t_onset, t_slow = 0.05 * T, 0.10 * T
+    t_collapse = 0.50 * T
+    S_final = 0.4 * H * inten
+    g_t = np.where(t < t_slow, 0.0, np.where(t < t_collapse, 0.3 * (t - t_slow) / (t_collapse - t_slow),
+                                             0.3 + 0.7 * (t - t_collapse) / (T - t_collapse)))
+    S = S_final * g_t
     peak_disp = 1.5 * S_final * (1 - np.exp(-np.clip(t - t_onset, 0, None) / ((0.5 - 1.5 * (W - 0.15)) * T)))
     surge = 76e3 if gwl > 3.5 else (67e3 if water else 64e3)
-    final = surge * (0.87 - 0.5 * (W - 0.15)) if gwl > 3.5 else (60e3 if True else 0)
-    base = 0.8 * surge
     ts = 0.1 * T
+    k_h = (t_h - ts) / (T - ts)
+    if gwl > 3.5:
+        final = surge * (1 - 0.1316 / k_h - 0.5 * (W - 0.15))
+    else:
+        final = surge - (surge - 60e3) / k_h
+    base = 0.8 * surge
     peak_szz = np.where(t < ts, base + (surge - base) * t / ts,
                         surge + (final - surge) * (t - ts) / (T - ts))
-    sh_z = np.where(t < ts, 0.62 * H, 0.62 * H - 0.12 * H * (t - ts) / (T - ts))
+    sh_z = np.where(t < ts, 0.72 * H, 0.72 * H - 0.4 * H * (t - ts) / (T - ts))
     shoulder = 0.97 * peak_szz
     n_bins = 72
     edges = np.arange(0.0, 360.0 + 1e-9, 5.0)
@@ -216,7 +230,8 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
         f.attrs["paper_steps"] = T / PAPER_DT
         f.attrs["duration"] = T
         f.attrs["wall_seconds"] = 30.0 + 10 * W
-        _provenance(f, _config(geom, scale, {name: {"defect_width": W, "gwl": gwl_model}}), seed)
+        _provenance(f, _config(geom, scale, {name: {"defect_width": W, "gwl": gwl_model}}, paper_steps=T / PAPER_DT),
+                    seed)
         f.attrs["timings_json"] = json.dumps({"dem": 20.0, "seepage": 5.0})
         s = f.create_group("series")
         _ds(s, "t", t, "s")
@@ -254,6 +269,30 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
         _ds(fb, "counts0", counts0, "1")
         _ds(fb, "counts", counts, "1")
         _ds(fb, "t", t, "s")
+        # The whole domain keeps most of its contacts (the far field rests); the Figure 11
+        # window loses a share between the two.
+        for win, share in (("domain", 0.3), ("figure11", 0.6)):
+            c0w = counts0 * 10
+            cw = np.round(c0w[None, :] * (1 - share * (1 - R))).astype(int)
+            _ds(fb, f"counts0_{win}", c0w, "1")
+            _ds(fb, f"counts_{win}", cw, "1")
+        sx_ = np.linspace(0.05, L - 0.05, int(round(L / 0.1)))
+        sz_ = np.linspace(0.05, H - 0.05, int(round(H / 0.1)))
+        SX, SZ = np.meshgrid(sx_, sz_)
+        over = 1800 * 0.84 * 9.81 * (H - SZ)
+        maps = []
+        for k in range(nt):
+            on = float(t[k] > t_onset)
+            dip = np.exp(-((SX - xp) ** 2) / (2 * (0.05 * L) ** 2)) * (SZ > crown) * on
+            bump = sum(np.exp(-((SX - xp - sgn * 0.15 * L) ** 2) / (2 * (0.04 * L) ** 2)) *
+                       np.exp(-((SZ - sh_z[k]) ** 2) / (2 * (0.08 * H) ** 2)) for sgn in (-1, 1))
+            m = over * (1 - 0.8 * dip) + on * bump * np.maximum(shoulder[k] - over, 0)
+            maps.append(m)
+        st_ = f.create_group("stress")
+        _ds(st_, "x", sx_, "m")
+        _ds(st_, "z", sz_, "m")
+        _ds(st_, "szz", np.array(maps), "Pa")
+        _ds(st_, "t", t, "s")
         rm = f.create_group("removed")
         _ds(rm, "id", np.arange(n_removed), "1")
         _ds(rm, "t", np.sort(rng.uniform(t_onset, T, n_removed)), "s")

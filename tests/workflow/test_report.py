@@ -39,23 +39,31 @@ def test_claims_cli_writes_fourteen_rows(study_files, tmp_path):
                           *_case_args(study_files), "--csv", str(csv_path), "--md", str(md)])
     assert rc == 0
     rows = list(csv.DictReader(open(csv_path)))
-    assert [r["id"] for r in rows] == [f"C{i}" for i in range(1, 15)]
+    # Fourteen claims at each horizon: the calibrated one first, then the paper's steps.
+    assert [r["id"] for r in rows] == [f"C{i}" for i in range(1, 15)] * 2
+    assert [r["horizon"] for r in rows] == ["calibrated"] * 14 + ["paper_steps"] * 14
     assert tuple(rows[0]) == COLUMNS
     for r in rows:
         assert r["verdict"] in VERDICTS and r["criterion"] and r["ours"]
-    # The synthetic study is shaped after the paper: its headline numbers come back.
-    by = {r["id"]: r for r in rows}
+    # The synthetic study is shaped after the paper: its headline numbers come back, and
+    # its calibrated horizon is where its baseline's peak has fallen 13.2 % (0.7 of the run).
+    assert float(rows[0]["t_s"]) == pytest.approx(0.7 * 1.5, rel=0.08)
+    assert float(rows[14]["t_s"]) == pytest.approx(1.5)
+    by = {r["id"]: r for r in rows[:14]}
     assert "+32.0 %" in by["C7"]["ours"] and by["C7"]["verdict"] == "reproduced"
     assert "+54.2 %" in by["C11"]["ours"] and "+16.8 %" in by["C11"]["ours"]
     assert by["C1"]["verdict"] == "reproduced"
-    assert "| C14 |" in md.read_text()
+    text = md.read_text()
+    assert "| C14 |" in text and "At the calibrated horizon" in text and "At the paper-steps horizon" in text
+    assert "longest portion of the evolution" in text      # the paper's sentence beside the criterion
+    assert "not the paper's" in text                      # a 1.6 m box: its verdicts mean nothing
 
 
 def test_missing_inputs_are_not_measurable(study_files):
     # Only two cases, no water series, no shear: C1 and the GWL claims cannot be measured.
     cases = {"1": [study_files["cases"]["1"]], "2": [study_files["cases"]["2"]]}
     claims = {c.id: c for c in evaluate(Study(cases, study_files["bed"], None))}
-    assert len(claims) == 14
+    assert len(claims) == 14  # keyed by id: the last horizon's
     for cid in ("C1", "C10", "C11", "C12", "C13"):
         assert claims[cid].verdict == "not measurable", cid
         assert claims[cid].ours.startswith("not measurable: ")

@@ -132,6 +132,7 @@ FIGURE_DIR = f"{R}/figures"
 FIGURE_FILES = [f"{FIGURE_DIR}/{name}.png" for name in FIGURES]
 CLAIMS = f"{R}/claims.csv"
 CLAIMS_MD = f"{R}/claims.md"
+CLAIMS_PLOT = f"{R}/claims_vs_horizon.png"
 REPORT = f"{R}/report.md"
 
 # The shell rules call the `leakdem` on PATH; when there is none (Snakemake started as

@@ -33,6 +33,7 @@ rule claims:
     output:
         csv=CLAIMS,
         md=CLAIMS_MD,
+        plot=CLAIMS_PLOT,
     params:
         config=CFG,
         cases=case_args(),
@@ -46,7 +47,7 @@ rule claims:
         f"{R}/benchmarks/claims.tsv"
     shell:
         "leakdem claims --config {params.config} --bed {input.bed} --shear {input.shear}"
-        " {params.cases} --csv {output.csv} --md {output.md} > {log} 2>&1"
+        " {params.cases} --csv {output.csv} --md {output.md} --plot {output.plot} > {log} 2>&1"
 
 
 rule report:

@@ -1,33 +1,50 @@
-"""The claims table: C1-C14 of SPEC Sec. 4, each measured on the artefacts.
+"""The claims table: C1-C14 of the paper (README, "Claims"), each measured on the artefacts.
 
 Every "ours" value is computed here from the HDF5 artefacts; nothing is typed in. Each
-claim states its criterion. Verdicts: ``reproduced``, ``not reproduced``, or ``not
-measurable`` (an input is missing: the reason is given in "ours").
+claim states its criterion, the paper's sentence it tests, and where its band comes
+from. Verdicts: ``reproduced``, ``not reproduced``, or ``not measurable`` (an input is
+missing, or the effect is smaller than the spread of the baseline's replicates; the
+reason is given in "ours").
+
+Claims are read at an evaluation **horizon** (:mod:`.horizon`): the *calibrated* one,
+fixed by one published number of the baseline alone (its domain peak stress 13.2 %
+below its surge, the paper's 76 -> 66 kPa at GWL 4 m), and the *paper-steps* one (the
+paper's 3e6 PFC steps under this profile's step-to-seconds mapping). "At the horizon"
+values are the state at that time; "surge" values are maxima up to it; stresses are
+read on the 1 s moving average the horizon itself uses.
 
 Which cases are compared is read from the artefacts (see :class:`.study.Study`): the
 baseline is case 2 of Table 3 (W = 15 cm, GWL = 4 m), the W series the openings at the
-baseline water level, the GWL series the water levels at the baseline opening. "Final"
-values are those at the end of the run (the paper's 3e6 steps); "surge" values are
-maxima over the run.
+baseline water level, the GWL series the water levels at the baseline opening. The
+baseline's replicates (independent bed seeds) give the noise floor of the trend claims.
 """
 from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
+from .. import measure as ms
+from .horizon import SMOOTH_S, Horizon, horizons, smooth, smoothing_window
 from .study import Missing, Run, Study
 
-__all__ = ["Claim", "evaluate", "write_csv", "write_markdown", "COLUMNS", "VERDICTS"]
+__all__ = ["Claim", "Verdict", "Evaluation", "evaluate", "evaluate_at", "state_table", "write_csv",
+           "write_markdown", "COLUMNS", "VERDICTS", "MIN_REPLICATES"]
 
-COLUMNS = ("id", "claim", "paper_value", "ours", "criterion", "verdict")
+COLUMNS = ("horizon", "t_s", "id", "claim", "paper_value", "ours", "criterion", "verdict")
 VERDICTS = ("reproduced", "not reproduced", "not measurable")
 
 LAB_PHI = 28.9          # deg, Table 1
-FINAL_FRACTION = 0.1    # "final" stress: mean over the last 10 % of samples (noise)
+# A trend is judged only against the spread of at least this many baseline replicates.
+MIN_REPLICATES = 3
+# Peak stresses are compared with the paper's within +-20 %: the particle-scale
+# sensitivity of cell-averaged peaks measured by the convergence study (15 % between
+# particle_scale 3 and 2.5) plus the cell-size choice.
+STRESS_BAND = 0.20
 
 
 @dataclass
@@ -38,9 +55,58 @@ class Claim:
     criterion: str
     ours: str = ""
     verdict: str = "not measurable"
+    quote: str = ""
+    horizon: str = ""
+    t_s: float = math.nan
+    value: float = math.nan
+    band: tuple = (math.nan, math.nan)
 
     def row(self) -> dict:
         return {k: getattr(self, k) for k in COLUMNS}
+
+
+class Verdict(NamedTuple):
+    """What a time-dependent claim measured: its text, its pass, and for the horizon
+    plot a scalar with its band; ``effect`` / ``spread`` (relative, >= 0) make the verdict
+    "not measurable" when the effect does not exceed the replicates' spread."""
+
+    ours: str
+    ok: bool
+    value: float = math.nan
+    band: tuple = (math.nan, math.nan)
+    effect: float | None = None
+    spread: float | None = None
+
+
+@dataclass
+class Evaluation:
+    """A study read at one horizon."""
+
+    study: Study
+    horizon: Horizon
+    _reps: list = field(default=None, repr=False)
+
+    @property
+    def t(self) -> float:
+        return self.horizon.t
+
+    def replicates(self) -> list[Run]:
+        if self._reps is None:
+            self._reps = self.study.replicates(self.study.baseline())
+        return self._reps
+
+    def spread(self, quantity) -> tuple[float | None, str]:
+        """Range over |mean| of ``quantity(run, t)`` across the baseline's replicates, and a
+        note; ``None`` with fewer than MIN_REPLICATES."""
+        reps = self.replicates()
+        if len(reps) < MIN_REPLICATES:
+            return None, f"replicate spread not measured ({len(reps)} of {MIN_REPLICATES} baseline replicates)"
+        v = np.array([quantity(r, self.t) for r in reps], float)
+        v = v[np.isfinite(v)]
+        if v.size < MIN_REPLICATES or not np.mean(v):
+            return None, "replicate spread not measurable (non-finite values)"
+        sp = float((v.max() - v.min()) / abs(v.mean()))
+        return sp, f"baseline replicate spread {100 * sp:.1f} % (n = {v.size})"
 
 
 def _pct(x):
@@ -61,8 +127,60 @@ def _geometry(study):
     return g, g["pipe_z"] + 0.5 * g["pipe_diameter"]
 
 
-def _interp_at(run: Run, name, t):
-    return float(np.interp(t, run.series("t"), run.series(name)))
+def _mean_diameter(run: Run) -> float:
+    pc = run.config().get("scene", run.config()).get("particles", {}) if run.config() else {}
+    scale = pc.get("particle_scale", run.attrs.get("particle_scale", 1.0))
+    return (pc.get("r_min", 0.006) + pc.get("r_max", 0.009)) * scale
+
+
+def _leakage(run: Run) -> dict:
+    c = run.config()
+    return c.get("leakage", {}) if c else {}
+
+
+def _settlement_threshold(run: Run) -> float:
+    return float(_leakage(run).get("settlement_threshold_diameters", 1.0)) * _mean_diameter(run)
+
+
+# ---- quantities at a time t (also used for the replicate spreads) --------------------
+def settlement(run: Run, t: float) -> float:
+    return run.at("max_settlement", t)
+
+
+def _smoothed_series(run: Run, name: str):
+    """A series on the moving average the horizon uses (window from the whole run)."""
+    ts = run.series("t")
+    return ts, smooth(ts, run.series(name), smoothing_window(ts))
+
+
+def smoothed(run: Run, name: str, t: float) -> float:
+    ts, ys = _smoothed_series(run, name)
+    return float(np.interp(t, ts, ys))
+
+
+def surge(run: Run, name: str, t: float) -> float:
+    ts, ys = _smoothed_series(run, name)
+    k = run.sample_index(t) + 1
+    return float(np.nanmax(ys[:k])) if k else math.nan
+
+
+def retention(run: Run, t: float, window: str = "domain"):
+    """``(R per bin, R_H, R_V, Delta_HV)`` at ``t`` in a fabric window, the paper's way:
+    N / N0 per 5-degree bin, sector means over +-15 deg about 0/180 and 90/270 deg."""
+    edges, c0, c = run.fabric_at(t, window)
+    R = ms.retention(c, c0)
+    rh, rv, dhv = ms.sector_means(R, edges)
+    return R, float(rh), float(rv), float(dhv)
+
+
+def flanks(run: Run, t: float, study: Study):
+    g = study.geometry()
+    x, h, h0 = run.surface_at(t)
+    return ms.flank_angles(x, h, h_ref=float(np.nanmean(h0)), x_axis=g["pipe_x"], axis_window=0.25 * g["width"])
+
+
+def _not_measurable_note(effect, spread):
+    return spread is not None and effect is not None and abs(effect) <= spread
 
 
 # ---- the claims ----------------------------------------------------------------------
@@ -77,28 +195,34 @@ def c1(study):
             f"|phi - 28.9| = {abs(phi - LAB_PHI):.2f} deg"), abs(phi - LAB_PHI) <= 2.0
 
 
-def c2(study):
-    b = study.baseline()
-    st = b.group_attrs("stages")
-    t0, t1, t2 = (float(st.get(k, math.nan)) for k in ("t_onset", "t_slow", "t_collapse"))
-    pit = b.group_attrs("pit")
-    g, _ = _geometry(study)
-    aL, aR = float(pit.get("angle_left", math.nan)), float(pit.get("angle_right", math.nan))
-    xb = float(pit.get("x_bottom", math.nan))
-    S = b.series("max_settlement")
-    t = b.series("t")
+def c2(ev: Evaluation):
+    b, t_h = ev.study.baseline(), ev.t
+    t, S = b.until("max_settlement", t_h)
+    _, m = b.until("removed_mass", t_h)
+    thr = _settlement_threshold(b)
+    if t.size < 8:
+        raise Missing(f"fewer than 8 samples before the horizon ({t.size})")
+    st = ms.detect_stages(t, S, m, s_threshold=thr, method="breakpoint")
+    t0, t1, t2 = st.t_onset, st.t_slow, st.t_collapse
+    staged = all(math.isfinite(v) for v in (t0, t1, t2)) and t0 < t1 < t2 < t_h
     s_onset = float(np.interp(t0, t, S)) if math.isfinite(t0) else math.nan
-    thr = float(b.config().get("leakage", {}).get("settlement_threshold_diameters", 1.0))
-    pc = b.config().get("particles", {})
-    d = (pc.get("r_min", 0.006) + pc.get("r_max", 0.009)) * pc.get("particle_scale", b.attrs.get("particle_scale", 1.0))
-    staged = all(math.isfinite(v) for v in (t0, t1, t2)) and t0 < t1 < t2
-    quiet = math.isfinite(s_onset) and s_onset < thr * d
-    half = 0.5 * float(b.final("pit_width")) if b.has("series/pit_width") else 0.25 * g["width"]
-    cone = all(math.isfinite(a) and 10.0 <= a <= 60.0 for a in (aL, aR)) and abs(xb - g["pipe_x"]) <= max(half, 1e-9)
-    ours = (f"t_onset {t0:.3g} s, t_slow {t1:.3g} s, t_collapse {t2:.3g} s; settlement at onset "
-            f"{s_onset:.3g} m (threshold {thr * d:.3g} m); flanks {aL:.1f} / {aR:.1f} deg, "
-            f"bottom at x = {xb:.3g} m (axis {g['pipe_x']:g} m)")
-    return ours, staged and quiet and cone
+    quiet = math.isfinite(s_onset) and s_onset < thr
+    spans = (t1 - t0, t2 - t1, t_h - t2) if staged else (math.nan,) * 3
+    slow_longest = staged and spans[1] > max(spans[0], spans[2])
+    rate = lambda a, c: (np.interp(c, t, S) - np.interp(a, t, S)) / (c - a)
+    faster = staged and rate(t2, t_h) > rate(t1, t2)
+    fl = flanks(b, t_h, ev.study)
+    g, _ = _geometry(ev.study)
+    half = 0.5 * b.at("pit_width", t_h) if b.has("series/pit_width") else 0.25 * g["width"]
+    cone = (all(math.isfinite(a) and 10.0 <= a <= 60.0 for a in (fl.left.angle, fl.right.angle))
+            and abs(fl.x_bottom - g["pipe_x"]) <= max(half, 1e-9))
+    share = spans[1] / (t_h - t0) if staged else math.nan
+    ours = (f"onset {t0:.3g} s, slow settlement from {t1:.3g} s, collapse from {t2:.3g} s (stage spans "
+            f"{spans[0]:.3g} / {spans[1]:.3g} / {spans[2]:.3g} s; slow = {100 * share:.0f} % of the leakage); "
+            f"settlement at onset {s_onset:.3g} m (threshold {thr:.3g} m); settlement rate slow "
+            f"{rate(t1, t2) if staged else math.nan:.3g}, collapse {rate(t2, t_h) if staged else math.nan:.3g} m/s; "
+            f"flanks {fl.left.angle:.1f} / {fl.right.angle:.1f} deg, bottom at x = {fl.x_bottom:.3g} m")
+    return Verdict(ours, bool(staged and quiet and slow_longest and faster and cone), share, (0.34, 1.0))
 
 
 def c3(study):
@@ -129,66 +253,81 @@ def _spearman(a, b):
     return float((ra * rb).sum() / den) if den > 0 else math.nan
 
 
-def c4(study):
-    b = study.baseline()
-    snaps = b.snapshots()
-    mids = [s for s in snaps[1:-1]] or snaps[1:]
-    if not mids:
-        raise Missing("needs a snapshot after the onset")
+def _cell(x, z, xv, zv):
+    return int(np.argmin(np.abs(z - zv))), int(np.argmin(np.abs(x - xv)))
+
+
+def c4(ev: Evaluation):
+    b, study = ev.study.baseline(), ev.study
     g, crown = _geometry(study)
-    half = max(0.5 * b.W_model, 1e-9) if math.isfinite(b.W_model) else 0.05 * g["width"]
-    ratios = []
-    for s in mids:
-        d = b.snapshot(s["name"], "sx", "sz", "szz")
-        t = float(s["t"])
-        zl, zr = _interp_at(b, "shoulder_left_z", t), _interp_at(b, "shoulder_right_z", t)
-        xl, xr = _interp_at(b, "shoulder_left_x", t), _interp_at(b, "shoulder_right_x", t)
-        sl, sr = _interp_at(b, "shoulder_left_szz", t), _interp_at(b, "shoulder_right_szz", t)
-        row = int(np.argmin(np.abs(d["sz"] - 0.5 * (zl + zr))))
-        cols = np.abs(d["sx"] - g["pipe_x"]) <= max(half, 0.5 * float(np.median(np.diff(d["sx"]))))
-        above = float(np.nanmean(d["szz"][row, cols]))
+    x, z, szz0 = b.stress_at(0.0)
+    cell = float(np.median(np.diff(x))) if x.size > 1 else 0.0
+    parts, oks = [], []
+    for frac, lab in ((1 / 3, "1/3"), (2 / 3, "2/3"), (1.0, "horizon")):
+        t = frac * ev.t
+        _, _, szz = b.stress_at(t)
+        zl, zr = b.at("shoulder_left_z", t), b.at("shoulder_right_z", t)
+        xl, xr = b.at("shoulder_left_x", t), b.at("shoulder_right_x", t)
+        sl, sr = b.at("shoulder_left_szz", t), b.at("shoulder_right_szz", t)
+        zrow = 0.5 * (zl + zr)
+        row = int(np.argmin(np.abs(z - zrow)))
+        cols = np.abs(x - g["pipe_x"]) <= max(0.5 * b.W_model, 0.5 * cell)
+        above = float(np.nanmean(szz[row, cols]))
+        sx, sh, _ = b.surface_at(t)
+        soil = float(np.interp(g["pipe_x"], sx, sh)) >= z[row] + 0.5 * cell
+        rise = sl > szz0[_cell(x, z, xl, zl)] and sr > szz0[_cell(x, z, xr, zr)]
         sides = xl < g["pipe_x"] < xr
-        ratios.append((s.get("label", s["name"]), above / (0.5 * (sl + sr)), sides))
-    ok = all(r < 0.5 and sides for _, r, sides in ratios)
-    ours = "; ".join(f"{lab}: sigma_zz above the defect / shoulder mean = {r:.2f}"
-                     f"{'' if sides else ' (shoulders not on both sides)'}" for lab, r, sides in ratios)
-    return ours, ok
+        ratio = above / (0.5 * (sl + sr))
+        oks.append(bool(ratio < 0.5 and sides and soil and rise))
+        parts.append(f"{lab} (t = {t:.3g} s): above the defect / shoulder mean = {ratio:.2f}"
+                     + ("" if soil else ", no soil above the defect at the shoulders' height")
+                     + ("" if rise else ", a shoulder not above its initial stress")
+                     + ("" if sides else ", shoulders not on both sides"))
+    return Verdict("; ".join(parts), all(oks), float(ratio), (0.0, 0.5))
 
 
-def _shoulder(run: Run):
-    t = run.series("t")
-    L, R = run.series("shoulder_left_szz"), run.series("shoulder_right_szz")
-    zL, zR = run.series("shoulder_left_z"), run.series("shoulder_right_z")
-    use_left = np.nan_to_num(L, nan=-np.inf) >= np.nan_to_num(R, nan=-np.inf)
-    peak = np.where(use_left, L, R)
-    z = np.where(use_left, zL, zR)
-    return t, peak, z
+def _shoulder_map(run: Run, study: Study, t: float, lateral: float):
+    """The higher shoulder of the stress map at ``t`` within ``lateral`` m of the axis."""
+    g, crown = _geometry(study)
+    x, z, szz = run.stress_at(t)
+    cell = float(np.median(np.diff(x)))
+    grid = ms.make_grid((0.0, g["width"], 0.0, g["height"]), cell)
+    if grid.x.size != x.size or grid.z.size != z.size:
+        raise Missing("the stored stress map does not match the box")
+    excl = ms.wall_cell_mask(grid, box=(0.0, g["width"], 0.0), circles=[(g["pipe_x"], g["pipe_z"], 0.5 * g["pipe_diameter"])])
+    sh = ms.shoulder_peaks(x, z, szz, x_axis=g["pipe_x"], z_band=(crown, g["height"] - 2 * cell),
+                           min_offset=0.25 * g["pipe_diameter"], max_offset=lateral, exclude=excl)
+    return float(sh.max.value), float(sh.max.z), cell
 
 
-def c5(study):
-    b = study.baseline()
-    t, peak, z = _shoulder(b)
-    i = int(np.nanargmax(peak))
-    p_max, z_max = float(peak[i]), float(z[i])
-    n = max(1, int(round(FINAL_FRACTION * peak.size)))
-    p_end, z_end = float(np.nanmean(peak[-n:])), float(np.nanmean(z[-n:]))
-    drop = 1.0 - p_end / p_max
-    ok = (0.05 <= drop <= 0.20 and z_end < z_max and abs(p_max / 77e3 - 1) <= 0.2
-          and abs(p_end / 69e3 - 1) <= 0.2)
-    return (f"{_kpa(p_max)} at z = {z_max:.2f} m (t = {t[i]:.3g} s) -> {_kpa(p_end)} at z = {z_end:.2f} m "
-            f"at the end; drop {100 * drop:.1f} %"), ok
+def c5(ev: Evaluation):
+    b, study = ev.study.baseline(), ev.study
+    g, _ = _geometry(study)
+    lateral = 1.5 * g["pipe_diameter"]
+    vals = {lab: _shoulder_map(b, study, f * ev.t, lateral) for lab, f in (("1/3", 1 / 3), ("2/3", 2 / 3), ("horizon", 1.0))}
+    early = max(("1/3", "2/3"), key=lambda k: vals[k][0])
+    p0, z0, cell = vals[early]
+    p1, z1, _ = vals["horizon"]
+    drop = 1.0 - p1 / p0
+    ok = (0.05 <= drop <= 0.20 and z1 < z0 and abs(p0 / 77e3 - 1) <= STRESS_BAND and abs(p1 / 69e3 - 1) <= STRESS_BAND)
+    ours = "; ".join(f"{k}: {_kpa(v[0])} at z = {v[1]:.2f} m" for k, v in vals.items())
+    ours += f"; from {early} to the horizon {100 * drop:.1f} % down (cells {cell:.2g} m, within {lateral:.2g} m of the axis)"
+    return Verdict(ours, ok, drop, (0.05, 0.20))
 
 
-def c6(study):
-    b = study.baseline()
-    c0 = b.data("fabric/counts0").astype(float)
-    c = np.atleast_2d(b.data("fabric/counts")).astype(float)[-1]
-    sel = c0 > 0
-    Rb = c[sel] / c0[sel]
-    RH, RV = b.final("R_H"), b.final("R_V")
-    ok = bool(np.all(Rb < 1.0)) and RH < RV
-    return (f"per-bin R = N/N0 at the end in [{Rb.min():.3f}, {Rb.max():.3f}]; R_H = {RH:.3f}, "
-            f"R_V = {RV:.3f}"), ok
+def c6(ev: Evaluation):
+    b = ev.study.baseline()
+    out, ok = [], None
+    for window in ("domain", "figure11"):
+        R, rh, rv, _ = retention(b, ev.t, window)
+        Rf = R[np.isfinite(R)]
+        if Rf.size == 0:
+            raise Missing(f"no contacts at the start in the {window} window")
+        this = bool(np.all(Rf < 1.0)) and rh < rv
+        ok = this if ok is None else ok
+        out.append(f"{window}: per-bin R in [{Rf.min():.3f}, {Rf.max():.3f}], R_H = {rh:.3f}, R_V = {rv:.3f}")
+    _, rh, rv, _ = retention(b, ev.t, "domain")
+    return Verdict("; ".join(out) + " (verdict from the whole domain)", ok, rv - rh, (0.0, math.inf))
 
 
 def _two_W(study):
@@ -198,15 +337,16 @@ def _two_W(study):
     return runs
 
 
-def c7(study):
-    runs = _two_W(study)
+def c7(ev: Evaluation):
+    runs = _two_W(ev.study)
     lo, hi = runs[0], runs[-1]
-    s_lo, s_hi = lo.final("max_settlement"), hi.final("max_settlement")
+    s_lo, s_hi = settlement(lo, ev.t), settlement(hi, ev.t)
     if not s_lo > 0:
-        raise Missing(f"{lo.label}: no settlement at the end (max_settlement = {s_lo:.3g} m)")
+        raise Missing(f"{lo.label}: no settlement at the horizon (max_settlement = {s_lo:.3g} m)")
     r = s_hi / s_lo - 1
-    return (f"S(W={100 * hi.W:.0f} cm) = {s_hi:.3g} m, S(W={100 * lo.W:.0f} cm) = {s_lo:.3g} m: "
-            f"{_pct(r)}"), 0.16 <= r <= 0.48
+    sp, note = ev.spread(settlement)
+    return Verdict(f"S(W={100 * hi.W:.0f} cm) = {s_hi:.3g} m, S(W={100 * lo.W:.0f} cm) = {s_lo:.3g} m: "
+                   f"{_pct(r)}; {note}", 0.16 <= r <= 0.48, r, (0.16, 0.48), r, sp)
 
 
 def _level_time(t, y, level):
@@ -219,55 +359,57 @@ def _level_time(t, y, level):
     return float(t[k - 1] + (level - y[k - 1]) * (t[k] - t[k - 1]) / (y[k] - y[k - 1]))
 
 
-def c8(study):
-    runs = _two_W(study)
-    level = 0.5 * min(float(np.nanmax(r.series("peak_disp"))) for r in runs)
+def c8(ev: Evaluation):
+    runs = _two_W(ev.study)
+    level = 0.5 * min(float(np.nanmax(r.until("peak_disp", ev.t)[1])) for r in runs)
     if not level > 0:
-        raise Missing("peak vertical displacement never rises above zero")
+        raise Missing("peak vertical displacement never rises above zero before the horizon")
     times, rates = [], []
     for r in runs:
-        t, y = r.series("t"), r.series("peak_disp")
+        t, y = r.until("peak_disp", ev.t)
         times.append(_level_time(t, y, level))
-        k = max(1, y.size // 20)
+        k = max(1, int(round(smoothing_window(r.series("t")) / max(float(np.median(np.diff(t))), 1e-12))))
         ys = np.convolve(y, np.ones(k) / k, mode="same")
         rates.append(float(np.nanmax(np.gradient(ys, t))))
     ok = _monotone(times, True) and _monotone(rates, False)
+    effect = (times[0] - times[-1]) / times[0] if times[0] else None
+    sp, note = ev.spread(lambda r, t: _level_time(*r.until("peak_disp", t), level))
     ours = "; ".join(f"W={100 * r.W:.0f} cm: t({level:.3g} m) = {ti:.3g} s, max rate {ra:.3g} m/s"
                      for r, ti, ra in zip(runs, times, rates))
-    return ours, ok
+    return Verdict(ours + f"; {note}", ok, effect if effect is not None else math.nan, (0.0, math.inf), effect, sp)
 
 
-def _surge_final(run):
-    y = run.series("peak_szz")
-    return float(np.nanmax(y)), run.final("peak_szz", FINAL_FRACTION)
-
-
-def c9(study):
-    runs = _two_W(study)
-    sf = [_surge_final(r) for r in runs]
-    surges = np.array([s for s, _ in sf])
-    finals = [f for _, f in sf]
+def c9(ev: Evaluation):
+    runs = _two_W(ev.study)
+    surges = np.array([surge(r, "peak_szz", ev.t) for r in runs])
+    finals = [smoothed(r, "peak_szz", ev.t) for r in runs]
     spread = float((surges.max() - surges.min()) / surges.mean())
     ok = spread <= 0.10 and _monotone(finals, True)
-    ours = "; ".join(f"W={100 * r.W:.0f} cm: surge {_kpa(s)}, final {_kpa(f)}" for r, (s, f) in zip(runs, sf))
-    return ours + f"; surge spread {100 * spread:.1f} %", ok
+    effect = (finals[0] - finals[-1]) / finals[0]
+    sp, note = ev.spread(lambda r, t: smoothed(r, "peak_szz", t))
+    ours = "; ".join(f"W={100 * r.W:.0f} cm: surge {_kpa(s)}, at the horizon {_kpa(f)}"
+                     for r, s, f in zip(runs, surges, finals))
+    return Verdict(ours + f"; surge spread {100 * spread:.1f} %; {note}", ok, spread, (0.0, 0.10), effect, sp)
 
 
-def c10(study):
-    runs = _two_W(study)
+def c10(ev: Evaluation):
+    runs = _two_W(ev.study)
     if len(runs) < 3:
         raise Missing(f"a peak of Delta_HV needs at least three openings; found {len(runs)}")
-    RH = [r.final("R_H") for r in runs]
-    RV = [r.final("R_V") for r in runs]
-    D = [r.final("delta_HV") for r in runs]
+    fab = [retention(r, ev.t) for r in runs]
+    RH, RV, D = [f[1] for f in fab], [f[2] for f in fab], [f[3] for f in fab]
     ws = [r.W for r in runs]
     k = int(np.argmax(D))
     target = int(np.argmin([abs(w - 0.15) for w in ws]))
     interior = 0 < target < len(ws) - 1
     ok = _monotone(RH) and _monotone(RV) and k == target and interior
+    others = [d for i, d in enumerate(D) if i != target]
+    effect = (D[target] - max(others)) / abs(D[target]) if D[target] else None
+    sp, note = ev.spread(lambda r, t: retention(r, t)[3])
     ours = "; ".join(f"W={100 * w:.0f} cm: R_H {a:.3f}, R_V {b:.3f}, Delta_HV {c:.3f}"
                      for w, a, b, c in zip(ws, RH, RV, D))
-    return ours + f"; Delta_HV peaks at {100 * ws[k]:.0f} cm", ok
+    return Verdict(ours + f"; Delta_HV peaks at {100 * ws[k]:.0f} cm; {note} (of Delta_HV)", ok,
+                   effect if effect is not None else math.nan, (0.0, math.inf), effect, sp)
 
 
 def _gwl_triplet(study):
@@ -281,127 +423,254 @@ def _gwl_triplet(study):
     return dry[0], wet[0], wet[-1]
 
 
-def c11(study):
-    dry, mid, top = _gwl_triplet(study)
-    S0, S3, S4 = (r.final("max_settlement") for r in (dry, mid, top))
+def c11(ev: Evaluation):
+    dry, mid, top = _gwl_triplet(ev.study)
+    S0, S3, S4 = (settlement(r, ev.t) for r in (dry, mid, top))
     if not (S0 > 0 and S3 > 0):
-        raise Missing("a lower water level has no settlement at the end")
+        raise Missing("a lower water level has no settlement at the horizon")
     a, b = S4 / S0 - 1, S4 / S3 - 1
     ok = 0.271 <= a <= 0.813 and 0.084 <= b <= 0.252
-    return (f"S(GWL {top.gwl:g} m) = {S4:.3g} m vs GWL {dry.gwl:g} m: {_pct(a)}, vs GWL {mid.gwl:g} m: "
-            f"{_pct(b)}"), ok
+    sp, note = ev.spread(settlement)
+    return Verdict(f"S(GWL {top.gwl:g} m) = {S4:.3g} m vs GWL {dry.gwl:g} m: {_pct(a)}, vs GWL {mid.gwl:g} m: "
+                   f"{_pct(b)}; {note} (judged on the smaller effect)", ok, a, (0.271, 0.813), min(a, b, key=abs), sp)
 
 
 PAPER_C12 = ((76e3, 66e3), (67e3, 60e3), (64e3, 60e3))  # GWL 4, 3, 0
 
 
-def c12(study):
-    dry, mid, top = _gwl_triplet(study)
-    vals = [_surge_final(r) for r in (top, mid, dry)]
+def c12(ev: Evaluation):
+    dry, mid, top = _gwl_triplet(ev.study)
+    vals = [(surge(r, "peak_szz", ev.t), smoothed(r, "peak_szz", ev.t)) for r in (top, mid, dry)]
     decline = all(f < s for s, f in vals)
     surges = [s for s, _ in vals]
     drops = [s - f for s, f in vals]
     order = surges[0] > surges[1] > surges[2] and drops[0] > drops[1] > drops[2]
-    within = all(abs(s / ps - 1) <= 0.2 and abs(f / pf - 1) <= 0.2 for (s, f), (ps, pf) in zip(vals, PAPER_C12))
+    within = all(abs(s / ps - 1) <= STRESS_BAND and abs(f / pf - 1) <= STRESS_BAND
+                 for (s, f), (ps, pf) in zip(vals, PAPER_C12))
+    effect = (drops[1] - drops[2]) / drops[1] if drops[1] else None
+    sp, note = ev.spread(lambda r, t: surge(r, "peak_szz", t) - smoothed(r, "peak_szz", t))
     ours = "; ".join(f"GWL {r.gwl:g} m: {_kpa(s)} -> {_kpa(f)}" for r, (s, f) in zip((top, mid, dry), vals))
-    return ours, decline and order and within
+    if ev.horizon.name == "calibrated":
+        ours += "; the GWL 4 m fall is fixed by the calibrated horizon (not a prediction)"
+    return Verdict(ours + f"; {note} (of the fall)", decline and order and within,
+                   1.0 - vals[1][1] / vals[1][0], (0.0, math.inf), effect, sp)
 
 
-def c13(study):
-    dry, mid, top = _gwl_triplet(study)
-    runs = study.gwl_series()
-    rv = top.final("R_V") / dry.final("R_V") - 1
-    rh = top.final("R_H") / dry.final("R_H") - 1
-    d0 = dry.final("delta_HV")
+def c13(ev: Evaluation):
+    dry, mid, top = _gwl_triplet(ev.study)
+    runs = ev.study.gwl_series()
+    f0, f4 = retention(dry, ev.t), retention(top, ev.t)
+    rv = f4[2] / f0[2] - 1
+    rh = f4[1] / f0[1] - 1
+    d0 = f0[3]
     if d0 == 0:
         raise Missing("Delta_HV is 0 without water, so its relative change is undefined")
-    dd = top.final("delta_HV") / d0 - 1
-    rising = _monotone([r.final("delta_HV") for r in runs], False)
+    dd = f4[3] / d0 - 1
+    rising = _monotone([retention(r, ev.t)[3] for r in runs], False)
     ok = (-0.096 <= rv <= -0.032 and -0.165 <= rh <= -0.055 and 0.191 <= dd <= 0.573 and rising)
-    return (f"GWL {top.gwl:g} vs {dry.gwl:g} m: R_V {_pct(rv)}, R_H {_pct(rh)}, Delta_HV {_pct(dd)}; "
-            f"Delta_HV {'rises' if rising else 'does not rise'} monotonically with GWL"), ok
+    sp, note = ev.spread(lambda r, t: retention(r, t)[1])
+    return Verdict(f"GWL {top.gwl:g} vs {dry.gwl:g} m (whole domain): R_V {_pct(rv)}, R_H {_pct(rh)}, Delta_HV "
+                   f"{_pct(dd)}; Delta_HV {'rises' if rising else 'does not rise'} monotonically with GWL; "
+                   f"{note} (of R_H)", ok, rh, (-0.165, -0.055), rh, sp)
 
 
-def c14(study):
-    b = study.baseline()
-    a = b.group_attrs("pit")
-    ang = float(a.get("angle_mean", math.nan))
-    if not math.isfinite(ang):
-        raise Missing("the final pit has no measurable flank angle")
-    extra = ""
+def _model_phi(study):
+    """The model's own friction angle: the calibrated material's, else the shear fit's."""
     try:
-        phi = float(study.shear_summary()["friction_angle_deg"])
-        extra = f"; our direct-shear phi = {phi:.1f} deg"
-    except (Missing, KeyError):
+        cal = study.calibration_summary()
+        return float(cal["phi_deg"]), "calibrated material"
+    except (AttributeError, Missing, KeyError, TypeError):
         pass
-    return (f"mean flank angle {ang:.1f} deg (left {float(a.get('angle_left', math.nan)):.1f}, right "
-            f"{float(a.get('angle_right', math.nan)):.1f}){extra}"), abs(ang - LAB_PHI) <= 5.0
+    try:
+        return float(study.shear_summary()["friction_angle_deg"]), "direct shear"
+    except (Missing, KeyError):
+        return math.nan, ""
 
+
+def c14(ev: Evaluation):
+    fl = flanks(ev.study.baseline(), ev.t, ev.study)
+    ang = float(fl.angle_mean)
+    if not math.isfinite(ang):
+        raise Missing("the pit at the horizon has no measurable flank angle")
+    phi, src = _model_phi(ev.study)
+    ref = phi if math.isfinite(phi) else LAB_PHI
+    ours = (f"mean flank angle {ang:.1f} deg (left {fl.left.angle:.1f}, right {fl.right.angle:.1f}); model friction "
+            f"angle {ref:.1f} deg ({src or 'none measured: the lab 28.9 deg'}); lab 28.9 deg")
+    return Verdict(ours, abs(ang - ref) <= 5.0, ang - ref, (-5.0, 5.0))
+
+
+Q = {
+    "C2": "Once its upper boundary extends to the ground surface, the surface soil begins to move downward slowly, "
+          "and the system enters a slow-settlement stage ... This stage occupies the longest portion of the "
+          "evolution. (Sec. 3.1; the final pit: 'an inverted-cone profile')",
+    "C3": "in the initial stage before leakage (Figure 9a), the vertical stress increases with depth and is "
+          "essentially uniform at a given elevation above the pipe. (Sec. 3.2)",
+    "C4": "a concave, symmetric, vertical stress pattern develops above the pipe: the stress directly above the "
+          "defect drops markedly, whereas it increases on both sides (Sec. 3.2, Figure 9b,c)",
+    "C5": "in the later stage of erosion (Figure 9d) ... the peak side surge decreases from about 77 to 69 kPa and "
+          "its vertical position shifts downward (toward smaller z), from z 2.5 m to z 2.0 m. (Sec. 3.2)",
+    "C6": "contact counts decrease in all directions due to particle loss and loosening of the skeleton; however, "
+          "the horizontal sector exhibits the largest reduction (Sec. 3.3.1)",
+    "C7": "The ground-surface settlement profiles extracted at 3 x 10^6 steps (Figure 13) show that the maximum "
+          "settlement grows with defect size; for example, the 17 cm case is about 32% higher than the 13 cm case. (Sec. 3.3.2)",
+    "C8": "As the defect size increases, the peak occurs earlier in time and the vertical displacement rate "
+          "increases. (Sec. 3.3.2, Figure 12)",
+    "C9": "the domain-wide peak vertical stress attained during the surge varies little among defect sizes ... the "
+          "final peak vertical stress decreases as defect size increases. (Sec. 3.3.2, Figure 14)",
+    "C10": "both R_H and R_V decrease monotonically with increasing defect width; Delta_HV peaks at 15 cm and "
+           "slightly declines at 17 cm. (Sec. 3.3.2, Figure 15)",
+    "C11": "at 3 x 10^6 steps the maximum surface settlement at GWL = 4 m exceeds those at 0 m and 3 m by 54.2% and "
+           "16.8%, respectively. (Sec. 3.4, Figure 16)",
+    "C12": "The surge and subsequent drop are most pronounced at GWL = 4 m, with the peak decreasing from 76 kPa to "
+           "66 kPa; they are intermediate at GWL = 3 m (from 67 kPa to 60 kPa) and smallest at GWL = 0 m (from 64 "
+           "kPa to 60 kPa). (Sec. 3.4, Figure 17)",
+    "C13": "Relative to GWL = 0 m, at GWL = 4 m R_V and R_H decrease by approximately 6.4% and 11.0%, respectively, "
+           "while Delta_HV increases by about 38.2%. (Sec. 3.4, Figure 18)",
+    "C14": "pit side-wall angle close to the internal friction angle of the sand (Sec. 3.1 and Conclusions)",
+}
 
 CLAIMS = [
     (c1, Claim("C1", "simulated direct-shear friction angle", "30.65 deg (lab 28.9 deg)",
                "Mohr-Coulomb fit of the peak shear stresses: |phi - 28.9 deg| <= 2 deg (the paper's own acceptance)")),
     (c2, Claim("C2", "three stages (initial erosion without surface settlement, slow settlement, collapse); "
                      "final pit an inverted cone", "qualitative",
-               "baseline: t_onset < t_slow < t_collapse all reached; max settlement at t_onset below the "
-               "settlement threshold (leakage.settlement_threshold_diameters mean diameters); both final pit "
-               "flanks at 10-60 deg to the horizontal and the pit bottom within half the pit width of the pipe axis")),
+               "baseline up to the horizon: onset (first grain eroded) < slow settlement (max settlement reaches "
+               "leakage.settlement_threshold_diameters mean diameters) < collapse (break of the best two-segment "
+               "line fit of the settlement from slow settlement to the horizon) < horizon; settlement at onset below "
+               "the threshold; the slow stage the longest of the three spans (the paper's 'longest portion') and "
+               "the collapse line steeper than the slow one; both pit flanks at the horizon at 10-60 deg (a cone, "
+               "neither a flat trough nor a shaft) with the bottom within half the pit width of the axis")),
     (c3, Claim("C3", "before leakage, vertical stress grows with depth and is uniform at a given elevation",
                "qualitative",
                "bed stress map, cell rows above the crown (without the top row and the wall columns): Spearman "
                "rank correlation of row-mean sigma_zz with depth >= 0.9 and median within-row coefficient of "
-               "variation <= 0.3")),
+               "variation <= 0.3 (our reading of 'increases' and 'essentially uniform')")),
     (c4, Claim("C4", "after onset, vertical stress low above the defect and high at the two shoulders",
                "qualitative",
-               "baseline snapshots between onset and end: sigma_zz above the opening, at the shoulders' "
-               "elevation, < 0.5 x the mean of the two shoulder peaks, with one shoulder on each side of the axis")),
+               "baseline stress maps at 1/3, 2/3 of the horizon and at the horizon (the paper's Figure 9 b-d): "
+               "sigma_zz above the opening at the shoulders' elevation < 0.5 x the mean of the two shoulder peaks "
+               "(our reading of 'drops markedly'), with soil still above the opening at that elevation, one "
+               "shoulder on each side, and each shoulder above its own initial stress ('increases on both sides')")),
     (c5, Claim("C5", "baseline shoulder peak falls and moves down", "77 -> 69 kPa; z 2.5 -> 2.0 m",
-               "higher shoulder: final (mean of the last 10 % of samples) below the maximum by 5-20 % (paper "
-               "10.4 %), its height lower at the end than at the maximum, maximum within 77 kPa +- 20 % and "
-               "final within 69 kPa +- 20 %")),
+               "higher shoulder within 1.5 pipe diameters of the axis, from the stress maps at 1/3 and 2/3 of the "
+               "horizon (the larger; Figure 9 b,c) to the horizon (Figure 9d): down by 5-20 % (paper 10.4 %, band "
+               "half to twice it), lower at the horizon, the earlier within 77 kPa and the later within 69 kPa "
+               "+- 20 % (the convergence study's particle-scale sensitivity of peak stresses)")),
     (c6, Claim("C6", "contacts fall in every direction; most in the horizontal sector", "R_H < R_V",
-               "baseline fabric at the end: R = N/N0 < 1 in every 5-deg bin with N0 > 0, and R_H < R_V")),
+               "baseline at the horizon, contacts of the whole soil domain (also shown: the Figure 11 window, x "
+               "1.5-6.5 m, z 0.5-3.5 m): R = N/N0 < 1 in every 5-deg bin with N0 > 0, and R_H < R_V (sector means "
+               "over +-15 deg about 0/180 and 90/270 deg, normalised by the onset counts)")),
     (c7, Claim("C7", "max surface settlement grows with W: 17 cm vs 13 cm", "+32 %",
-               "S_max(largest W) / S_max(smallest W) - 1 at the end within +16 % to +48 % (+32 % +- 16 points; "
-               "positive, i.e. growing with W)")),
+               "S_max(largest W) / S_max(smallest W) - 1 at the horizon within +16 % to +48 % (+32 % +- half of "
+               "itself); not measurable when the effect is within the baseline replicates' spread of S_max")),
     (c8, Claim("C8", "larger W: peak vertical displacement earlier and faster", "qualitative",
-               "time at which the peak vertical displacement first reaches half the smallest case's maximum "
-               "strictly decreasing with W, and the maximum rate of the smoothed curve strictly increasing with W")),
+               "up to the horizon: time at which the peak vertical displacement first reaches half the smallest "
+               "case's maximum strictly decreasing with W, and the maximum rate of the 1 s moving average strictly "
+               "increasing with W; not measurable when the time difference of the extreme openings is within the "
+               "baseline replicates' spread of that time")),
     (c9, Claim("C9", "peak vertical stress surge similar for all W; final peak lower for larger W", "qualitative",
-               "domain peak sigma_zz: (max - min) / mean of the surges (maxima over time) <= 10 %, and final "
-               "value (mean of the last 10 % of samples) strictly decreasing with W")),
+               "domain peak sigma_zz (1 s moving average): (max - min) / mean of the surges (maxima up to the "
+               "horizon) <= 10 % (our reading of 'varies little'), and the value at the horizon strictly decreasing "
+               "with W; not measurable when that decrease is within the baseline replicates' spread")),
     (c10, Claim("C10", "R_H and R_V fall monotonically with W; Delta_HV = R_V - R_H peaks at 15 cm",
                 "peak at 15 cm",
-                "final R_H and R_V strictly decreasing with W and Delta_HV largest at the opening nearest 15 cm, "
-                "which must be an interior opening of the series")),
+                "whole-domain fabric at the horizon: R_H and R_V strictly decreasing with W and Delta_HV largest at "
+                "the opening nearest 15 cm, an interior opening of the series; not measurable when that peak's "
+                "margin is within the baseline replicates' spread of Delta_HV")),
     (c11, Claim("C11", "max settlement at GWL 4 m vs 0 m and vs 3 m", "+54.2 %, +16.8 %",
-                "S_max(highest GWL) / S_max(GWL 0) - 1 within +27.1 % to +81.3 % and S_max(highest) / "
-                "S_max(middle GWL) - 1 within +8.4 % to +25.2 % (paper values +- 50 % of themselves)")),
+                "at the horizon: S_max(highest GWL) / S_max(GWL 0) - 1 within +27.1 % to +81.3 % and S_max(highest) / "
+                "S_max(middle GWL) - 1 within +8.4 % to +25.2 % (paper values +- half of themselves); not measurable "
+                "when the smaller effect is within the baseline replicates' spread of S_max")),
     (c12, Claim("C12", "domain peak vertical stress surges then declines",
                 "GWL 4: 76->66, GWL 3: 67->60, GWL 0: 64->60 kPa",
-                "each GWL: final (mean of the last 10 % of samples) < surge (maximum); surge and drop both "
-                "strictly larger for higher GWL; every surge and final value within +- 20 % of the paper's")),
+                "1 s moving average, each GWL: value at the horizon < surge (maximum up to it); surge and fall "
+                "both strictly larger for higher GWL; every surge and horizon value within +- 20 % of the paper's "
+                "(the convergence study's particle-scale sensitivity of peak stresses); not measurable when the fall "
+                "difference between GWL 3 and 0 m is within the baseline replicates' spread of the fall")),
     (c13, Claim("C13", "GWL 4 vs 0: contact retention falls, anisotropy grows; Delta_HV rising with GWL",
                 "R_V -6.4 %, R_H -11.0 %, Delta_HV +38.2 %",
-                "final values, highest GWL vs GWL 0: R_V change within -9.6 % to -3.2 %, R_H within -16.5 % to "
-                "-5.5 %, Delta_HV within +19.1 % to +57.3 % (paper +- 50 %), and Delta_HV strictly increasing with GWL")),
+                "whole-domain fabric at the horizon, highest GWL vs GWL 0: R_V change within -9.6 % to -3.2 %, R_H "
+                "within -16.5 % to -5.5 %, Delta_HV within +19.1 % to +57.3 % (paper +- half of itself), and "
+                "Delta_HV strictly increasing with GWL; not measurable when the R_H change is within the baseline "
+                "replicates' spread of R_H")),
     (c14, Claim("C14", "pit side-wall angle to the horizontal close to the internal friction angle", "~28.9 deg",
-                "baseline final pit: mean flank angle within 28.9 +- 5 deg")),
+                "baseline pit at the horizon: mean flank angle within +- 5 deg of the model's own friction angle "
+                "(the calibrated material's, else the direct-shear fit's; +- 5 deg is our reading of 'close to', "
+                "the paper gives no tolerance)")),
 ]
+TIMELESS = {"C1", "C3"}  # read on the shear tests and the bed, before any leakage
+QUOTES = Q
 
 
-def evaluate(study: Study) -> list[Claim]:
-    """All fourteen claims, in order."""
-    out = []
-    for fn, template in CLAIMS:
-        c = Claim(**template.row() | {"ours": "", "verdict": "not measurable"})
-        try:
-            ours, ok = fn(study)
-            c.ours, c.verdict = ours, ("reproduced" if ok else "not reproduced")
-        except Missing as exc:
-            c.ours, c.verdict = f"not measurable: {exc}", "not measurable"
-        out.append(c)
-    return out
+def _judge(fn, template: Claim, study: Study, ev: Evaluation | None) -> Claim:
+    c = Claim(**{k: getattr(template, k) for k in ("id", "claim", "paper_value", "criterion")})
+    c.quote = QUOTES.get(c.id, "")
+    if ev is not None:
+        c.horizon, c.t_s = ev.horizon.name, ev.t
+    try:
+        res = fn(study) if template.id in TIMELESS else fn(ev)
+        if not isinstance(res, Verdict):
+            res = Verdict(*res)
+        c.ours, c.value, c.band = res.ours, res.value, res.band
+        if _not_measurable_note(res.effect, res.spread):
+            c.verdict = "not measurable"
+            c.ours += (f" -- not measurable: the effect ({100 * abs(res.effect):.1f} %) is within the baseline "
+                       f"replicates' spread ({100 * res.spread:.1f} %)")
+        else:
+            c.verdict = "reproduced" if res.ok else "not reproduced"
+    except Missing as exc:
+        c.ours, c.verdict = f"not measurable: {exc}", "not measurable"
+    return c
+
+
+def evaluate_at(study: Study, horizon: Horizon) -> list[Claim]:
+    """All fourteen claims at one horizon, in order."""
+    ev = Evaluation(study, horizon)
+    return [_judge(fn, template, study, ev) for fn, template in CLAIMS]
+
+
+def evaluate(study: Study, horizon: Horizon | None = None) -> list[Claim]:
+    """All fourteen claims at ``horizon``, by default at every horizon that can be fixed
+    (calibrated first, then paper-steps); with none, the time-dependent claims are not
+    measurable and say why."""
+    if horizon is not None:
+        return evaluate_at(study, horizon)
+    try:
+        hs = horizons(study)
+        why = "no horizon could be fixed"
+    except Missing as exc:
+        hs, why = [], str(exc)
+    if not hs:
+        out = []
+        for fn, template in CLAIMS:
+            if template.id in TIMELESS:
+                out.append(_judge(fn, template, study, None))
+            else:
+                c = Claim(**{k: getattr(template, k) for k in ("id", "claim", "paper_value", "criterion")})
+                c.quote = QUOTES.get(c.id, "")
+                c.ours = f"not measurable: {why}"
+                out.append(c)
+        return out
+    return [c for h in hs for c in evaluate_at(study, h)]
+
+
+def state_table(study: Study, horizon: Horizon) -> list[dict]:
+    """Per case at the horizon: max settlement, pit width, eroded mass, whether the pit
+    reaches a side wall (the outermost surface bins settled beyond the threshold) and
+    whether any surface bin has drained to the pipe crown."""
+    g, crown = _geometry(study)
+    rows = []
+    for r in study.runs:
+        t = min(horizon.t, float(r.series("t")[-1]))
+        x, h, h0 = r.surface_at(t)
+        thr = _settlement_threshold(r)
+        s = h0 - h
+        rows.append({"case": " = ".join(r.names), "W_cm": 100 * r.W, "gwl_m": r.gwl, "t_s": t,
+                     "max_settlement_m": r.at("max_settlement", t), "pit_width_m": r.at("pit_width", t),
+                     "eroded_kg_per_m": r.at("removed_mass", t),
+                     "pit_at_wall": bool(np.nan_to_num(s[0]) > thr or np.nan_to_num(s[-1]) > thr),
+                     "drained_to_crown": bool(np.nanmin(h) <= crown + _mean_diameter(r))})
+    return rows
 
 
 def write_csv(claims, path):
@@ -416,22 +685,139 @@ def write_csv(claims, path):
 
 
 def _md_cell(s):
+    if isinstance(s, float):
+        s = "" if not math.isfinite(s) else f"{s:.4g}"
     return str(s).replace("|", "\\|").replace("\n", " ")
 
 
-def markdown_table(claims) -> str:
-    lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+MD_COLUMNS = ("id", "claim", "paper_value", "ours", "verdict")
+
+
+def markdown_table(claims, columns=MD_COLUMNS) -> str:
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     for c in claims:
-        lines.append("| " + " | ".join(_md_cell(getattr(c, k)) for k in COLUMNS) + " |")
+        lines.append("| " + " | ".join(_md_cell(getattr(c, k)) for k in columns) + " |")
     return "\n".join(lines)
 
 
-def write_markdown(claims, path, title="Claims C1-C14"):
-    counts = {v: sum(c.verdict == v for c in claims) for v in VERDICTS}
-    text = (f"# {title}\n\nEvery value under \"ours\" is measured on this profile's artefacts "
-            "(leakdem.report.claims). " + ", ".join(f"{n} {v}" for v, n in counts.items()) + ".\n\n"
-            + markdown_table(claims) + "\n")
+def _is_paper_scene(study: Study) -> bool:
+    g = study.geometry()
+    return (math.isclose(g["width"], 8.0) and math.isclose(g["height"], 4.0)
+            and math.isclose(g["pipe_diameter"], 1.0) and math.isclose(g["pipe_z"], 1.0))
+
+
+def write_markdown(claims, path, title="Claims C1-C14", study: Study | None = None):
+    """claims.md: a table per horizon, what changed between them, the state of every case
+    at each horizon, and every criterion with the paper's sentence beside it."""
+    by_h: dict = {}
+    for c in claims:
+        by_h.setdefault(c.horizon, []).append(c)
+    parts = [f"# {title}", ""]
+    if study is not None and not _is_paper_scene(study):
+        parts += ["> **This profile's scene is not the paper's** (8 x 4 m box, 1 m pipe centred 1 m above the "
+                  "bottom): the paper's numbers do not apply to it, and the verdicts below only show that the chain "
+                  "runs. They mean nothing about the paper's claims.", ""]
+    parts += ["Every value under \"ours\" is measured on this profile's artefacts (leakdem.report.claims); the "
+              "criteria, the paper's sentences and the bands' sources are listed at the end.", ""]
+    hz = {}
+    if study is not None:
+        try:
+            hz = {h.name: h for h in horizons(study)}
+        except Missing:
+            hz = {}
+    for name, cs in by_h.items():
+        counts = {v: sum(c.verdict == v for c in cs) for v in VERDICTS}
+        t = cs[0].t_s
+        head = f"## At the {name.replace('_', '-')} horizon" if name else "## Without a horizon"
+        parts += [head + (f" (t = {t:.3g} s)" if math.isfinite(t) else ""), ""]
+        if name in hz:
+            h = hz[name]
+            parts += [f"Fixed by: {h.rule}."
+                      + (f" Replicate horizons: {', '.join(f'{x:.3g}' for x in h.replicate_times)} s."
+                         if len(h.replicate_times) > 1 else ""), ""]
+        parts += [", ".join(f"{n} {v}" for v, n in counts.items()) + ".", "", markdown_table(cs), ""]
+        if study is not None and name in hz:
+            rows = state_table(study, hz[name])
+            parts += ["State of every case at this horizon:", "",
+                      "| case | W (cm) | GWL (m) | max settlement (m) | pit width (m) | eroded (kg/m) | pit at a side wall | "
+                      "surface drained to the crown |", "|---|---|---|---|---|---|---|---|"]
+            parts += [f"| {r['case']} | {r['W_cm']:.0f} | {r['gwl_m']:g} | {r['max_settlement_m']:.3g} | "
+                      f"{r['pit_width_m']:.3g} | {r['eroded_kg_per_m']:.4g} | {'yes' if r['pit_at_wall'] else 'no'} | "
+                      f"{'yes' if r['drained_to_crown'] else 'no'} |" for r in rows]
+            parts.append("")
+    if len(by_h) > 1:
+        names = list(by_h)
+        a, b = by_h[names[0]], by_h[names[1]]
+        changed = [(x.id, x.verdict, y.verdict) for x, y in zip(a, b) if x.verdict != y.verdict]
+        parts += [f"## Verdicts that differ between the {names[0]} and {names[1]} horizons", ""]
+        parts += [f"- {i}: {va} at the {names[0]} horizon, {vb} at the {names[1]}" for i, va, vb in changed] or ["- none"]
+        parts.append("")
+    parts += ["## Criteria", "", "| id | criterion | the paper |", "|---|---|---|"]
+    first = next(iter(by_h.values())) if by_h else []
+    parts += [f"| {c.id} | {_md_cell(c.criterion)} | {_md_cell(c.quote)} |" for c in first]
+    parts += ["", f"Trend claims are judged against the spread (range over mean) of at least {MIN_REPLICATES} "
+              "replicates of the baseline, each on its own bed seed; with fewer the spread is reported as not "
+              "measured and the trend is judged on its own.", ""]
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
+    path.write_text("\n".join(parts))
+    return path
+
+
+def plot_against_horizon(study: Study, path, n: int = 15):
+    """Each claim's measured value against the evaluation horizon, from a quarter to twice
+    the calibrated one (capped at the run's end), its band shaded; vertical lines at the
+    calibrated and the paper-steps horizons."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    hs = {h.name: h for h in horizons(study)}
+    if "calibrated" not in hs:
+        raise Missing("no calibrated horizon")
+    t_h = hs["calibrated"].t
+    t_end = min(float(r.series("t")[-1]) for r in study.runs)
+    ts = np.linspace(0.25 * t_h, min(2.0 * t_h, t_end), n)
+    timed = [(fn, c) for fn, c in CLAIMS if c.id not in TIMELESS]
+    vals = {c.id: [] for _, c in timed}
+    verdicts = {c.id: [] for _, c in timed}
+    bands = {}
+    for t in ts:
+        ev = Evaluation(study, Horizon("probe", float(t), ""))
+        for fn, template in timed:
+            c = _judge(fn, template, study, ev)
+            vals[c.id].append(c.value)
+            verdicts[c.id].append(c.verdict)
+            bands[c.id] = c.band
+    fig, axes = plt.subplots(3, 4, figsize=(14, 9), sharex=True)
+    for ax, (_, c) in zip(axes.flat, timed):
+        y = np.array(vals[c.id], float)
+        ax.plot(ts / t_h, y, "k-", lw=1)
+        ok = np.array([v == "reproduced" for v in verdicts[c.id]])
+        nm = np.array([v == "not measurable" for v in verdicts[c.id]])
+        ax.plot(ts[ok] / t_h, y[ok], "o", color="tab:green", ms=4, label="reproduced")
+        ax.plot(ts[~ok & ~nm] / t_h, y[~ok & ~nm], "x", color="tab:red", ms=4, label="not reproduced")
+        ax.plot(ts[nm] / t_h, y[nm], "s", mfc="none", color="tab:grey", ms=4, label="not measurable")
+        lo, hi = bands.get(c.id, (math.nan, math.nan))
+        if math.isfinite(lo) or math.isfinite(hi):
+            fin = y[np.isfinite(y)]
+            ylo = lo if math.isfinite(lo) else (fin.min() if fin.size else 0.0)
+            yhi = hi if math.isfinite(hi) else (fin.max() if fin.size else 1.0)
+            ax.axhspan(ylo, yhi, color="tab:green", alpha=0.12)
+        ax.axvline(1.0, color="tab:blue", ls="--", lw=1)
+        if "paper_steps" in hs:
+            ax.axvline(hs["paper_steps"].t / t_h, color="tab:orange", ls=":", lw=1)
+        ax.set_title(f"{c.id}: {c.claim[:38]}", fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in axes.flat[len(timed):]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=6, loc="best")
+    for ax in axes[-1]:
+        ax.set_xlabel("evaluation time / calibrated horizon (-)", fontsize=8)
+    fig.suptitle(f"Claims against the evaluation horizon (calibrated t = {t_h:.3g} s, dashed; paper steps dotted); "
+                 "green band: the criterion", fontsize=10)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
     return path

@@ -50,13 +50,22 @@ def cmd_figures(args) -> int:
 
 
 def cmd_claims(args) -> int:
-    from .claims import evaluate, write_csv, write_markdown
+    from .claims import evaluate, plot_against_horizon, write_csv, write_markdown
+    from .study import Missing
     study = _study(args)
     claims = evaluate(study)
     write_csv(claims, args.csv)
     if args.md:
         profile = study.config.get("profile")
-        write_markdown(claims, args.md, title="Claims C1-C14" + (f", profile {profile}" if profile else ""))
+        write_markdown(claims, args.md, title="Claims C1-C14" + (f", profile {profile}" if profile else ""),
+                       study=study)
+    if args.plot:
+        try:
+            plot_against_horizon(study, args.plot)
+        except Missing as exc:
+            # Still written, so the workflow's output exists: a figure that says why.
+            from .figures import placeholder
+            placeholder(args.plot, "claims against the evaluation horizon", str(exc))
     summary = {v: sum(c.verdict == v for c in claims) for v in ("reproduced", "not reproduced", "not measurable")}
     for c in claims:
         log.info("%s %s: %s", c.id, c.verdict, c.ours)
@@ -94,6 +103,7 @@ def add_report_parsers(subparsers):
     _common(c)
     c.add_argument("--csv", type=Path, required=True, help="output claims table (.csv)")
     c.add_argument("--md", type=Path, help="also write the table as Markdown (.md)")
+    c.add_argument("--plot", type=Path, help="also draw each claim's value against the evaluation horizon (.png)")
     c.set_defaults(func=cmd_claims)
 
     r = subparsers.add_parser(

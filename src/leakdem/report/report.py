@@ -133,14 +133,15 @@ def write_report(study: Study, out, claims_csv=None, figures_dir=None, benchmark
     # Claims
     parts += ["## Claims (SPEC Sec. 4)", ""]
     if claims_csv and Path(claims_csv).exists():
-        from .claims import COLUMNS, _md_cell
+        from .claims import _md_cell
+        cols = ("horizon", "t_s", "id", "claim", "paper_value", "ours", "verdict")
         with open(claims_csv) as f:
             rows = list(csv.DictReader(f))
         verdicts = [r["verdict"] for r in rows]
         parts += [", ".join(f"{verdicts.count(v)} {v}" for v in ("reproduced", "not reproduced", "not measurable"))
                   + f" of {len(rows)}.", ""]
-        parts += ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
-        parts += ["| " + " | ".join(_md_cell(r[k]) for k in COLUMNS) + " |" for r in rows]
+        parts += ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+        parts += ["| " + " | ".join(_md_cell(r.get(k, "")) for k in cols) + " |" for r in rows]
     else:
         parts += ["The claims table was not given."]
     parts += [""]

@@ -161,6 +161,41 @@ class Run:
         return float(np.nanmean(y[-n:]))
 
 
+    # ---- the state at a time t (s): every claim is read at an evaluation horizon ----
+    def sample_index(self, t: float) -> int:
+        """The last sample at or before ``t`` (the first if ``t`` precedes it)."""
+        ts = self.series("t")
+        return max(0, int(np.searchsorted(ts, t + 1e-9 * max(1.0, abs(t)), side="right")) - 1)
+
+    def at(self, name: str, t: float) -> float:
+        """A series interpolated at ``t``."""
+        return float(np.interp(t, self.series("t"), self.series(name)))
+
+    def until(self, name: str, t: float):
+        """``(t, y)`` of a series up to and including ``t``."""
+        k = self.sample_index(t) + 1
+        return self.series("t")[:k], self.series(name)[:k]
+
+    def surface_at(self, t: float):
+        """``(x, h, h0)``: surface bin centres, surface height at ``t`` and at the start (m)."""
+        k = self.sample_index(t)
+        x, h0, s = self.data("surface/x"), self.data("surface/h0"), np.atleast_2d(self.data("surface/s"))
+        return x, h0 - s[k], h0
+
+    def fabric_at(self, t: float, window: str = ""):
+        """``(edges, counts0, counts)`` of a fabric window at ``t`` (``""``: leakage.fabric_region;
+        ``"domain"``, ``"figure11"``)."""
+        suffix = f"_{window}" if window else ""
+        k = self.sample_index(t)
+        counts = np.atleast_2d(self.data(f"fabric/counts{suffix}"))
+        return self.data("fabric/edges"), self.data(f"fabric/counts0{suffix}").astype(float), counts[k].astype(float)
+
+    def stress_at(self, t: float):
+        """``(x, z, szz)``: the vertical-stress map (Pa) of the sample at ``t``."""
+        k = self.sample_index(t)
+        return self.data("stress/x"), self.data("stress/z"), np.asarray(self.data("stress/szz")[k], float)
+
+
 def parse_case_args(items) -> dict:
     """``['1=a.h5', '2=b.h5', '2=c.h5']`` -> ``{'1': ['a.h5'], '2': ['b.h5', 'c.h5']}``."""
     out = {}
@@ -212,6 +247,17 @@ class Study:
         for r in self.runs:
             for _ in r.names:
                 yield r
+
+    def replicates(self, run: Run) -> list[Run]:
+        """``run`` and its other replicates (independent realisations) that exist."""
+        out = [run]
+        for p in run.replicate_paths[1:]:
+            if Path(p).resolve() != run.path.resolve() and Path(p).exists():
+                try:
+                    out.append(Run(p, list(run.names)))
+                except Missing:
+                    continue
+        return out
 
     def w_series(self) -> list[Run]:
         """Runs at the baseline water level, by increasing opening."""
