@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .study import Missing, Run, Study
+from .. import measure as ms
 
 log = logging.getLogger(__name__)
 
@@ -144,12 +145,47 @@ def _snap_title(s, dt):
     return f"{s.get('label', s['name'])}: t = {s['t']:.3g} s ({float(step):.3g} paper steps)"
 
 
-def _four(snaps):
-    """Up to four snapshots, spread over the run (onset, 1/3, 2/3, end when present)."""
+def horizon_time(study: Study) -> float:
+    """The calibrated evaluation horizon (s) the claims are read at; NaN without one.
+    Figures show the state there (the paper's Figures 9 b-d: 1/3, 2/3 and all of it)."""
+    if not hasattr(study, "_horizon_t"):
+        from .horizon import calibrated_horizon
+        try:
+            study._horizon_t = calibrated_horizon(study.replicates(study.baseline())).t
+        except Missing:
+            study._horizon_t = math.nan
+    return study._horizon_t
+
+
+def _four(snaps, t_h=math.nan):
+    """Four snapshots: the first (onset) and those nearest 1/3, 2/3 and all of the
+    horizon ``t_h``; without a horizon, spread over the run."""
+    if math.isfinite(t_h) and len(snaps) > 1:
+        ts = np.array([float(s["t"]) for s in snaps])
+        idx = [0] + [int(np.argmin(np.abs(ts - f * t_h))) for f in (1 / 3, 2 / 3, 1.0)]
+        return [snaps[i] for i in dict.fromkeys(idx)]
     if len(snaps) <= 4:
         return snaps
     idx = np.unique(np.round(np.linspace(0, len(snaps) - 1, 4)).astype(int))
     return [snaps[i] for i in idx]
+
+
+def _mark_horizon(ax, study, runs):
+    t_h = horizon_time(study)
+    if math.isfinite(t_h):
+        ax.axvline(t_h, color="k", ls="--", lw=0.8, label=f"calibrated horizon {t_h:.3g} s")
+    try:
+        from .horizon import paper_steps_horizon
+        tp = paper_steps_horizon(runs[0]).t
+        ax.axvline(tp, color="0.4", ls=":", lw=0.8, label=f"paper's 3e6 steps {tp:.3g} s")
+    except Missing:
+        pass
+
+
+def _eval_time(study, run) -> float:
+    """The horizon, or the run's end where there is none."""
+    t_h = horizon_time(study)
+    return t_h if math.isfinite(t_h) else float(run.series("t")[-1])
 
 
 # ---- Figure 4: the model -------------------------------------------------------------
@@ -261,7 +297,7 @@ def fig_displacement_maps(study: Study, path):
     from matplotlib.colors import Normalize
     run = study.baseline()
     geom = study.geometry()
-    snaps = _four(run.snapshots())
+    snaps = _four(run.snapshots(), horizon_time(study))
     data = [run.snapshot(s["name"], "x", "z", "r", "uz") for s in snaps]
     vmax = max(float(np.max(-d["uz"])) if d["uz"].size else 0.0 for d in data)
     norm = Normalize(0.0, vmax if vmax > 0 else 1e-3)
@@ -285,7 +321,7 @@ def fig_stress_maps(study: Study, path):
     from matplotlib.colors import Normalize
     run = study.baseline()
     geom = study.geometry()
-    snaps = _four(run.snapshots())
+    snaps = _four(run.snapshots(), horizon_time(study))
     data = [run.snapshot(s["name"], "sx", "sz", "szz") for s in snaps]
     vmax = max(float(np.nanmax(d["szz"])) for d in data) / 1e3
     norm = Normalize(0.0, vmax if vmax > 0 else 1.0)
@@ -309,11 +345,14 @@ def fig_contact_rose(study: Study, path):
     plt = _plt()
     run = study.baseline()
     edges = run.data("fabric/edges").astype(float)
-    counts = np.atleast_2d(run.data("fabric/counts")).astype(float)
-    counts0 = run.data("fabric/counts0").astype(float)
+    # The paper counts the whole soil domain (Sec. 3.3.1); older artefacts have only the
+    # fabric region.
+    win = "_domain" if run.has("fabric/counts_domain") else ""
+    counts = np.atleast_2d(run.data(f"fabric/counts{win}")).astype(float)
+    counts0 = run.data(f"fabric/counts0{win}").astype(float)
     tf = run.data("fabric/t").astype(float)
     try:
-        times = [(s["t"], s) for s in _four(run.snapshots())]
+        times = [(s["t"], s) for s in _four(run.snapshots(), horizon_time(study))]
     except Missing:
         times = [(tf[i], {"name": f"{i}", "t": tf[i], "label": f"sample {i}"})
                  for i in np.unique(np.linspace(0, len(tf) - 1, 4).astype(int))]
@@ -346,7 +385,7 @@ def fig_force_chains(study: Study, path):
     run = study.baseline()
     geom = study.geometry()
     snaps = run.snapshots()
-    pick = [snaps[0], snaps[-1]] if len(snaps) > 1 else snaps
+    pick = [snaps[0], _four(snaps, horizon_time(study))[-1]] if len(snaps) > 1 else snaps
     data = [run.snapshot(s["name"], "ci_x", "ci_z", "cj_x", "cj_z", "fn") for s in pick]
     fmax = max(float(np.max(d["fn"])) if d["fn"].size else 0.0 for d in data) or 1.0
     # The paper's window (x 1.5-6.5 m, z 0.5-3.5 m of the 8 m x 4 m box), scaled to the box.
@@ -387,6 +426,7 @@ def _time_series(study, path, runs, series, ylabel, scale, title, label):
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     for r in runs:
         ax.plot(r.series("t"), r.series(series) * scale, label=f"{r.label}: {label(r)}")
+    _mark_horizon(ax, study, runs)
     ax.set_xlabel("time t (s)")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
@@ -418,10 +458,11 @@ def fig_settlement_by_W(study, path):
     plt = _plt()
     runs = _need(study.w_series(), "Figure 13")
     fig, ax = plt.subplots(figsize=(6.5, 4.0))
+    t_end = _eval_time(study, runs[0])
     for r in runs:
-        s = np.atleast_2d(r.data("surface/s"))[-1]
-        t_end = float(r.data("surface/t")[-1])
-        ax.plot(r.data("surface/x"), s, label=f"{r.label}: {w_label(r)}, max {s.max():.3g} m")
+        x, h, h0 = r.surface_at(t_end)
+        s = h0 - h
+        ax.plot(x, s, label=f"{r.label}: {w_label(r)}, max {np.nanmax(s):.3g} m")
     ax.invert_yaxis()
     ax.set_xlabel("x (m)")
     ax.set_ylabel("surface settlement s (m, downward +)")
@@ -435,9 +476,17 @@ def fig_settlement_by_W(study, path):
 
 def _fabric_bars(study, path, runs, xlabel, xvals, labels, title):
     plt = _plt()
-    RH = [r.final("R_H") for r in runs]
-    RV = [r.final("R_V") for r in runs]
-    D = [r.final("delta_HV") for r in runs]
+    t = _eval_time(study, runs[0])
+    if all(r.has("fabric/counts_domain") for r in runs):
+        from .claims import retention
+        fab = [retention(r, t) for r in runs]
+        RH, RV, D = [f[1] for f in fab], [f[2] for f in fab], [f[3] for f in fab]
+        where = f"whole domain at t = {t:.3g} s"
+    else:
+        RH = [r.final("R_H") for r in runs]
+        RV = [r.final("R_V") for r in runs]
+        D = [r.final("delta_HV") for r in runs]
+        where = "fabric region at the end"
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.8))
     k = np.arange(len(runs))
     a.bar(k - 0.18, RH, 0.36, label="R_H (0 +- 15, 180 +- 15 deg)")
@@ -448,7 +497,7 @@ def _fabric_bars(study, path, runs, xlabel, xvals, labels, title):
     lo = min(min(RH), min(RV))
     a.set_ylim(max(0.0, lo - 0.1), 1.02)
     a.legend(loc="lower left")
-    a.set_title("(a) sector-mean retention at the end")
+    a.set_title(f"(a) sector-mean retention, {where}", fontsize=9)
     b.plot(xvals, D, "o-", color="tab:red", label="Delta_HV = R_V - R_H")
     b.set_xlabel(xlabel)
     b.set_ylabel("Delta_HV (-)")
@@ -478,14 +527,15 @@ def fig_pits_by_GWL(study, path):
     runs = _need(study.gwl_series(), "Figure 16")
     geom = study.geometry()
     fig, axes = plt.subplots(1, len(runs), figsize=(4.2 * len(runs), 3.4), squeeze=False, sharey=True)
+    t_ev = _eval_time(study, runs[0])
     for ax, r, tag in zip(axes.flat, runs, "abcdefgh"):
-        x, h = r.data("pit/x"), r.data("pit/h")
-        h0 = r.data("surface/h0")
-        x0 = r.data("surface/x")
-        a = r.group_attrs("pit")
+        x, h, h0 = r.surface_at(t_ev)
+        x0 = x
+        fl = ms.flank_angles(x, h, h_ref=float(np.nanmean(h0)), x_axis=geom["pipe_x"], axis_window=0.25 * geom["width"])
+        a = {"angle_left": fl.left.angle, "angle_right": fl.right.angle, "angle_mean": fl.angle_mean}
         ax.plot(x0, h0, color="0.5", ls="--", lw=1, label="initial surface")
         ax.fill_between(x, np.nanmin(h) - 0.05 * geom["height"], h, color="tan", alpha=0.6)
-        ax.plot(x, h, color="k", lw=1.2, label="final surface")
+        ax.plot(x, h, color="k", lw=1.2, label=f"surface at t = {t_ev:.3g} s")
         ang = a.get("angle_mean", math.nan)
         ax.plot([], [], " ", label=f"flank angles {a.get('angle_left', math.nan):.1f} / "
                                    f"{a.get('angle_right', math.nan):.1f} deg")
@@ -494,7 +544,8 @@ def fig_pits_by_GWL(study, path):
         ax.legend(loc="lower left", fontsize=7)
         ax.grid(alpha=0.3)
     axes.flat[0].set_ylabel("surface height z (m)")
-    fig.suptitle(f"{TITLES['fig16_pits_by_GWL']} at the end ({w_label(runs[0])})")
+    fig.suptitle(f"{TITLES['fig16_pits_by_GWL']} at the {'horizon' if math.isfinite(horizon_time(study)) else 'end'} "
+                 f"({w_label(runs[0])})")
     return _save(fig, path)
 
 
