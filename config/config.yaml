@@ -16,6 +16,11 @@ bed:
 leakage:
   stress_cell: 0.4      # m, Love-Weber cells for the stress maps and peaks
   paper_steps: 3.0e+6   # the paper's 3e6 PFC steps, mapped to seconds by the paper-style timestep
+  # Claims are read at the calibrated horizon (the baseline's domain peak 13.2 % below its
+  # surge), a few seconds in: samples every 0.1 s and a snapshot every second put the
+  # paper's Figure 9 b-d (1/3, 2/3 and all of the horizon) within half a second.
+  output_interval: 0.1  # s
+  snapshots: 13
   # The opening grows with the disks, so each keeps the paper's W/d ratio
   # (13, 15, 17 cm over the 15 mm mean diameter: 8.7, 10, 11.3).
   scale_opening_with_particles: true

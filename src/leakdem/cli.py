@@ -51,6 +51,11 @@ def cmd_bed(args):
     from .config import SceneConfig, load_yaml
     from .scenes.bed import GenerationError, generate_bed, write_bed
     raw = load_yaml(args.config) if args.config else {}
+    if args.seed is not None:
+        # Another realisation of the same scene: the seed is part of its recorded config.
+        if args.seed < 0:
+            raise ConfigError("--seed", args.seed, "an integer >= 0")
+        raw = dict(raw, bed=dict(raw.get("bed") or {}, seed=args.seed))
     cfg = SceneConfig.from_dict({k: raw[k] for k in ("geometry", "particles", "contact", "dem", "bed") if k in raw})
     _threads(cfg.dem.threads)
     try:
@@ -110,6 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("bed", help="generate and equilibrate the bed (Figure 4); writes one HDF5 artefact")
     d.add_argument("--config", help="YAML config (sections geometry, particles, contact, dem, bed)")
     d.add_argument("--out", required=True, type=Path, help="output artefact (.h5)")
+    d.add_argument("--seed", type=int, help="bed seed, overriding bed.seed (a replicate's own packing)")
     d.set_defaults(func=cmd_bed)
 
     c = sub.add_parser("case", help="run one leakage case (Table 3) from a bed; writes one HDF5 artefact")
@@ -121,8 +127,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--work-dir", type=Path, help="checkpoints and mesh cache (default: OUT with .work)")
     c.add_argument("--threads", type=int, default=0, help="numba threads (0: config dem.threads or all cores)")
     c.add_argument("--replicate", type=int, default=0,
-                   help="replicate index: 0 is the case itself; k > 0 adds a seeded velocity "
-                        "perturbation (1e-5 m/s) so the chaotic flow gives an independent realisation")
+                   help="replicate index: 0 is the case itself; k > 0 is an independent realisation and "
+                        "needs the bed of seed bed.seed + k (leakdem bed --seed)")
     c.set_defaults(func=cmd_case)
 
     e = sub.add_parser(

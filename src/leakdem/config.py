@@ -421,6 +421,7 @@ class RunConfig:
     seepage: SeepageConfig
     cases: dict  # the explicit cases, then the sweep's
     sweep: SweepConfig = field(default_factory=SweepConfig)
+    case_replicates: dict = field(default_factory=dict)  # name -> realisations, where a case sets its own
 
     SECTIONS = ("geometry", "particles", "contact", "dem", "bed", "shear", "leakage", "seepage",
                 "cases", "profile", "sweep", "convergence", "description", "overwrite")
@@ -434,7 +435,18 @@ class RunConfig:
         cases_raw = data.get("cases", PAPER_CASES)
         if not isinstance(cases_raw, dict) or not cases_raw:
             raise ConfigError("cases", cases_raw, "a mapping of case names to {defect_width, gwl}")
-        cases = {str(k): section_from_dict(CaseSpec, v, f"cases.{k}") for k, v in cases_raw.items()}
+        # A case may ask for its own number of realisations (the baseline's spread is the
+        # noise floor of the trend claims); it is not part of the case's physics.
+        case_reps = {}
+        for k, v in cases_raw.items():
+            if isinstance(v, dict) and "replicates" in v:
+                n = v["replicates"]
+                if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+                    raise ConfigError(f"cases.{k}.replicates", n, "an integer >= 1 (realisations, each on its own bed)")
+                case_reps[str(k)] = n
+        cases = {str(k): section_from_dict(CaseSpec, {a: b for a, b in v.items() if a != "replicates"}
+                                           if isinstance(v, dict) else v, f"cases.{k}")
+                 for k, v in cases_raw.items()}
         sweep = section_from_dict(SweepConfig, data.get("sweep"), "sweep")
         # A profile may name a sweep case itself (the workflow's effective config does
         # not, but a hand-written one might); only with the sweep's own settings.
@@ -446,7 +458,7 @@ class RunConfig:
         run = cls(scene=SceneConfig.from_dict(data),
                   leakage=section_from_dict(LeakageConfig, data.get("leakage"), "leakage"),
                   seepage=section_from_dict(SeepageConfig, data.get("seepage"), "seepage"),
-                  cases=cases, sweep=sweep)
+                  cases=cases, sweep=sweep, case_replicates=case_reps)
         g = run.scene.geometry
         run._check_sweep()
         for name, c in cases.items():
@@ -482,6 +494,19 @@ class RunConfig:
         for lvl in self.sweep.gwls:
             if lvl > g.height:
                 raise ConfigError("sweep.gwls", lvl, f"levels within the box (<= {g.height} m)")
+
+    def replicates_of(self, name: str) -> int:
+        """Realisations of case ``name``: its own ``replicates``, else leakage.replicates
+        (sweep.replicates for a sweep case)."""
+        if name in self.case_replicates:
+            return self.case_replicates[name]
+        if name in self.sweep.cases():
+            return self.sweep.replicates
+        return self.leakage.replicates
+
+    def bed_seed(self, replicate: int) -> int:
+        """The bed seed of realisation ``replicate``: each is its own packing."""
+        return self.scene.bed.seed + int(replicate)
 
     def sweep_cases(self) -> dict:
         """``{name: CaseSpec}`` of the sweep alone (empty without a sweep)."""

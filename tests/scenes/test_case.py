@@ -142,3 +142,27 @@ def test_bad_case_inputs_are_refused_before_work(small, tmp_path):
     with pytest.raises(ConfigError, match="particle_scale"):
         run_case(coarse, "wet", bed, tmp_path / "x.h5")
     assert not (tmp_path / "x.h5").exists()
+
+
+def test_replicate_needs_its_own_packing(small):
+    # Replicate k is an independent realisation: it runs on the bed of seed bed.seed + k.
+    run, bed, _, d = small
+    from leakdem.scenes.case import CaseRun
+    with pytest.raises(ConfigError, match="seed 6"):
+        CaseRun(run, "dry", bed, d / "rep1.h5", progress=False, replicate=1)
+    CaseRun(run, "dry", bed, d / "rep0.h5", progress=False, replicate=0)  # seed 5: its own bed
+
+
+def test_case_records_stress_maps_and_fabric_windows(small):
+    run, bed, _, d = small
+    out = d / "dry.h5"
+    if not out.exists():
+        run_case(run, "dry", bed, out, progress=False)
+    with h5py.File(out) as f:
+        n = f["series/t"].size
+        assert f["stress/szz"].shape[0] == n and f["stress/szz"].attrs["units"] == "Pa"
+        assert f["stress/szz"].shape[1:] == (f["stress/z"].size, f["stress/x"].size)
+        for w in ("domain", "figure11"):
+            assert f[f"fabric/counts_{w}"].shape == (n, f["fabric/edges"].size - 1)
+        # The whole domain holds at least the contacts of any window inside it.
+        assert f["fabric/counts0_domain"][()].sum() >= f["fabric/counts0_figure11"][()].sum() > 0

@@ -66,10 +66,12 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
                 "mesh_factor": {("seepage", "cell_far_diameters"), ("seepage", "cell_defect_diameters")},
                 "stress_cell": {("leakage", "stress_cell")}}[v.knob]
         assert diff == want, name
-        assert v.own_bed == (v.knob == "particle_scale")
+        # Replicates are independent packings: their own bed, of the next seeds.
+        assert v.own_bed == (v.knob in ("particle_scale", "replicate"))
     m = plan["mesh_factor-0.5"].config["seepage"]
     assert m["cell_far_diameters"] == pytest.approx(0.5 * base["seepage"]["cell_far_diameters"])
-    assert plan["replicate-2"].replicate == 2 and plan["replicate-2"].settings != plan["base"].settings
+    assert plan["replicate-2"].config["bed"]["seed"] == base["bed"]["seed"] + 2
+    assert plan["replicate-2"].settings != plan["base"].settings
     assert len({v.settings for v in plan.values()}) == len(plan)
 
 
@@ -160,7 +162,7 @@ def test_convergence_target_plans_every_run(workflow_copy):
     out = run_snakemake(workflow_copy, "-n", "convergence", "--quiet", "rules").stdout
     counts = job_counts(out)
     assert counts["convergence_case"] == 13
-    assert counts["convergence_bed"] == 3  # particle scale 5, 4 and 2.5
+    assert counts["convergence_bed"] == 5  # particle scale 5, 4 and 2.5; the two replicates' packings
     assert counts["convergence"] == 1
     # A dry run writes no config; the run itself (here the variant's summary, -S) does.
     assert not (workflow_copy / "results").exists()

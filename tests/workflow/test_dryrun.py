@@ -43,7 +43,25 @@ def test_replicates_add_case_jobs(workflow_copy):
         c["leakage"]["replicates"] = 2
     out = run_snakemake(workflow_copy, "-n", "--configfile", _edited_config(workflow_copy, two)).stdout
     assert job_counts(out)["case"] == 10
-    assert "W0.15_gwl4_r1.h5" in out
+    assert job_counts(out)["bed_replicate"] == 1   # replicate 1 runs on its own packing
+    assert "W0.15_gwl4_r1.h5" in out and "beds/bed_r1.h5" in out
+
+
+def test_a_case_can_ask_for_its_own_replicates(workflow_copy):
+    def baseline_three(c):
+        c["cases"]["2"]["replicates"] = 3
+    out = run_snakemake(workflow_copy, "-n", "-p", "--configfile", _edited_config(workflow_copy, baseline_three)).stdout
+    counts = job_counts(out)
+    assert counts["case"] == 5 + 2 and counts["bed_replicate"] == 2
+    assert "--seed 3" in out and "--case 2=results/default/cases/W0.15_gwl4_r2.h5" in out
+    assert "W0.13_gwl4_r1" not in out
+
+
+def test_bad_case_replicates_refused(workflow_copy):
+    def bad(c):
+        c["cases"]["2"]["replicates"] = 0
+    proc = run_snakemake(workflow_copy, "-n", "--configfile", _edited_config(workflow_copy, bad), check=False)
+    assert proc.returncode != 0 and "replicates" in proc.stdout + proc.stderr
 
 
 def _run_all(cwd, env, *args):

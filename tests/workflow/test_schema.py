@@ -59,7 +59,9 @@ def test_every_key_has_a_description_and_default():
             walk(sub, f"{path}{key}.")
     walk(SCHEMA, "")
     case = SCHEMA["properties"]["cases"]["additionalProperties"]["properties"]
-    assert {k: v["default"] for k, v in case.items()} == dataclasses.asdict(CaseSpec())
+    # A case's own replicate count has no default: left out, leakage.replicates holds.
+    assert "default" not in case["replicates"] and "leakage.replicates" in case["replicates"]["description"]
+    assert {k: v["default"] for k, v in case.items() if k != "replicates"} == dataclasses.asdict(CaseSpec())
     assert SCHEMA["properties"]["cases"]["default"] == PAPER_CASES
 
 

@@ -7,13 +7,13 @@
 
 rule case:
     input:
-        bed=BED,
+        bed=lambda wc: bed_of(parse_case_key(wc.key)["replicate"]),
     output:
         f"{R}/cases/{{key}}.h5",
     params:
         config=CFG,
         case=lambda wc: Untracked(KEY_CASE[wc.key]),
-        # Replicate 0 is the case itself; later replicates ask the CLI for their seed.
+        # Replicate 0 is the case itself; replicate k runs on the bed of seed bed.seed + k.
         replicate=lambda wc: (f"--replicate {parse_case_key(wc.key)['replicate']}"
                               if parse_case_key(wc.key)["replicate"] else ""),
         work=lambda wc: f"{R}/work/{wc.key}",

@@ -91,14 +91,20 @@ SHEAR_TESTS = [f"{R}/shear/sigma_{s}.h5" for s in SIGMAS]
 SHEAR = f"{R}/shear.h5"
 BED = f"{R}/bed.h5"
 
+
+def bed_of(replicate):
+    """The bed of realisation ``replicate``: the profile's bed, or beds/bed_r<k>.h5."""
+    return BED if int(replicate) == 0 else f"{R}/beds/bed_r{int(replicate)}.h5"
+
 # Cases: one job per distinct key (opening, water level, replicate).
-REPLICATES = int(config["leakage"]["replicates"])
-CASE_KEYS = {name: [case_key(spec, r) for r in range(REPLICATES)]
+# Realisation r > 0 of a case runs on its own bed (seed bed.seed + r): replicates sample
+# the packing, not only the flow.
+CASE_KEYS = {name: [case_key(spec, r) for r in range(RUN.replicates_of(name))]
              for name, spec in config["cases"].items()}
 # The sweep's cases (sweep_W<w>_gwl<g>, sweep.replicates each) join the same table, so a
 # sweep point equal to an explicit case shares its artefact and job. Figures, claims and
 # the report keep to the explicit cases: a sweep would reshape their W and GWL series.
-SWEEP_KEYS = {name: [case_key(spec, r) for r in range(RUN.sweep.replicates)]
+SWEEP_KEYS = {name: [case_key(spec, r) for r in range(RUN.replicates_of(name))]
               for name, spec in RUN.sweep_cases().items()}
 CASE_SPECS = {**config["cases"],
               **{name: {"defect_width": s.defect_width, "gwl": s.gwl} for name, s in RUN.sweep_cases().items()}}
@@ -119,7 +125,7 @@ def case_settings(key):
     sections = SCENE + ("leakage",) + (("seepage",) if spec["gwl"] > 0 else ())
     base = json.loads(settings(*sections, drop=SCENE_DROP + ("leakage.replicates",)))
     base["case"] = {"defect_width": spec["defect_width"], "gwl": spec["gwl"],
-                    "replicate": case["replicate"]}
+                    "replicate": case["replicate"], "bed_seed": RUN.bed_seed(case["replicate"])}
     return json.dumps(base, sort_keys=True)
 
 

@@ -411,6 +411,11 @@ properties:
           type: number
           minimum: 0
           default: 4.0
+        replicates:
+          description: independent realisations of this case, each on its own bed (seed bed.seed + k);
+            leave out for leakage.replicates
+          type: integer
+          minimum: 1
     default:
       '1':
         defect_width: 0.13

@@ -178,9 +178,12 @@ def plan_variants(config: dict, conv: ConvergenceConfig) -> dict[str, Variant]:
                 cfg[section][key] = int(v) if knob == "coupling_interval" else float(v)
             name = f"{knob}-{_label(v)}"
             plan[name] = Variant(name, knob, float(v), cfg, own_bed=knob in SCENE_KNOBS)
+    # Replicates are independent packings: each its own bed, of seed bed.seed + k.
     for k in range(1, conv.replicates):
         name = f"replicate-{k}"
-        plan[name] = Variant(name, "replicate", float(k), copy.deepcopy(base_cfg), replicate=k)
+        cfg = copy.deepcopy(base_cfg)
+        cfg["bed"] = dict(cfg["bed"], seed=int(config["bed"]["seed"]) + k)
+        plan[name] = Variant(name, "replicate", float(k), cfg, own_bed=True)
     return plan
 
 

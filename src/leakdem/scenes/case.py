@@ -361,6 +361,14 @@ class CaseRun:
                               f"settings the seepage model accepts ({exc})") from None
         # Fail on a missing or foreign bed before any work.
         self.sim0 = load_bed_state(self.bed_path, expect_scale=sc.particles.particle_scale)
+        # A realisation is its own packing: replicate k runs on the bed of seed bed.seed + k.
+        with h5py.File(self.bed_path, "r") as fb:
+            bed_seed = int(fb.attrs.get("seed", -1))
+        if bed_seed != run.bed_seed(replicate):
+            raise ConfigError("bed", str(self.bed_path),
+                              f"the bed of replicate {replicate}, generated with seed {run.bed_seed(replicate)} "
+                              f"(bed.seed + replicate; `leakdem bed --seed {run.bed_seed(replicate)}`); this bed "
+                              f"has seed {bed_seed}")
         self.fingerprint = case_fingerprint(run, self.case, self.bed_path) + f"-r{replicate}"
         # Seconds per equivalent paper step: the paper-style step, shortened by the time
         # scaling of scaled openings (1 without it).
@@ -375,12 +383,6 @@ class CaseRun:
         sim.set_timestep(None)
         sim.set_pipe_opening("pipe", self.width)
         sim.reset_clock()
-        if self.replicate > 0:
-            # An independent realisation: the flow that follows is chaotic, so a velocity
-            # perturbation far below any physical speed decorrelates the runs.
-            rng = np.random.default_rng([self.run.scene.bed.seed, self.replicate])
-            sim.p.vx += rng.normal(0.0, 1e-5, len(sim.p))
-            sim.p.vz += rng.normal(0.0, 1e-5, len(sim.p))
         sim.removed = {k: [] for k in sim.removed}
         coupling = None
         params = seepage_params(self.run, self.case, self.width)
