@@ -764,6 +764,14 @@ def write_markdown(claims, path, title="Claims C1-C14", study: Study | None = No
     return path
 
 
+# What each claim's plotted value is (the Verdict's ``value``).
+VALUE_LABELS = {"C2": "slow stage / leakage time (-)", "C4": "above defect / shoulders (-)",
+                "C5": "shoulder fall (-)", "C6": "R_V - R_H, domain (-)", "C7": "S(17) / S(13) - 1 (-)",
+                "C8": "relative lead of the largest W (-)", "C9": "surge spread (-)",
+                "C10": "Delta_HV margin at 15 cm (-)", "C11": "S(GWL 4) / S(GWL 0) - 1 (-)",
+                "C12": "GWL 3 m fall (-)", "C13": "R_H change GWL 4 vs 0 (-)", "C14": "flank - friction angle (deg)"}
+
+
 def plot_against_horizon(study: Study, path, n: int = 15):
     """Each claim's measured value against the evaluation horizon, from a quarter to twice
     the calibrated one (capped at the run's end), its band shaded; vertical lines at the
@@ -808,7 +816,13 @@ def plot_against_horizon(study: Study, path, n: int = 15):
         if "paper_steps" in hs:
             ax.axvline(hs["paper_steps"].t / t_h, color="tab:orange", ls=":", lw=1)
         ax.set_title(f"{c.id}: {c.claim[:38]}", fontsize=8)
+        ax.set_ylabel(VALUE_LABELS.get(c.id, ""), fontsize=7)
         ax.tick_params(labelsize=7)
+        if not np.isfinite(y).any():
+            why = next((cc for cc in [_judge(fn, template, study, Evaluation(study, Horizon("probe", float(ts[-1]), "")))
+                                      for fn, template in timed if template.id == c.id]), None)
+            ax.text(0.5, 0.5, "not measurable:\n" + (why.ours[16:90] if why else ""), ha="center", va="center",
+                    fontsize=6, wrap=True, transform=ax.transAxes)
     for ax in axes.flat[len(timed):]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=6, loc="best")
