@@ -174,3 +174,17 @@ def test_convergence_target_plans_every_run(workflow_copy):
 def test_default_target_does_not_include_the_study(workflow_copy):
     out = run_snakemake(workflow_copy, "-n", "--quiet", "rules").stdout
     assert "convergence" not in job_counts(out)
+
+
+def test_runs_are_read_at_the_base_runs_calibrated_horizon(tmp_path):
+    import fabricate
+    from leakdem.report.convergence import study_horizon
+    p = fabricate.make_case(tmp_path / "base.h5", "2", 0.15, 4.0, gwl_max=4.0)
+    t_h = study_horizon(p)
+    assert t_h == pytest.approx(0.7 * 1.5, rel=0.08)      # the synthetic baseline's 13.2 % fall
+    at, end = read_run(p, t=t_h), read_run(p)
+    with h5py.File(p) as f:
+        t, S = f["series/t"][()], f["series/max_settlement"][()]
+    assert at["max_settlement"] == pytest.approx(np.interp(t_h, t, S))
+    assert end["max_settlement"] == pytest.approx(S[-1]) and at["max_settlement"] < end["max_settlement"]
+    assert at["t_eval"] == pytest.approx(t_h)

@@ -188,8 +188,31 @@ def plan_variants(config: dict, conv: ConvergenceConfig) -> dict[str, Variant]:
 
 
 # ---------------------------------------------------------------------------- results
-def read_run(path, benchmark=None) -> dict:
-    """End-of-run results and cost of one case artefact.
+def _state_at(path, t) -> dict:
+    """The results at time ``t`` (s), the claims' way: series interpolated, the domain peak
+    on its moving average, R_H and R_V of the whole soil domain where recorded."""
+    from .claims import retention, smoothed
+    from .study import Run
+    r = Run(path)
+    out = {m: r.at(name, t) for m, (name, _, _) in METRICS.items()}
+    out["peak_szz"] = smoothed(r, "peak_szz", t)
+    if r.has("fabric/counts_domain"):
+        _, out["R_H"], out["R_V"], _ = retention(r, t)
+    return out
+
+
+def study_horizon(base_path) -> float:
+    """The calibrated horizon (s) of the study's base run; NaN where it never falls that far."""
+    from .horizon import calibrated_horizon
+    from .study import Missing, Run
+    try:
+        return calibrated_horizon([Run(base_path)]).t
+    except Missing:
+        return math.nan
+
+
+def read_run(path, benchmark=None, t=None) -> dict:
+    """Results at time ``t`` (default: the end of the run) and cost of one case artefact.
 
     ``benchmark``: the job's Snakemake benchmark file, whose ``cpu_time`` (s) is the cost
     least disturbed by other work on the machine; without it the CPU time is unknown."""
@@ -198,7 +221,11 @@ def read_run(path, benchmark=None) -> dict:
         if f.attrs.get("kind") != "leakdem-case":
             raise ConfigError("convergence artefact", str(path), "a leakdem case artefact")
         s = f["series"]
-        out = {m: float(s[name][-1]) for m, (name, _, _) in METRICS.items()}
+        if t is None:
+            out = {m: float(s[name][-1]) for m, (name, _, _) in METRICS.items()}
+        else:
+            out = _state_at(path, t)
+        out["t_eval"] = (float(s["t"][-1]) if "t" in s else math.nan) if t is None else float(t)
         for k in ("wall_seconds", "particle_steps", "peak_rss_mb", "steps", "dt", "duration",
                   "n_particles_initial"):
             v = f.attrs.get(k, np.nan)
@@ -303,7 +330,7 @@ def _fmt(v, unit=""):
     return f"{v:.4g}{unit}"
 
 
-def write_outputs(plan, runs, conv: ConvergenceConfig, out_dir, profile: str = "") -> dict:
+def write_outputs(plan, runs, conv: ConvergenceConfig, out_dir, profile: str = "", horizon_s: float = math.nan) -> dict:
     """convergence.csv (one row per run), convergence.md (tables and recommendation) and
     convergence.png (cost against deviation, one panel per result)."""
     import pandas as pd
@@ -317,8 +344,10 @@ def write_outputs(plan, runs, conv: ConvergenceConfig, out_dir, profile: str = "
 
     lines = [f"# Speed/accuracy trade{f' ({profile})' if profile else ''}", "",
              f"Case {conv.case}; one knob varied at a time, every other setting as in the profile. "
-             "Deviation: relative to the knob's finest value (marked *ref*), all results at the end of "
-             f"the run. Tolerance {100 * conv.tolerance:.0f} %. Noise floor: range of {conv.replicates} "
+             "Deviation: relative to the knob's finest value (marked *ref*), all results "
+             + (f"at the base run's calibrated horizon, t = {horizon_s:.3g} s (its domain peak 13.2 % below its "
+                "surge; the claims' horizon)" if math.isfinite(horizon_s) else "at the end of the run")
+             + f". Tolerance {100 * conv.tolerance:.0f} %. Noise floor: range of {conv.replicates} "
              "realisations of the baseline over their mean; a result whose noise floor exceeds the "
              "tolerance cannot be judged at it. Cost: CPU seconds from the job's benchmark where "
              "recorded (else wall seconds).", "",
@@ -407,6 +436,9 @@ def cmd_convergence(args) -> int:
     if missing:
         raise ConfigError("--run", sorted(paths), f"every planned run; missing {missing}")
     bench = args.benchmark_dir
-    runs = {n: read_run(p, bench / f"case_{n}.tsv" if bench else None) for n, p in paths.items()}
-    write_outputs(plan, runs, conv, args.out_dir, profile=config.get("profile", ""))
+    # Every run is read at one time, the base run's calibrated horizon (the end without one).
+    t_h = study_horizon(paths["base"])
+    t = t_h if math.isfinite(t_h) else None
+    runs = {n: read_run(p, bench / f"case_{n}.tsv" if bench else None, t=t) for n, p in paths.items()}
+    write_outputs(plan, runs, conv, args.out_dir, profile=config.get("profile", ""), horizon_s=t_h)
     return 0
