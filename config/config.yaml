@@ -27,6 +27,17 @@ leakage:
 shear:
   normal_stresses: [50000.0, 100000.0, 150000.0, 200000.0]   # Pa
 
+# The contact section (Table 2's values, the schema defaults) is where the direct-shear
+# calibration starts; the bed and the cases use the micro-parameters it finds
+# (results/default/calibration.h5). `contact: {source: table2}` uses Table 2 as published.
+contact:
+  source: calibrated
+calibration:
+  target_deg: 30.65     # deg, the paper's simulated direct-shear angle (Sec. 2.3)
+  tol_deg: 1.0          # deg
+  knobs: [friction, rolling_friction]   # moved in this order; stiffness_ratio may be added
+  max_trials: 8
+
 # Paper Table 3: opening width at the paper's scale (m), groundwater level above the
 # model bottom (m; 0 = no water). Case 6 repeats case 2 and shares its artefact.
 cases:

@@ -1,5 +1,5 @@
-# Smoke profile: a tiny box that runs the whole chain (shear, bed, three cases, figures,
-# claims, report) in a few minutes. Not a reproduction: its claims verdicts mean nothing.
+# Smoke profile: a tiny box that runs the whole chain (shear, calibration, bed, three
+# cases, figures, claims, report) in a few minutes. Not a reproduction: its claims verdicts mean nothing.
 # A complete profile: config/config.yaml is not read with --configfile.
 profile: smoke
 description: >-
@@ -29,6 +29,11 @@ shear:
   max_displacement: 0.05
   consolidation_steps: 50000
   rate_check: false
+
+# Two calibration trials at most, on the small box: exercises the rule, not a calibration.
+calibration:
+  max_trials: 2
+  tol_deg: 2.0
 
 leakage:
   duration: 1.5            # s; overrides paper_steps

@@ -50,7 +50,10 @@ def cmd_bench(args):
 def cmd_bed(args):
     from .config import SceneConfig, load_yaml
     from .scenes.bed import GenerationError, generate_bed, write_bed
+    from .scenes.calibration import effective_config
     raw = load_yaml(args.config) if args.config else {}
+    # contact.source calibrated: the calibration's micro-parameters replace the section's.
+    raw, contact_record = effective_config(raw, args.calibration)
     cfg = SceneConfig.from_dict({k: raw[k] for k in ("geometry", "particles", "contact", "dem", "bed") if k in raw})
     _threads(cfg.dem.threads)
     try:
@@ -58,7 +61,7 @@ def cmd_bed(args):
     except GenerationError as exc:
         log.error("%s", exc)
         return EXIT_RUN_FAILED
-    write_bed(args.out, sim, cfg, report, raw_config=raw)
+    write_bed(args.out, sim, cfg, report, raw_config=raw, contact_record=contact_record)
     print(json.dumps({"artefact": str(args.out), **{k: v for k, v in report.items()}}, default=float))
     return EXIT_OK
 
@@ -66,11 +69,15 @@ def cmd_bed(args):
 def cmd_case(args):
     from .config import RunConfig, load_yaml
     from .scenes.case import run_case
+    from .scenes.calibration import effective_config
     raw = load_yaml(args.config)
+    RunConfig.from_dict(raw)  # the config as written is refused first, naming its keys
+    raw, contact_record = effective_config(raw, args.calibration)
     run = RunConfig.from_dict(raw)
     _threads(args.threads if args.threads else run.scene.dem.threads)
     summary = run_case(run, str(args.case), args.bed, args.out, resume=args.resume,
-                       work_dir=args.work_dir, progress=not args.quiet, replicate=args.replicate)
+                       work_dir=args.work_dir, progress=not args.quiet, replicate=args.replicate,
+                       contact_record=contact_record)
     print(json.dumps(summary, default=float))
     return EXIT_OK
 
@@ -110,6 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("bed", help="generate and equilibrate the bed (Figure 4); writes one HDF5 artefact")
     d.add_argument("--config", help="YAML config (sections geometry, particles, contact, dem, bed)")
     d.add_argument("--out", required=True, type=Path, help="output artefact (.h5)")
+    d.add_argument("--calibration", type=Path, help="calibration artefact from 'leakdem calibrate' (.h5); required when "
+                        "contact.source is calibrated (the default), refused with table2")
     d.set_defaults(func=cmd_bed)
 
     c = sub.add_parser("case", help="run one leakage case (Table 3) from a bed; writes one HDF5 artefact")
@@ -117,6 +126,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--bed", required=True, type=Path, help="bed artefact from 'leakdem bed'")
     c.add_argument("--case", required=True, help="case name as in the config's 'cases' (e.g. 2)")
     c.add_argument("--out", required=True, type=Path, help="output artefact (.h5)")
+    c.add_argument("--calibration", type=Path, help="calibration artefact from 'leakdem calibrate' (.h5); required when "
+                        "contact.source is calibrated (the default), refused with table2")
     c.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in the work dir")
     c.add_argument("--work-dir", type=Path, help="checkpoints and mesh cache (default: OUT with .work)")
     c.add_argument("--threads", type=int, default=0, help="numba threads (0: config dem.threads or all cores)")
@@ -151,8 +162,10 @@ def build_parser() -> argparse.ArgumentParser:
     from .report.cli_report import add_report_parsers
     from .report.convergence import add_convergence_parser
     from .report.sweep import add_sweep_parser
+    from .scenes.calibration import add_calibrate_parser
     from .scenes.shear import add_shear_parser
     add_shear_parser(sub)
+    add_calibrate_parser(sub)
     add_report_parsers(sub)
     add_convergence_parser(sub)
     add_sweep_parser(sub)

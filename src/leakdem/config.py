@@ -249,6 +249,71 @@ class CaseSpec:
             raise ConfigError("case.gwl", self.gwl, "a groundwater level >= 0 m (0 = no water)")
 
 
+# The contact micro-parameters the direct-shear calibration may move (config
+# calibration.knobs), and the angle the paper's PFC model reached (Sec. 2.3).
+CALIBRATION_KNOBS = ("friction", "rolling_friction", "stiffness_ratio")
+PAPER_SIMULATED_ANGLE_DEG = 30.65
+
+
+@dataclass(frozen=True)
+class CalibrationConfig:
+    """The direct-shear calibration of the contact micro-parameters (paper Sec. 2.3: the
+    micro-parameters were adjusted until the simulated direct-shear angle matched).
+
+    target_deg : peak friction angle to reach (deg; default the paper's simulated 30.65);
+    tol_deg : accepted |phi - target| (deg); knobs : the micro-parameters that may move,
+    searched in this order (each only if the previous one cannot reach the target within
+    its bounds); max_trials : trials at most (each shears every shear.normal_stresses);
+    friction_bounds, rolling_friction_bounds, stiffness_ratio_bounds : (low, high) search
+    range of each knob (-). The search starts from the contact section's values.
+    """
+
+    target_deg: float = PAPER_SIMULATED_ANGLE_DEG
+    tol_deg: float = 1.0
+    knobs: tuple = ("friction", "rolling_friction")
+    max_trials: int = 8
+    friction_bounds: tuple = (0.02, 2.0)
+    rolling_friction_bounds: tuple = (0.0, 2.0)
+    stiffness_ratio_bounds: tuple = (1.0, 4.0)
+
+    def __post_init__(self):
+        if not (math.isfinite(self.target_deg) and 0 < self.target_deg < 90):
+            raise ConfigError("calibration.target_deg", self.target_deg, "an angle in (0, 90) deg")
+        if not (math.isfinite(self.tol_deg) and self.tol_deg > 0):
+            raise ConfigError("calibration.tol_deg", self.tol_deg, "a tolerance > 0 deg")
+        if not isinstance(self.knobs, (list, tuple)):
+            raise ConfigError("calibration.knobs", self.knobs,
+                              f"a list of distinct knobs from {list(CALIBRATION_KNOBS)}")
+        knobs = tuple(self.knobs)
+        if not knobs:
+            raise ConfigError("calibration.knobs", list(knobs),
+                              f"a non-empty list of distinct knobs from {list(CALIBRATION_KNOBS)}")
+        for k in knobs:
+            if k not in CALIBRATION_KNOBS:
+                raise ConfigError("calibration.knobs", k, f"one of {list(CALIBRATION_KNOBS)}")
+        if len(set(knobs)) != len(knobs):
+            raise ConfigError("calibration.knobs", list(knobs), "distinct knobs (each searched once)")
+        object.__setattr__(self, "knobs", knobs)
+        if self.max_trials < 1:
+            raise ConfigError("calibration.max_trials", self.max_trials, "an integer >= 1")
+        for name in CALIBRATION_KNOBS:
+            key = f"calibration.{name}_bounds"
+            b = getattr(self, f"{name}_bounds")
+            ok = (isinstance(b, (list, tuple)) and len(b) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                      and math.isfinite(v) for v in b))
+            if not ok or not (b[0] >= 0.0 and b[1] > b[0]) or (name == "stiffness_ratio" and not b[0] > 0):
+                raise ConfigError(key, list(b), "two finite numbers [low, high] with 0 <= low < high"
+                                  + (" and low > 0" if name == "stiffness_ratio" else ""))
+            object.__setattr__(self, f"{name}_bounds", (float(b[0]), float(b[1])))
+
+    def bounds(self, knob: str) -> tuple:
+        return getattr(self, f"{knob}_bounds")
+
+    @classmethod
+    def from_dict(cls, data) -> "CalibrationConfig":
+        return section_from_dict(cls, data, "calibration")
+
+
 @dataclass(frozen=True)
 class SweepConfig:
     """A parameter sweep: every opening in ``defect_widths`` (m, at the paper's scale,
@@ -421,9 +486,10 @@ class RunConfig:
     seepage: SeepageConfig
     cases: dict  # the explicit cases, then the sweep's
     sweep: SweepConfig = field(default_factory=SweepConfig)
+    calibration: CalibrationConfig = field(default_factory=CalibrationConfig)
 
-    SECTIONS = ("geometry", "particles", "contact", "dem", "bed", "shear", "leakage", "seepage",
-                "cases", "profile", "sweep", "convergence", "description", "overwrite")
+    SECTIONS = ("geometry", "particles", "contact", "dem", "bed", "shear", "calibration", "leakage",
+                "seepage", "cases", "profile", "sweep", "convergence", "description", "overwrite")
 
     @classmethod
     def from_dict(cls, data: dict) -> "RunConfig":
@@ -446,7 +512,8 @@ class RunConfig:
         run = cls(scene=SceneConfig.from_dict(data),
                   leakage=section_from_dict(LeakageConfig, data.get("leakage"), "leakage"),
                   seepage=section_from_dict(SeepageConfig, data.get("seepage"), "seepage"),
-                  cases=cases, sweep=sweep)
+                  cases=cases, sweep=sweep,
+                  calibration=CalibrationConfig.from_dict(data.get("calibration")))
         g = run.scene.geometry
         run._check_sweep()
         for name, c in cases.items():

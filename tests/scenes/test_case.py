@@ -19,6 +19,8 @@ from leakdem.scenes.case import SERIES, run_case
 SMALL = {
     "geometry": {"width": 2.0, "height": 1.2, "pipe_x": 1.0, "pipe_z": 0.35, "pipe_diameter": 0.5},
     "particles": {"particle_scale": 2.0},
+    # The bed is made here with the contact section as written (no calibration artefact).
+    "contact": {"source": "table2"},
     "bed": {"stress_cell": 0.12, "seed": 5},
     "leakage": {"duration": 0.3, "output_interval": 0.02, "checkpoint_interval": 0.06,
                 "stress_cell": 0.12, "fabric_region": [0.5, 1.5, 0.6, 1.2]},

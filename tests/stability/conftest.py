@@ -12,6 +12,8 @@ from leakdem.scenes.bed import generate_bed, write_bed
 TINY = {
     "geometry": {"width": 1.0, "height": 0.6, "pipe_x": 0.5, "pipe_z": 0.2, "pipe_diameter": 0.3},
     "particles": {"particle_scale": 2.0},
+    # The bed is made here with the contact section as written (no calibration artefact).
+    "contact": {"source": "table2"},
     "bed": {"stress_cell": 0.1, "seed": 5, "expansion_steps": 5000, "max_steps": 100000,
             "porosity_tolerance": 0.01},
     # Checkpoints every 0.01 s, so an instability injected after the first one has a

@@ -338,6 +338,28 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
     return path
 
 
+def make_calibration(path, trials=((0.3, 0.3, 2.0, 35.5), (0.243, 0.3, 2.0, 30.2)), converged=True,
+                     target_deg=30.65, tol_deg=1.0, sigmas=(50e3, 100e3, 150e3, 200e3), c=3.0e3):
+    """A calibration artefact (kind leakdem-calibration) written by the package's own
+    writer; ``trials``: (friction, rolling_friction, stiffness_ratio, phi_deg) in order,
+    the last is the chosen one."""
+    from leakdem.config import CalibrationConfig, SceneConfig
+    from leakdem.scenes.calibration import write_calibration
+    from leakdem.scenes.shear import ShearConfig
+    recs = []
+    for mu, mur, ratio, phi in trials:
+        tests = [{"sigma_n": s, "peak": c + s * np.tan(np.radians(phi)), "residual": 0.8 * s * np.tan(np.radians(phi)),
+                  "wall_seconds": 1.0} for s in sigmas]
+        recs.append({"params": {"friction": mu, "rolling_friction": mur, "stiffness_ratio": ratio},
+                     "phi_deg": phi, "c_pa": c, "r2": 0.999, "tests": tests})
+    best = int(np.argmin([abs(t["phi_deg"] - target_deg) for t in recs]))
+    res = {"trials": recs, "best": best, "converged": converged, "target_deg": target_deg, "tol_deg": tol_deg,
+           "knobs": ("friction", "rolling_friction"), "wall_seconds": 8.0, "sample_fingerprint": "0" * 64}
+    cal = CalibrationConfig(target_deg=target_deg, tol_deg=tol_deg)
+    write_calibration(path, res, SceneConfig(), ShearConfig(normal_stresses=tuple(sigmas)), cal)
+    return path
+
+
 PAPER_TABLE3 = {"1": (0.13, 4.0), "2": (0.15, 4.0), "3": (0.17, 4.0),
                 "4": (0.15, 0.0), "5": (0.15, 3.0), "6": (0.15, 4.0)}
 
@@ -351,6 +373,7 @@ def make_study(root, cases=PAPER_TABLE3):
     (root / "cases").mkdir(parents=True, exist_ok=True)
     bed = make_bed(root / "bed.h5")
     shear = make_shear(root / "shear.h5")
+    calibration = make_calibration(root / "calibration.h5")
     mapping = {}
     for name, (W, gwl) in cases.items():
         key = case_key({"defect_width": W, "gwl": gwl}, 0)
@@ -358,4 +381,4 @@ def make_study(root, cases=PAPER_TABLE3):
         if not p.exists():
             make_case(p, name, W, gwl, gwl_max=4.0)
         mapping[name] = p
-    return {"bed": bed, "shear": shear, "cases": mapping}
+    return {"bed": bed, "shear": shear, "calibration": calibration, "cases": mapping}

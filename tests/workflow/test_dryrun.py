@@ -7,7 +7,7 @@ from conftest import job_counts, run_snakemake
 
 
 def _expected(n_sigma, n_cases):
-    return {"shear_test": n_sigma, "shear_fit": 1, "bed": 1, "case": n_cases, "figures": 1,
+    return {"shear_test": n_sigma, "shear_fit": 1, "calibrate": 1, "bed": 1, "case": n_cases, "figures": 1,
             "claims": 1, "report": 1, "all": 1}
 
 
@@ -87,11 +87,22 @@ def test_changes_reach_exactly_their_dependants(workflow_copy, fake_cli_env):
         c["seepage"] = {"coupling_interval": 50}
     assert _replan(cwd, env, _edited_config(cwd, seep, "seep.yaml"))["case"] == 4
 
-    # A shear setting reruns the shear tests and what uses them, no case.
+    # A shear setting reruns the shear tests and what uses them: the calibration is made
+    # on the same box, so the calibrated bed and cases too (with contact.source table2,
+    # no case: tests/workflow/test_calibration_chain.py).
     def shear(c):
         c["shear"]["shear_velocity"] = 0.01
     plan = _replan(cwd, env, _edited_config(cwd, shear, "shear.yaml"))
-    assert plan.get("shear_test") == 4 and "case" not in plan and "bed" not in plan
+    assert plan.get("shear_test") == 4 and plan["calibrate"] == 1 and plan["bed"] == 1 and plan["case"] == 5
+
+    def shear_table2(c):
+        c["shear"]["shear_velocity"] = 0.01
+        c.setdefault("contact", {})["source"] = "table2"
+    base2 = _edited_config(cwd, lambda c: c.setdefault("contact", {}).update(source="table2"), "base2.yaml")
+    _run_all(cwd, env, "--configfile", base2, "--config", "overwrite=true")
+    plan = _replan(cwd, env, _edited_config(cwd, shear_table2, "shear2.yaml"))
+    assert plan.get("shear_test") == 4 and "case" not in plan and "bed" not in plan and "calibrate" not in plan
+    _run_all(cwd, env, "--configfile", base, "--config", "overwrite=true")
 
     # Engine threads change no result: nothing reruns.
     def threads(c):

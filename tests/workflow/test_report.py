@@ -36,6 +36,7 @@ def test_series_grouping_follows_table3(study_files):
 def test_claims_cli_writes_fourteen_rows(study_files, tmp_path):
     csv_path, md = tmp_path / "claims.csv", tmp_path / "claims.md"
     rc = cli_report.main(["-q", "claims", "--bed", str(study_files["bed"]), "--shear", str(study_files["shear"]),
+                          "--calibration", str(study_files["calibration"]),
                           *_case_args(study_files), "--csv", str(csv_path), "--md", str(md)])
     assert rc == 0
     rows = list(csv.DictReader(open(csv_path)))
@@ -90,7 +91,8 @@ def test_figures_without_water_are_placeholders_not_failures(study_files, tmp_pa
 
 def test_report_has_claims_cases_figures_and_provenance(study_files, tmp_path):
     figs, csv_path, bench = tmp_path / "figures", tmp_path / "claims.csv", tmp_path / "benchmarks"
-    args = ["--bed", str(study_files["bed"]), "--shear", str(study_files["shear"]), *_case_args(study_files)]
+    args = ["--bed", str(study_files["bed"]), "--shear", str(study_files["shear"]),
+            "--calibration", str(study_files["calibration"]), *_case_args(study_files)]
     assert cli_report.main(["-q", "claims", *args, "--csv", str(csv_path)]) == 0
     assert cli_report.main(["-q", "figures", *args, "--out-dir", str(figs), "--only", "fig04_model"]) == 0
     (bench / "cases").mkdir(parents=True)
@@ -99,7 +101,8 @@ def test_report_has_claims_cases_figures_and_provenance(study_files, tmp_path):
     assert cli_report.main(["-q", "report", *args, "--claims", str(csv_path), "--figures-dir", str(figs),
                             "--benchmarks", str(bench), "--out", str(out)]) == 0
     text = out.read_text()
-    for part in ("## Claims", "## Cases (paper Table 3)", "## Figures", "## Provenance", "| C13 |",
+    for part in ("## Claims", "## Calibration (paper Sec. 2.3)", "| 2 | 0.243 | 0.3 | 2 | 30.20 |",
+                 "## Cases (paper Table 3)", "## Figures", "## Provenance", "| C13 |",
                  "figures/fig04_model.png", "cases/W0.15_gwl4_r0 | 42.0", "W0.15_gwl4_r0.h5` (shared with case 6)"):
         assert part in text, part
 
@@ -119,3 +122,53 @@ def test_add_report_parsers_registers_on_any_parser():
     cli_report.add_report_parsers(ap.add_subparsers(dest="command"))
     args = ap.parse_args(["claims", "--csv", "x.csv", "--case", "2=a.h5"])
     assert args.func is cli_report.cmd_claims and args.case == ["2=a.h5"]
+
+
+def _c1(study_files, tmp_path, **calibration):
+    from leakdem.report.claims import c1
+    cal = fabricate.make_calibration(tmp_path / "cal.h5", **calibration) if calibration else None
+    return c1(Study({}, None, study_files["shear"], calibration=cal))
+
+
+def test_c1_reports_the_calibrated_angle_its_micro_parameters_and_table2s_own(study_files, tmp_path):
+    ours, ok = _c1(study_files, tmp_path, trials=((0.3, 0.3, 2.0, 35.46), (0.2433, 0.3, 2.0, 30.9)))
+    assert ok
+    assert "calibrated phi = 30.90 deg" in ours and "mu = 0.2433" in ours and "mu_r = 0.3" in ours
+    phi_t2 = Study({}, None, study_files["shear"]).shear_summary()["friction_angle_deg"]
+    assert f"Table 2's own angle {phi_t2:.2f} deg" in ours  # the fabricated shear.h5
+    assert "|phi - 28.9| = 2.00 deg" in ours
+
+
+@pytest.mark.parametrize("trials,why", [
+    (((0.3, 0.3, 2.0, 35.46), (0.25, 0.3, 2.0, 32.0)), "outside the tolerance of 30.65"),
+    (((0.3, 0.3, 2.0, 35.46), (0.15, 0.3, 2.0, 29.6)), "outside the tolerance of 30.65, though near the lab"),
+])
+def test_c1_fails_a_calibration_off_the_papers_angle(study_files, tmp_path, trials, why):
+    ours, ok = _c1(study_files, tmp_path, trials=trials, converged=False)
+    assert not ok, why
+    assert "NOT converged" in ours
+
+
+def test_c1_fails_within_tolerance_but_outside_the_papers_lab_acceptance(study_files, tmp_path):
+    # A loose tolerance lets 31.5 deg through the first test; the paper's +-2 of 28.9 does not.
+    ours, ok = _c1(study_files, tmp_path, trials=((0.3, 0.3, 2.0, 31.5),), tol_deg=1.5)
+    assert not ok and "|phi - 28.9| = 2.60 deg" in ours
+
+
+def test_c1_with_table2_measures_table2s_own_angle(tmp_path):
+    shear = fabricate.make_shear(tmp_path / "shear.h5", phi_deg=35.5)
+    from leakdem.report.claims import c1
+    ours, ok = c1(Study({}, None, shear))
+    phi = Study({}, None, shear).shear_summary()["friction_angle_deg"]
+    assert phi > 33 and not ok and "contact.source: table2" in ours and f"phi = {phi:.2f}" in ours
+
+
+def test_calibration_summary(study_files):
+    s = Study({}, None, None, calibration=study_files["calibration"]).calibration_summary()
+    assert s["target_deg"] == 30.65 and s["tol_deg"] == 1.0 and s["converged"] and s["n_trials"] == 2
+    assert s["chosen"] == {"friction": 0.243, "rolling_friction": 0.3, "stiffness_ratio": 2.0}
+    assert s["phi_deg"] == pytest.approx(30.2)
+    assert [t["phi_deg"] for t in s["trials"]] == [35.5, 30.2]
+    from leakdem.report.study import Missing
+    with pytest.raises(Missing):
+        Study({}, None, None).calibration_summary()

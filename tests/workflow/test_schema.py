@@ -11,8 +11,8 @@ from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from conftest import REPO, run_snakemake
-from leakdem.config import (PAPER_CASES, BedConfig, CaseSpec, DemConfig, GeometryConfig, LeakageConfig,
-                            ParticleConfig, RunConfig, SeepageConfig)
+from leakdem.config import (PAPER_CASES, BedConfig, CalibrationConfig, CaseSpec, DemConfig, GeometryConfig,
+                            LeakageConfig, ParticleConfig, RunConfig, SeepageConfig)
 from leakdem.dem.model import ContactModel
 from leakdem.report.convergence import ConvergenceConfig
 from leakdem.scenes.shear import ShearConfig
@@ -20,7 +20,7 @@ from leakdem.scenes.shear import ShearConfig
 SCHEMA_PATH = REPO / "workflow/schemas/config.schema.yaml"
 SCHEMA = yaml.safe_load(SCHEMA_PATH.read_text())
 SECTIONS = {"geometry": GeometryConfig, "particles": ParticleConfig, "contact": ContactModel,
-            "dem": DemConfig, "bed": BedConfig, "shear": ShearConfig, "leakage": LeakageConfig,
+            "dem": DemConfig, "bed": BedConfig, "shear": ShearConfig, "calibration": CalibrationConfig, "leakage": LeakageConfig,
             "seepage": SeepageConfig, "convergence": ConvergenceConfig}
 
 

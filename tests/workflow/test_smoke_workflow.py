@@ -13,7 +13,7 @@ from leakdem.report.figures import FIGURES
 def _report_cli_available():
     from leakdem.cli import build_parser
     sub = next(a for a in build_parser()._actions if a.dest == "command")
-    return {"case", "shear", "figures", "claims", "report"} <= set(sub.choices)
+    return {"case", "shear", "calibrate", "figures", "claims", "report"} <= set(sub.choices)
 
 
 @pytest.mark.slow
@@ -32,14 +32,29 @@ def test_smoke_profile_end_to_end(tmp_path):
     run = RunConfig.from_dict(yaml.safe_load(open(wf / "config/smoke.yaml")))
     keys = sorted({case_key(c, 0) for c in run.cases.values()})
     assert len(keys) == 3
-    for p in ["bed.h5", "shear.h5", "shear/sigma_50000.h5", "shear/sigma_100000.h5",
+    for p in ["bed.h5", "shear.h5", "shear/sigma_50000.h5", "shear/sigma_100000.h5", "calibration.h5",
               "claims.csv", "claims.md", "report.md", "config.yaml"] + [f"cases/{k}.h5" for k in keys]:
         assert (R / p).exists(), p
     for name in FIGURES:
         assert (R / "figures" / f"{name}.png").exists(), name
     rows = list(csv.DictReader(open(R / "claims.csv")))
     assert len(rows) == 14
-    for rule in ("bed", "shear_fit", "figures", "claims", "report"):
+    # The calibration fed the chain: the bed and the cases ran on its micro-parameters.
+    import h5py
+    import json
+    from leakdem.scenes.calibration import read_calibration
+    cal = read_calibration(R / "calibration.h5")
+    assert 1 <= cal["n_trials"] <= 2
+    for p in ["bed.h5"] + [f"cases/{k}.h5" for k in keys]:
+        with h5py.File(R / p) as f:
+            rec = json.loads(f.attrs["contact_json"])
+            contact = json.loads(f.attrs["config_json"]).get("contact") or \
+                json.loads(f.attrs["config_json"])["scene"]["contact"]
+        assert rec["source"] == "calibrated" and rec["friction"] == cal["chosen"]["friction"], p
+        assert contact["friction"] == cal["chosen"]["friction"], p
+    c1 = rows[0]
+    assert c1["id"] == "C1" and "calibrated phi" in c1["ours"] and "Table 2's own angle" in c1["ours"]
+    for rule in ("calibrate", "bed", "shear_fit", "figures", "claims", "report"):
         assert (R / "benchmarks" / f"{rule}.tsv").exists(), rule
     # A second run has nothing to do.
     again = run_snakemake(wf, "-n", "--configfile", "config/smoke.yaml").stdout

@@ -8,10 +8,12 @@
 rule case:
     input:
         bed=BED,
+        **CALIBRATION_INPUT,
     output:
         f"{R}/cases/{{key}}.h5",
     params:
         config=CFG,
+        calibration=CALIBRATION_ARG,
         case=lambda wc: Untracked(KEY_CASE[wc.key]),
         # Replicate 0 is the case itself; later replicates ask the CLI for their seed.
         replicate=lambda wc: (f"--replicate {parse_case_key(wc.key)['replicate']}"
@@ -27,5 +29,5 @@ rule case:
     benchmark:
         f"{R}/benchmarks/cases/{{key}}.tsv"
     shell:
-        ENV + " leakdem case --config {params.config} --bed {input.bed} --case {params.case}"
+        ENV + " leakdem case --config {params.config} --bed {input.bed} {params.calibration} --case {params.case}"
         " {params.replicate} --threads {threads} --work-dir {params.work} --out {output} > {log} 2>&1"

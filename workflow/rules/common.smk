@@ -21,7 +21,8 @@ from leakdem.report.figures import FIGURES
 from leakdem.scenes.shear import ShearConfig
 
 # Second check, by the package itself (cross-key rules: opening narrower than the pipe,
-# water table inside the box, ...). Raises a ConfigError naming the key.
+# water table inside the box, ...). Raises a ConfigError naming the key. RunConfig also
+# checks the calibration section and contact.source.
 RUN = RunConfig.from_dict(config)
 ShearConfig.from_dict(config["shear"])
 
@@ -90,6 +91,16 @@ SIGMAS = [sigma_label(s) for s in config["shear"]["normal_stresses"]]
 SHEAR_TESTS = [f"{R}/shear/sigma_{s}.h5" for s in SIGMAS]
 SHEAR = f"{R}/shear.h5"
 BED = f"{R}/bed.h5"
+
+# The direct-shear calibration of the contact micro-parameters. With contact.source
+# calibrated (the default) it is an input of the bed, of every case and of the claims
+# and report, so a new calibration target reruns calibrate -> bed -> cases -> tables;
+# the shear tests stay Table 2's (they give "Table 2's own angle"). With table2 nothing
+# downstream depends on it.
+CALIBRATION = f"{R}/calibration.h5"
+CALIBRATED = RUN.scene.contact.source == "calibrated"
+CALIBRATION_INPUT = {"calibration": CALIBRATION} if CALIBRATED else {}
+CALIBRATION_ARG = f"--calibration {CALIBRATION}" if CALIBRATED else ""
 
 # Cases: one job per distinct key (opening, water level, replicate).
 REPLICATES = int(config["leakage"]["replicates"])
@@ -209,3 +220,10 @@ def report_runtime(wildcards, attempt):
 ARTEFACT_MEM_MB = _mem_mb()
 # Shear tests and the fit are small and fixed-size (the shear box is in mean diameters).
 SMALL_MEM_MB = 1000
+
+
+def calibration_minutes(attempt):
+    """A calibration trial shears every normal stress (10-40 s each measured, fixed-size
+    box): ask 1 minute per test of every allowed trial, plus 10 minutes."""
+    n_tests = RUN.calibration.max_trials * len(config["shear"]["normal_stresses"])
+    return attempt * int(math.ceil(10 + n_tests))

@@ -30,11 +30,13 @@ rule claims:
         bed=BED,
         shear=SHEAR,
         cases=CASE_FILES,
+        **CALIBRATION_INPUT,
     output:
         csv=CLAIMS,
         md=CLAIMS_MD,
     params:
         config=CFG,
+        calibration=CALIBRATION_ARG,
         cases=case_args(),
     threads: 1
     resources:
@@ -46,7 +48,7 @@ rule claims:
         f"{R}/benchmarks/claims.tsv"
     shell:
         "leakdem claims --config {params.config} --bed {input.bed} --shear {input.shear}"
-        " {params.cases} --csv {output.csv} --md {output.md} > {log} 2>&1"
+        " {params.calibration} {params.cases} --csv {output.csv} --md {output.md} > {log} 2>&1"
 
 
 rule report:
@@ -54,12 +56,14 @@ rule report:
         bed=BED,
         shear=SHEAR,
         cases=CASE_FILES,
+        **CALIBRATION_INPUT,
         claims=CLAIMS,
         figures=FIGURE_FILES,
     output:
         REPORT,
     params:
         config=CFG,
+        calibration=CALIBRATION_ARG,
         cases=case_args(),
         figdir=FIGURE_DIR,
         benchmarks=f"{R}/benchmarks",
@@ -73,5 +77,5 @@ rule report:
         f"{R}/benchmarks/report.tsv"
     shell:
         "leakdem report --config {params.config} --bed {input.bed} --shear {input.shear}"
-        " {params.cases} --claims {input.claims} --figures-dir {params.figdir}"
+        " {params.calibration} {params.cases} --claims {input.claims} --figures-dir {params.figdir}"
         " --benchmarks {params.benchmarks} --out {output} > {log} 2>&1"

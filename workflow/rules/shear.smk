@@ -1,5 +1,8 @@
 # Direct shear (paper Figure 5, claim C1): one job per normal stress (the middle one
-# also runs the half-rate check when shear.rate_check), then the Mohr-Coulomb fit.
+# also runs the half-rate check when shear.rate_check), then the Mohr-Coulomb fit; these
+# shear the contact section as written (Table 2's own angle). The calibration searches
+# the micro-parameters for calibration.target_deg on the same box; with contact.source
+# calibrated its artefact feeds the bed, the cases and the claims.
 
 
 rule shear_test:
@@ -7,8 +10,9 @@ rule shear_test:
         f"{R}/shear/sigma_{{sigma}}.h5",
     params:
         config=CFG,
+        # Table 2's contact as written, whatever contact.source says.
         settings=settings("particles", "contact", "dem", "bed", "shear",
-                          drop=SCENE_DROP + ("shear.normal_stresses",)),
+                          drop=SCENE_DROP + ("shear.normal_stresses", "contact.source")),
     threads: 1
     # 10-40 s measured; the box is fixed in mean diameters, so this holds at every scale.
     resources:
@@ -38,3 +42,23 @@ rule shear_fit:
         f"{R}/benchmarks/shear_fit.tsv"
     shell:
         "leakdem shear --fit {input} --out {output} > {log} 2>&1"
+
+
+rule calibrate:
+    output:
+        CALIBRATION,
+    params:
+        config=CFG,
+        # The box, the sample, the search's start (the contact section) and the target.
+        settings=settings("particles", "contact", "dem", "bed", "shear", "calibration",
+                          drop=SCENE_DROP + ("contact.source",)),
+    threads: 1
+    resources:
+        mem_mb=SMALL_MEM_MB,
+        runtime=lambda wc, attempt: calibration_minutes(attempt),
+    log:
+        f"{R}/logs/calibrate.log",
+    benchmark:
+        f"{R}/benchmarks/calibrate.tsv"
+    shell:
+        ENV + " leakdem calibrate --config {params.config} --threads {threads} --out {output} > {log} 2>&1"

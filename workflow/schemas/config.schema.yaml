@@ -96,6 +96,15 @@ properties:
         - slip_off
         - no_tension_slip_off
         default: full
+      source:
+        description: 'where friction, rolling_friction and stiffness_ratio come from: calibrated (the
+          direct-shear calibration, results/<profile>/calibration.h5; the values above are its start)
+          or table2 (the paper''s Table 2 as published: this section as written)'
+        type: string
+        enum:
+        - calibrated
+        - table2
+        default: calibrated
   dem:
     description: DEM engine knobs.
     type: object
@@ -230,6 +239,77 @@ properties:
         description: shear-zone thickness used for the inertial number (mean diameters)
         type: number
         default: 10.0
+  calibration:
+    description: Direct-shear calibration of the contact micro-parameters (paper Sec. 2.3); its
+      artefact feeds the bed and the cases when contact.source is calibrated.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      target_deg:
+        description: peak friction angle to reach (deg); default the paper's simulated 30.65
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 90
+        default: 30.65
+      tol_deg:
+        description: accepted |phi - target_deg| (deg)
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+      knobs:
+        description: micro-parameters that may move, in search order (the next is searched only when
+          the previous cannot reach the target within its bounds)
+        type: array
+        items:
+          type: string
+          enum:
+          - friction
+          - rolling_friction
+          - stiffness_ratio
+        minItems: 1
+        uniqueItems: true
+        default:
+        - friction
+        - rolling_friction
+      max_trials:
+        description: trials at most (each shears every shear.normal_stresses)
+        type: integer
+        minimum: 1
+        default: 8
+      friction_bounds:
+        description: search range [low, high] of contact.friction (-)
+        type: array
+        items:
+          type: number
+          minimum: 0
+        minItems: 2
+        maxItems: 2
+        default:
+        - 0.02
+        - 2.0
+      rolling_friction_bounds:
+        description: search range [low, high] of contact.rolling_friction (-)
+        type: array
+        items:
+          type: number
+          minimum: 0
+        minItems: 2
+        maxItems: 2
+        default:
+        - 0.0
+        - 2.0
+      stiffness_ratio_bounds:
+        description: search range [low, high] of contact.stiffness_ratio, kn / ks (-)
+        type: array
+        items:
+          type: number
+          exclusiveMinimum: 0
+        minItems: 2
+        maxItems: 2
+        default:
+        - 1.0
+        - 4.0
   leakage:
     description: The leakage stage (paper Sec. 3).
     type: object

@@ -24,6 +24,10 @@ DASHPOT_MODES = {
 }
 
 
+# Where the contact micro-parameters come from (see ContactModel.source).
+CONTACT_SOURCES = ("calibrated", "table2")
+
+
 def _check_range(key, value, lo, hi, lo_open=False, hi_open=False):
     if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
         raise ConfigError(key, value, f"a finite number in {'(' if lo_open else '['}{lo}, {hi}{')' if hi_open else ']'}")
@@ -52,6 +56,11 @@ class ContactModel:
     dashpot_mode : str
         PFC ``dp_mode``: ``full`` (0, PFC's default), ``no_tension`` (1), ``slip_off`` (2),
         ``no_tension_slip_off`` (3).
+    source : str
+        Where the micro-parameters friction, rolling_friction and stiffness_ratio come
+        from: ``calibrated`` (default: the direct-shear calibration's artefact, the values
+        here being the search's start) or ``table2`` (the paper's Table 2 as published,
+        i.e. this section as written). The engine itself ignores it.
     """
 
     e_star: float = 5.0e7
@@ -61,6 +70,7 @@ class ContactModel:
     normal_damping: float = 0.2
     shear_damping: float = 0.2
     dashpot_mode: str = "full"
+    source: str = "calibrated"
 
     def __post_init__(self):
         _check_range("contact.e_star", self.e_star, 0.0, math.inf, lo_open=True, hi_open=True)
@@ -71,6 +81,8 @@ class ContactModel:
         _check_range("contact.shear_damping", self.shear_damping, 0.0, 1.0, hi_open=True)
         if self.dashpot_mode not in DASHPOT_MODES:
             raise ConfigError("contact.dashpot_mode", self.dashpot_mode, f"one of {sorted(DASHPOT_MODES)}")
+        if self.source not in CONTACT_SOURCES:
+            raise ConfigError("contact.source", self.source, f"one of {list(CONTACT_SOURCES)}")
 
     @property
     def dashpot_code(self) -> int:

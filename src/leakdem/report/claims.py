@@ -67,14 +67,31 @@ def _interp_at(run: Run, name, t):
 
 # ---- the claims ----------------------------------------------------------------------
 def c1(study):
-    s = study.shear_summary()
+    paper_phi = 30.65  # deg, the paper's simulated direct-shear angle (Sec. 2.3)
+    s = study.shear_summary()  # the shear tests shear the contact section as written: Table 2
     if "friction_angle_deg" not in s:
         raise Missing("shear summary has no friction_angle_deg")
-    phi = float(s["friction_angle_deg"])
-    c = s.get("cohesion_pa", math.nan)
-    r2 = s.get("r2", math.nan)
-    return (f"phi = {phi:.2f} deg (c = {float(c) / 1e3:.2f} kPa, R^2 = {float(r2):.3f}); "
-            f"|phi - 28.9| = {abs(phi - LAB_PHI):.2f} deg"), abs(phi - LAB_PHI) <= 2.0
+    phi_t2 = float(s["friction_angle_deg"])
+    try:
+        cal = study.calibration_summary()
+    except Missing:
+        cal = None
+    if cal is not None:
+        phi, tol = float(cal["phi_deg"]), float(cal["tol_deg"])
+        mp = cal["chosen"]
+        material = (f"calibrated phi = {phi:.2f} deg (c = {cal['c_pa'] / 1e3:.2f} kPa, R^2 = {cal['r2']:.3f}) "
+                    f"with mu = {mp['friction']:.4g}, mu_r = {mp['rolling_friction']:.4g}, "
+                    f"kn/ks = {mp['stiffness_ratio']:.4g} (knobs {', '.join(cal['knobs'])}; "
+                    f"{cal['n_trials']} trials, {'converged' if cal['converged'] else 'NOT converged'} on "
+                    f"{cal['target_deg']:g} +- {tol:g} deg)")
+    else:  # contact.source table2: the material downstream is Table 2's own
+        phi = phi_t2
+        tol = float((study.config.get("calibration") or {}).get("tol_deg", 1.0))
+        material = f"no calibration (contact.source: table2): the material is Table 2's, phi = {phi:.2f} deg"
+    ok = abs(phi - paper_phi) <= tol and abs(phi - LAB_PHI) <= 2.0
+    return (f"{material}; Table 2's own angle {phi_t2:.2f} deg (c = {float(s.get('cohesion_pa', math.nan)) / 1e3:.2f}"
+            f" kPa); |phi - 30.65| = {abs(phi - paper_phi):.2f} deg (tolerance {tol:g}), |phi - 28.9| = "
+            f"{abs(phi - LAB_PHI):.2f} deg (paper's acceptance 2)"), ok
 
 
 def c2(study):
@@ -340,7 +357,14 @@ def c14(study):
 
 CLAIMS = [
     (c1, Claim("C1", "simulated direct-shear friction angle", "30.65 deg (lab 28.9 deg)",
-               "Mohr-Coulomb fit of the peak shear stresses: |phi - 28.9 deg| <= 2 deg (the paper's own acceptance)")),
+               "the paper: \"Micro-parameters—particle friction coefficient, normal–tangential stiffness "
+               "ratio, and rolling resistance coefficient—were iteratively tuned (trial-and-error) until the "
+               "simulated macroscopic response matched that of the tested sand. [...] fitting the "
+               "Mohr–Coulomb strength envelope gives a simulated friction angle of 30.65°, within ±2° "
+               "of the measured 28.9°.\" Ours: the Mohr-Coulomb peak angle of the calibrated micro-parameters "
+               "(calibration.h5; Table 2's own when contact.source is table2) within the calibration tolerance "
+               "(calibration.tol_deg, default 1 deg) of 30.65 deg, and |phi - 28.9 deg| <= 2 deg (the paper's own "
+               "acceptance); Table 2's own angle (shear.h5) is stated beside it")),
     (c2, Claim("C2", "three stages (initial erosion without surface settlement, slow settlement, collapse); "
                      "final pit an inverted cone", "qualitative",
                "baseline: t_onset < t_slow < t_collapse all reached; max settlement at t_onset below the "

@@ -27,6 +27,9 @@ def _common(p, bed_required=False):
     p.add_argument("--shear", type=Path,
                    help="fitted direct-shear artefact (.h5, kind leakdem-shear; friction angle in deg, "
                         "cohesion in Pa)")
+    p.add_argument("--calibration", type=Path,
+                   help="direct-shear calibration artefact (.h5, kind leakdem-calibration; angles in deg) "
+                        "when contact.source is calibrated; claim C1 reports its angle and micro-parameters")
     p.add_argument("--case", action="append", default=[], metavar="NAME=PATH", help=_CASE_HELP)
 
 
@@ -34,7 +37,8 @@ def _study(args):
     from ..config import load_yaml
     from .study import Study, parse_case_args
     cfg = load_yaml(args.config) if args.config else {}
-    return Study(parse_case_args(args.case), bed=args.bed, shear=args.shear, config=cfg)
+    return Study(parse_case_args(args.case), bed=args.bed, shear=args.shear, config=cfg,
+                 calibration=getattr(args, "calibration", None))
 
 
 def cmd_figures(args) -> int:

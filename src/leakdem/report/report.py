@@ -7,6 +7,7 @@ import math
 import os
 from pathlib import Path
 
+import h5py
 import yaml
 
 from .figures import FIGURES, TITLES
@@ -94,6 +95,13 @@ def _provenance_rows(study: Study) -> list[tuple]:
             add("shear", study.shear, study.shear_summary()["_file"])
         except Missing:
             pass
+    if study.calibration is not None and study.calibration.exists():
+        try:
+            with h5py.File(study.calibration, "r") as f:
+                add("calibration", study.calibration, {k: (v.item() if hasattr(v, "item") else v)
+                                                       for k, v in f.attrs.items()})
+        except OSError:
+            pass
     for r in study.runs:
         add(r.label, r.path, r.attrs)
     return rows
@@ -115,6 +123,25 @@ def _versions(study: Study) -> str:
             pass
         out.append(f"{v} ({'; '.join(who)})")
     return "\n".join(f"- {x}" for x in out)
+
+
+def _calibration_section(study: Study) -> list[str]:
+    """The direct-shear calibration: every trial, the chosen micro-parameters."""
+    try:
+        cal = study.calibration_summary()
+    except Missing:
+        return []
+    ch = cal["chosen"]
+    parts = ["## Calibration (paper Sec. 2.3)", "",
+             f"Target {cal['target_deg']:g} +- {cal['tol_deg']:g} deg, knobs {', '.join(cal['knobs'])}: "
+             f"{'converged' if cal['converged'] else 'NOT converged'} after {cal['n_trials']} trials; the bed and "
+             f"the cases use mu = {ch['friction']:.4g}, mu_r = {ch['rolling_friction']:.4g}, "
+             f"kn/ks = {ch['stiffness_ratio']:.4g} (phi = {cal['phi_deg']:.2f} deg).", "",
+             "| trial | mu | mu_r | kn/ks | phi (deg) | c (kPa) | R^2 |", "|---|---|---|---|---|---|---|"]
+    for i, t in enumerate(cal["trials"], 1):
+        parts.append(f"| {i} | {t['friction']:.4g} | {t['rolling_friction']:.4g} | {t['stiffness_ratio']:.4g} | "
+                     f"{t['phi_deg']:.2f} | {t['c_pa'] / 1e3:.2f} | {t['r2']:.4f} |")
+    return parts + [""]
 
 
 def write_report(study: Study, out, claims_csv=None, figures_dir=None, benchmarks_dir=None,
@@ -144,6 +171,8 @@ def write_report(study: Study, out, claims_csv=None, figures_dir=None, benchmark
     else:
         parts += ["The claims table was not given."]
     parts += [""]
+
+    parts += _calibration_section(study)
 
     # Cases
     parts += ["## Cases (paper Table 3)", "",

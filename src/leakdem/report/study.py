@@ -175,9 +175,10 @@ def parse_case_args(items) -> dict:
 class Study:
     """A profile's artefacts. ``cases``: ``{case name: [artefact per replicate]}``."""
 
-    def __init__(self, cases: dict, bed=None, shear=None, config: dict | None = None):
+    def __init__(self, cases: dict, bed=None, shear=None, config: dict | None = None, calibration=None):
         self.bed = Path(bed) if bed else None
         self.shear = Path(shear) if shear else None
+        self.calibration = Path(calibration) if calibration else None
         self.config = config or {}
         self.case_paths = {str(k): [Path(p) for p in v] for k, v in cases.items()}
         runs: dict = {}
@@ -245,6 +246,24 @@ class Study:
             out = _attrs(f["summary"])
             out["_file"] = _attrs(f)
         return out
+
+    def calibration_summary(self) -> dict:
+        """The direct-shear calibration (kind ``leakdem-calibration``): ``target_deg``,
+        ``tol_deg`` (deg), ``knobs``, ``chosen`` (micro-parameters friction,
+        rolling_friction, stiffness_ratio), ``phi_deg`` (the angle reached, deg),
+        ``c_pa``, ``r2``, ``n_trials``, ``converged`` and ``trials`` (each: the
+        micro-parameters, phi_deg, c_pa, r2, peaks in Pa per normal stress)."""
+        if self.calibration is None:
+            raise Missing("no calibration artefact given")
+        if not self.calibration.exists():
+            raise Missing(f"artefact {self.calibration} does not exist")
+        from ..scenes.calibration import CALIBRATION_KNOBS, read_calibration
+        cal = read_calibration(self.calibration)
+        ch = cal["chosen"]
+        return {"target_deg": cal["target_deg"], "tol_deg": cal["tol_deg"], "knobs": list(cal["knobs"]),
+                "chosen": {k: ch[k] for k in CALIBRATION_KNOBS}, "phi_deg": ch["phi_deg"], "c_pa": ch["c_pa"],
+                "r2": ch["r2"], "n_trials": cal["n_trials"], "converged": cal["converged"],
+                "trials": cal["trials"], "normal_stresses": cal["normal_stresses"], "path": cal["path"]}
 
     def geometry(self) -> dict:
         """The box and pipe (m): the config, else the first artefact's config."""

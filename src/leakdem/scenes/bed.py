@@ -23,6 +23,7 @@ close to the frictionless random close packing of this size range.
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
 import math
 import time
@@ -336,8 +337,13 @@ def surface_height(sim: Simulation, cfg: SceneConfig, bin_width=None):
     return float(np.nanmean(h))
 
 
-def write_bed(path, sim: Simulation, cfg: SceneConfig, report: dict, raw_config: dict | None = None):
-    """Write the bed artefact: particles, full engine state, profiles, report, provenance."""
+def write_bed(path, sim: Simulation, cfg: SceneConfig, report: dict, raw_config: dict | None = None,
+              contact_record: dict | None = None):
+    """Write the bed artefact: particles, full engine state, profiles, report, provenance.
+
+    ``contact_record`` (``leakdem.scenes.calibration.effective_config``): where the contact
+    micro-parameters came from, stored as ``contact_json``; the effective contact section
+    is also in ``config_json``."""
     prof = bed_profiles(sim, cfg)
     z_rows, szz_rows = stress_rows(prof["stress_field"], cfg)
     top = surface_height(sim, cfg)
@@ -349,6 +355,10 @@ def write_bed(path, sim: Simulation, cfg: SceneConfig, report: dict, raw_config:
         for k, v in provenance(raw_config if raw_config is not None else cfg.to_dict(), cfg.bed.seed).items():
             f.attrs[k] = v
         f.attrs["particle_scale"] = cfg.particles.particle_scale
+        f.attrs["contact_json"] = json.dumps(contact_record if contact_record is not None else
+                                             {"source": cfg.contact.source, "friction": cfg.contact.friction,
+                                              "rolling_friction": cfg.contact.rolling_friction,
+                                              "stiffness_ratio": cfg.contact.stiffness_ratio}, sort_keys=True)
         f.attrs["dt"] = sim.dt
         f.attrs["dt_critical"] = sim.dt_critical
         rep = f.create_group("report")

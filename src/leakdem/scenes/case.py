@@ -285,7 +285,7 @@ class CaseRun:
     """Set up, run, checkpoint, resume and write one leakage case."""
 
     def __init__(self, run: RunConfig, case_name: str, bed_path, out_path, work_dir=None,
-                 progress: bool = True, replicate: int = 0):
+                 progress: bool = True, replicate: int = 0, contact_record: dict | None = None):
         if case_name not in run.cases:
             raise ConfigError("case", case_name, f"one of the configured cases {sorted(run.cases)}")
         self.run = run
@@ -299,6 +299,11 @@ class CaseRun:
             raise ConfigError("replicate", replicate, "an integer >= 0")
         self.replicate = replicate
         sc = run.scene
+        c = sc.contact
+        # Where the contact micro-parameters came from (the calibration artefact or Table 2).
+        self.contact_record = contact_record if contact_record is not None else {
+            "source": c.source, "friction": c.friction, "rolling_friction": c.rolling_friction,
+            "stiffness_ratio": c.stiffness_ratio}
         self.width = run.opening_width(self.case)
         d = sc.particles.mean_diameter
         lk = run.leakage
@@ -325,6 +330,15 @@ class CaseRun:
                               f"settings the seepage model accepts ({exc})") from None
         # Fail on a missing or foreign bed before any work.
         self.sim0 = load_bed_state(self.bed_path, expect_scale=sc.particles.particle_scale)
+        # The case runs on the bed's contact model: it must be this run's material.
+        bm = self.sim0.model
+        differ = [k for k in ("e_star", "stiffness_ratio", "friction", "rolling_friction")
+                  if not math.isclose(getattr(bm, k), getattr(c, k), rel_tol=1e-12, abs_tol=1e-15)]
+        if differ:
+            raise ConfigError("bed artefact", str(self.bed_path),
+                              "a bed of this run's contact micro-parameters (it differs in "
+                              + ", ".join(f"{k}: {getattr(bm, k)!r} there, {getattr(c, k)!r} here" for k in differ)
+                              + f"; contact.source = {c.source})")
         self.fingerprint = case_fingerprint(run, self.case, self.bed_path) + f"-r{replicate}"
         # Seconds per equivalent paper step: the paper-style step, shortened by the time
         # scaling of scaled openings (1 without it).
@@ -517,6 +531,7 @@ class CaseRun:
             for k, v in provenance(conf, seed).items():
                 f.attrs[k] = v
             f.attrs["fingerprint"] = self.fingerprint
+            f.attrs["contact_json"] = json.dumps(self.contact_record, sort_keys=True)
             f.attrs["replicate"] = self.replicate
             f.attrs["particle_scale"] = run.scene.particles.particle_scale
             f.attrs["timings_json"] = json.dumps(timings)
@@ -561,10 +576,10 @@ class CaseRun:
 
 
 def run_case(run: RunConfig, case_name, bed_path, out_path, resume=False, work_dir=None, progress=True,
-             replicate=0):
+             replicate=0, contact_record=None):
     """Run one case end to end; see ``CaseRun``."""
     return CaseRun(run, case_name, bed_path, out_path, work_dir=work_dir, progress=progress,
-                   replicate=replicate).execute(resume)
+                   replicate=replicate, contact_record=contact_record).execute(resume)
 
 
 __all__ = ["CaseRun", "run_case", "seepage_params", "case_fingerprint", "Recorder", "KIND"]

@@ -373,16 +373,32 @@ def run_direct_shear(cfg: SceneConfig, sc: ShearConfig, sample=None, rate_check=
 
 
 def _with_friction(cfg: SceneConfig, mu: float, mu_r: float) -> SceneConfig:
-    return dataclasses.replace(cfg, contact=dataclasses.replace(cfg.contact, friction=float(mu),
-                                                                rolling_friction=float(mu_r)))
+    return _with_params(cfg, {"friction": mu, "rolling_friction": mu_r})
 
 
-def _next_guess(pts, target, x_now, lo, hi, phi_floor):
-    """Next trial value of a coefficient from the trials ``pts = [(x, phi)]`` so far.
+def _with_params(cfg: SceneConfig, params: dict) -> SceneConfig:
+    """``cfg`` with the contact micro-parameters in ``params`` (knob name -> value)."""
+    return dataclasses.replace(cfg, contact=dataclasses.replace(
+        cfg.contact, **{k: float(v) for k, v in params.items()}))
+
+
+# The sign of d(phi)/d(knob) assumed for a knob's first step when nothing is known yet
+# (more friction or rolling resistance: stronger; a larger kn/ks: softer in shear, so
+# weaker); after two trials the measured slope takes over. Friction also has an anchor:
+# the angle a frictionless packing would give.
+KNOB_DIRECTION = {"friction": 1.0, "rolling_friction": 1.0, "stiffness_ratio": -1.0}
+KNOB_ANCHOR = {"friction": PHI_FRICTIONLESS_DEG}
+
+
+def _next_guess(pts, target, x_now, lo, hi, phi_floor=None, direction=1.0):
+    """Next trial value of a knob from the trials ``pts = [(x, phi)]`` so far.
 
     Bracketed: regula falsi on the closest bracket. One side only: the secant through the
-    two closest trials, or with a single trial the line through it and ``(0, phi_floor)``
-    (the angle the coefficient would give at zero). Steps are limited to a factor 3."""
+    two closest trials when their slope has the expected sign ``direction``; otherwise,
+    with an anchor ``phi_floor`` (the angle at x = 0), the line through the closest trial
+    and ``(0, phi_floor)``; without one, a fixed step the expected way (x 1.5 or at
+    least + 0.1 to raise the angle along ``direction``, x 0.5 the other way). Steps are
+    limited to a factor 3; the result is clamped to ``[lo, hi]``. Deterministic."""
     below = [p for p in pts if p[1] < target]
     above = [p for p in pts if p[1] > target]
     if below and above:
@@ -391,31 +407,95 @@ def _next_guess(pts, target, x_now, lo, hi, phi_floor):
         x = a[0] + (target - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
     else:
         near = sorted(pts, key=lambda p: abs(p[1] - target))[:2]
-        if len(near) == 2 and near[0][0] != near[1][0] and (near[0][1] - near[1][1]) / (near[0][0] - near[1][0]) > 0:
+        slope = ((near[0][1] - near[1][1]) / (near[0][0] - near[1][0])
+                 if len(near) == 2 and near[0][0] != near[1][0] else 0.0)
+        if slope * direction > 0:
             (x0, p0), (x1, p1) = near
             x = x0 + (target - p0) * (x1 - x0) / (p1 - p0)
         else:
             x0, p0 = near[0]
-            x = x0 * (target - phi_floor) / (p0 - phi_floor) if p0 > phi_floor else 0.5 * x0
+            if phi_floor is not None:
+                x = x0 * (target - phi_floor) / (p0 - phi_floor) if p0 > phi_floor else 0.5 * x0
+            else:
+                grow = (target - p0) * direction > 0
+                x = max(1.5 * x0, x0 + 0.1) if grow else 0.5 * x0
         x = min(max(x, x_now / 3.0), 3.0 * x_now) if x_now > 0 else x
     return min(max(x, lo), hi)
 
 
+def search_knobs(evaluate, start: dict, knobs, bounds: dict, target_deg: float, tol_deg: float,
+                 max_trials: int):
+    """Move the contact micro-parameters ``knobs`` (in order) until ``evaluate`` gives an
+    angle within ``tol_deg`` of ``target_deg``.
+
+    ``evaluate(params)`` shears with the micro-parameters ``params`` (every knob's
+    current value) and returns a dict with at least ``phi_deg``. Each knob is searched
+    with the others held (``_next_guess``); the next knob is searched only when this one
+    cannot reach the target inside its ``bounds`` (it repeats a value already tried,
+    usually a bound), from the value of its best trial. Stops when within tolerance or
+    after ``max_trials`` evaluations. Deterministic: the same answers give the same trials.
+
+    Returns ``(trials, best, converged)``: ``trials`` is a list of dicts
+    ``{"params": {...}, **evaluate's record}`` in order, ``best`` the index of the trial
+    closest to the target."""
+    knobs = tuple(knobs)
+    params = {k: float(v) for k, v in start.items()}
+    trials, done = [], {}
+
+    def trial(p):
+        key = tuple((k, round(v, 6)) for k, v in sorted(p.items()))
+        if key in done:  # already sheared with these micro-parameters
+            return trials[done[key]]["phi_deg"]
+        rec = evaluate(dict(p))
+        done[key] = len(trials)
+        trials.append({"params": dict(p), **rec})
+        log.info("calibration trial %d: %s -> phi %.2f deg", len(trials),
+                 ", ".join(f"{k} {v:.4g}" for k, v in p.items()), rec["phi_deg"])
+        return rec["phi_deg"]
+
+    converged = False
+    for knob in knobs:
+        lo, hi = bounds[knob]
+        x = min(max(params[knob], lo), hi)
+        pts = []
+        while len(trials) < max_trials:
+            params[knob] = x
+            phi = trial(params)
+            pts.append((x, phi))
+            if abs(phi - target_deg) <= tol_deg:
+                converged = True
+                break
+            nxt = _next_guess(pts, target_deg, x, lo, hi, KNOB_ANCHOR.get(knob),
+                              KNOB_DIRECTION[knob])
+            if any(abs(nxt - p[0]) < 1e-4 for p in pts):
+                break  # a value already tried (a bound): this knob cannot reach the target
+            x = nxt
+        if converged or len(trials) >= max_trials:
+            break
+        params[knob] = min(pts, key=lambda p: abs(p[1] - target_deg))[0]
+    best = int(np.argmin([abs(t["phi_deg"] - target_deg) for t in trials]))
+    return trials, best, converged
+
+
 def calibrate(cfg: SceneConfig, sc: ShearConfig, target_deg: float = LAB_FRICTION_ANGLE_DEG,
               tol_deg: float = 1.0, max_trials: int = 6, sample=None, mu_bounds=(0.02, 2.0),
-              mu_r_bounds=(0.0, 2.0)):
-    """Find contact friction (then, if needed, rolling resistance) giving ``target_deg``.
+              mu_r_bounds=(0.0, 2.0), knobs=("friction", "rolling_friction"),
+              stiffness_ratio_bounds=(1.0, 4.0)):
+    """Find contact micro-parameters (``knobs``, in search order: by default friction,
+    then if needed rolling resistance) giving the direct-shear angle ``target_deg``.
 
     Each trial shears the same sample at every normal stress and fits Mohr-Coulomb to the
-    peaks. The friction coefficient is searched first (rolling resistance kept at the
-    config's value) by secant steps, then regula falsi once the target is bracketed; if
-    the target lies outside ``mu_bounds`` the rolling-resistance coefficient is searched
-    the same way with friction at the bound reached. Stops when the fitted angle is within
-    ``tol_deg`` of the target or after ``max_trials`` trials (each = one test per stress).
+    peaks. Each knob is searched by secant steps (friction anchored at the angle of a
+    frictionless packing), then regula falsi once the target is bracketed; the next knob
+    is searched only if the target lies outside the previous one's bounds
+    (``search_knobs``). Stops when the fitted angle is within ``tol_deg`` of the target
+    or after ``max_trials`` trials (each = one test per stress). The search starts from
+    the contact section's values.
 
-    Returns a dict: ``trials`` (list of dicts mu, mu_r, phi_deg, c_pa, r2, tests),
-    ``friction``, ``rolling_friction`` (of the best trial), ``converged``, ``target_deg``,
-    ``tol_deg``, ``best`` (index of the best trial).
+    Returns a dict: ``trials`` (list of dicts params, mu, mu_r, stiffness_ratio, phi_deg,
+    c_pa, r2, tests), ``params`` (the best trial's micro-parameters), ``friction``,
+    ``rolling_friction``, ``stiffness_ratio`` (the same), ``converged``, ``target_deg``,
+    ``tol_deg``, ``knobs``, ``best`` (index of the best trial), ``geom``.
     """
     if not (isinstance(tol_deg, (int, float)) and tol_deg > 0):
         raise ConfigError("tol_deg", tol_deg, "a tolerance > 0 deg")
@@ -423,57 +503,34 @@ def calibrate(cfg: SceneConfig, sc: ShearConfig, target_deg: float = LAB_FRICTIO
         raise ConfigError("target_deg", target_deg, "an angle in (0, 90) deg")
     if not (isinstance(max_trials, int) and max_trials >= 1):
         raise ConfigError("max_trials", max_trials, "an integer >= 1")
+    for k in knobs:
+        if k not in KNOB_DIRECTION:
+            raise ConfigError("knobs", k, f"one of {sorted(KNOB_DIRECTION)}")
     sim, geom = make_sample(cfg, sc) if sample is None else sample
-    trials = []
-    done = {}
+    c0 = cfg.contact
 
-    def trial(mu, mu_r):
-        key = (round(mu, 6), round(mu_r, 6))
-        if key in done:  # already sheared with these coefficients
-            return trials[done[key]]["phi_deg"]
-        c2 = _with_friction(cfg, mu, mu_r)
+    def evaluate(params):
+        c2 = _with_params(cfg, params)
         tests = [run_shear_test(sim, geom, c2, sc, s) for s in sc.normal_stresses]
         phi, c, r2 = mohr_coulomb([t["sigma_n"] for t in tests], [t["peak"] for t in tests])
-        done[key] = len(trials)
-        trials.append({"mu": float(mu), "mu_r": float(mu_r), "phi_deg": phi, "c_pa": c, "r2": r2,
-                       "tests": tests})
-        log.info("calibration trial %d: mu %.4f, mu_r %.4f -> phi %.2f deg, c %.2f kPa, R^2 %.4f",
-                 len(trials), mu, mu_r, phi, c / 1e3, r2)
-        return phi
+        log.info("  c %.2f kPa, R^2 %.4f", c / 1e3, r2)
+        return {"mu": params["friction"], "mu_r": params["rolling_friction"],
+                "stiffness_ratio": params["stiffness_ratio"], "phi_deg": phi, "c_pa": c, "r2": r2,
+                "tests": tests}
 
-    mu, mu_r = cfg.contact.friction, cfg.contact.rolling_friction
-    converged = False
-    # Stage 0: friction; stage 1 (only if friction reaches a bound): rolling resistance.
-    for stage, (lo, hi) in enumerate((mu_bounds, mu_r_bounds)):
-        pts = []
-        x = mu if stage == 0 else mu_r
-        nxt = x
-        while len(trials) < max_trials:
-            phi = trial(x, mu_r) if stage == 0 else trial(mu, x)
-            pts.append((x, phi))
-            if abs(phi - target_deg) <= tol_deg:
-                converged = True
-                break
-            if stage == 1 and len(pts) == 1:  # no anchor for rolling resistance: halve or grow it
-                nxt = 0.5 * x if phi > target_deg else max(1.5 * x, x + 0.1)
-                nxt = min(max(nxt, lo), hi)
-            else:
-                nxt = _next_guess(pts, target_deg, x, lo, hi, PHI_FRICTIONLESS_DEG if stage == 0 else 0.0)
-            if any(abs(nxt - p[0]) < 1e-4 for p in pts):
-                break  # a bound already tried: this coefficient cannot reach the target
-            x = nxt
-        if converged or len(trials) >= max_trials:
-            break
-        if stage == 0:
-            mu = nxt
-    best = int(np.argmin([abs(t["phi_deg"] - target_deg) for t in trials]))
+    start = {"friction": c0.friction, "rolling_friction": c0.rolling_friction,
+             "stiffness_ratio": c0.stiffness_ratio}
+    bounds = {"friction": tuple(mu_bounds), "rolling_friction": tuple(mu_r_bounds),
+              "stiffness_ratio": tuple(stiffness_ratio_bounds)}
+    trials, best, converged = search_knobs(evaluate, start, knobs, bounds, target_deg, tol_deg, max_trials)
     b = trials[best]
-    log.info("calibration %s after %d trials: mu %.4f, mu_r %.4f, phi %.2f deg (target %.2f +- %.2f)",
-             "converged" if converged else "NOT converged", len(trials), b["mu"], b["mu_r"],
-             b["phi_deg"], target_deg, tol_deg)
-    return {"trials": trials, "friction": b["mu"], "rolling_friction": b["mu_r"],
+    log.info("calibration %s after %d trials: mu %.4f, mu_r %.4f, kn/ks %.4g, phi %.2f deg "
+             "(target %.2f +- %.2f)", "converged" if converged else "NOT converged", len(trials),
+             b["mu"], b["mu_r"], b["stiffness_ratio"], b["phi_deg"], target_deg, tol_deg)
+    return {"trials": trials, "params": dict(b["params"]), "friction": b["mu"],
+            "rolling_friction": b["mu_r"], "stiffness_ratio": b["stiffness_ratio"],
             "converged": converged, "target_deg": float(target_deg), "tol_deg": float(tol_deg),
-            "best": best, "geom": geom}
+            "knobs": tuple(knobs), "best": best, "geom": geom}
 
 
 TEST_ATTRS = ("sigma_n", "velocity", "peak", "u_peak", "residual", "peak_friction_angle_deg",
