@@ -36,6 +36,7 @@ set-threads:
   bed: 2
   case: 1
   shear_test: 1
+  calibrate: 1
 
 set-resources:
   # Examples (uncomment and edit): a partition for the long cases, extra sbatch flags.

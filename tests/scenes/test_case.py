@@ -144,3 +144,35 @@ def test_bad_case_inputs_are_refused_before_work(small, tmp_path):
     with pytest.raises(ConfigError, match="particle_scale"):
         run_case(coarse, "wet", bed, tmp_path / "x.h5")
     assert not (tmp_path / "x.h5").exists()
+
+
+def test_a_bed_or_checkpoint_of_another_material_is_refused(small, tmp_path):
+    """The case runs on the bed's contact model: a run whose effective micro-parameters
+    (e.g. from a calibration) differ from the bed's is refused, and the fingerprint that
+    guards checkpoints includes them."""
+    from leakdem.scenes.case import CaseRun, case_fingerprint
+    run, bed, _, _ = small
+    calibrated = RunConfig.from_dict({**SMALL, "contact": {"source": "calibrated", "friction": 0.19}})
+    with pytest.raises(ConfigError, match="bed artefact.*friction: 0.3 there, 0.19 here"):
+        CaseRun(calibrated, "wet", bed, tmp_path / "x.h5", progress=False)
+    assert case_fingerprint(calibrated, calibrated.cases["wet"], bed) != case_fingerprint(run, run.cases["wet"], bed)
+
+
+def test_case_cli_takes_the_calibration_per_contact_source(small, tmp_path):
+    from leakdem.cli import EXIT_BAD_INPUT, main
+    _, bed, cfg, d = small
+    raw = yaml.safe_load(cfg.read_text())
+    raw["contact"] = {"source": "calibrated"}
+    cal_cfg = tmp_path / "calibrated.yaml"
+    cal_cfg.write_text(yaml.safe_dump(raw))
+    # Calibrated without an artefact, or table2 with one: refused before any work.
+    assert main(["-q", "case", "--config", str(cal_cfg), "--bed", str(bed), "--case", "wet",
+                 "--out", str(tmp_path / "a.h5")]) == EXIT_BAD_INPUT
+    assert main(["-q", "case", "--config", str(cfg), "--bed", str(bed), "--case", "wet",
+                 "--calibration", str(bed), "--out", str(tmp_path / "b.h5")]) == EXIT_BAD_INPUT
+    assert not (tmp_path / "a.h5").exists() and not (tmp_path / "b.h5").exists()
+    # The contact record of a table2 run.
+    import json
+    with h5py.File(d / "wet.h5") as f:
+        rec = json.loads(f.attrs["contact_json"])
+    assert rec == {"source": "table2", "friction": 0.3, "rolling_friction": 0.3, "stiffness_ratio": 2.0}

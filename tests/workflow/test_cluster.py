@@ -109,7 +109,7 @@ def test_stand_in_qsub_refuses_a_malformed_request(tmp_path):
 
 @pytest.mark.slow
 def test_generic_profile_runs_a_sweep_through_submit_and_status(tmp_path):
-    """bed, one case and the sweep table, each submitted, polled and finished for real.
+    """calibration, bed, one case and the sweep table, each submitted, polled and finished for real.
 
     The whole smoke chain already runs locally in test_smoke_workflow.py; this sub-target
     (about 40 s) covers every step of the cluster path: the submit template with threads,
@@ -119,6 +119,7 @@ def test_generic_profile_runs_a_sweep_through_submit_and_status(tmp_path):
     cfg = yaml.safe_load((wf / "config/smoke.yaml").read_text())
     cfg["profile"] = "smoke-cluster"
     cfg["sweep"] = {"defect_widths": [0.30], "gwls": [0.0]}
+    cfg["calibration"] = {**cfg.get("calibration", {}), "max_trials": 1}  # one trial: the rule, not a search
     (wf / "config/smoke-cluster.yaml").write_text(yaml.safe_dump(cfg))
     env = _pbs_env(tmp_path)
     proc = _cluster_run(wf, env, "sweep", "--configfile", "config/smoke-cluster.yaml", check=False)
@@ -127,14 +128,15 @@ def test_generic_profile_runs_a_sweep_through_submit_and_status(tmp_path):
         logs = "\n".join(f"--- {p}\n{p.read_text()[-2000:]}" for p in R.glob("logs/**/*") if p.is_file())
         raise AssertionError(f"cluster run failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}\n{logs}")
     reqs = {r["N"]: r for r in _requests(env)}
-    assert set(reqs) == {"smk.bed", "smk.case", "smk.sweep"}
+    assert set(reqs) == {"smk.calibrate", "smk.bed", "smk.case", "smk.sweep"}
+    assert reqs["smk.calibrate"]["resources"]["ncpus"] == "1"
     assert reqs["smk.bed"]["resources"]["ncpus"] == "2"            # the rule's threads
     assert reqs["smk.case"]["resources"]["ncpus"] == "1"
     for r in reqs.values():
         assert re.fullmatch(r"\d+mb", r["resources"]["mem"]) and int(r["resources"]["mem"][:-2]) >= 1000
         assert int(r["resources"]["walltime"].split(":")[0]) >= 10
     # The jobs ran as the batch system's, and their output reached <log>.cluster.
-    for jobid in ("1.fake", "2.fake", "3.fake"):
+    for jobid in ("1.fake", "2.fake", "3.fake", "4.fake"):
         assert _exit_code(env, jobid) == 0
     assert (R / "logs/cases/W0.3_gwl0_r0.log.cluster").exists()
     assert (R / "logs/bed.log.cluster").exists()
@@ -182,7 +184,7 @@ def _rules() -> dict:
 def test_profile_names_only_existing_rules_and_resources(profile):
     prof = yaml.safe_load((profile / "config.yaml").read_text())
     rules = _rules()
-    assert {"bed", "case", "shear_test", "shear_fit", "figures", "claims", "report", "sweep"} <= set(rules)
+    assert {"bed", "case", "shear_test", "shear_fit", "calibrate", "figures", "claims", "report", "sweep"} <= set(rules)
     declared = set().union(*rules.values())
     assert declared == {"mem_mb", "runtime"}
     for rule in prof.get("set-threads") or {}:

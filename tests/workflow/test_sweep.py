@@ -117,7 +117,7 @@ def _profile(cwd, sweep, name="sw", base="config/config.yaml", **edits):
 def test_dry_run_plans_one_case_job_per_point(workflow_copy):
     prof = _profile(workflow_copy, SWEEP)
     out = run_snakemake(workflow_copy, "-n", "-p", "sweep", "--configfile", prof).stdout
-    assert job_counts(out) == {"bed": 1, "case": 12, "sweep": 1}
+    assert job_counts(out) == {"calibrate": 1, "bed": 1, "case": 12, "sweep": 1}  # the calibrated material
     for w in ("0.13", "0.15", "0.17", "0.2"):
         for g in ("0", "3", "4"):
             assert f"results/sw/cases/W{w}_gwl{g}_r0.h5" in out

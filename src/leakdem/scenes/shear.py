@@ -21,10 +21,13 @@ after the first 10 % of the displacement. The inertial number is
 
 Entry points: ``run_direct_shear`` (every stress + the half-rate check), ``run_stress``
 (one stress: the workflow's per-stress job), ``fit_shear`` (combine per-stress
-artefacts), ``calibrate`` (search the contact friction, then rolling resistance, for a
-target angle), ``add_shear_parser`` / ``cmd_shear`` (the ``shear`` subcommand).
-With the Table 2 coefficients (mu = mu_r = 0.3) this box gives about 34.7 deg; mu = 0.17
-(mu_r = 0.3) gives the lab's 28.9 deg (see ``calibrate``).
+artefacts), ``calibrate`` / ``search_knobs`` (search the contact micro-parameters - by
+default friction, then rolling resistance; stiffness ratio optional - for a target angle;
+the workflow's ``calibrate`` rule is ``leakdem.scenes.calibration``), ``add_shear_parser``
+/ ``cmd_shear`` (the ``shear`` subcommand).
+With the Table 2 coefficients (mu = mu_r = 0.3) this box gives about 34.7 deg at the
+paper's size and 35.5 deg at particle_scale 3; at scale 3, mu = 0.1865 (mu_r = 0.3) gives
+29.7 deg, within 1 deg of the paper's simulated 30.65 (3 trials).
 """
 from __future__ import annotations
 
