@@ -163,6 +163,13 @@ def test_c1_with_table2_measures_table2s_own_angle(tmp_path):
     assert phi > 33 and not ok and "contact.source: table2" in ours and f"phi = {phi:.2f}" in ours
 
 
+def test_c1_of_a_calibrated_profile_without_its_calibration_is_not_measurable(study_files):
+    from leakdem.report.claims import evaluate
+    claims = {c.id: c for c in evaluate(Study({}, None, study_files["shear"],
+                                              config={"contact": {"source": "calibrated"}}))}
+    assert claims["C1"].verdict == "not measurable" and "calibration" in claims["C1"].ours
+
+
 def test_calibration_summary(study_files):
     s = Study({}, None, None, calibration=study_files["calibration"]).calibration_summary()
     assert s["target_deg"] == 30.65 and s["tol_deg"] == 1.0 and s["converged"] and s["n_trials"] == 2

@@ -72,9 +72,12 @@ def c1(study):
     if "friction_angle_deg" not in s:
         raise Missing("shear summary has no friction_angle_deg")
     phi_t2 = float(s["friction_angle_deg"])
+    source = (study.config.get("contact") or {}).get("source")
     try:
         cal = study.calibration_summary()
     except Missing:
+        if source == "calibrated":  # the profile's bed and cases ran on a calibration not given here
+            raise
         cal = None
     if cal is not None:
         phi, tol = float(cal["phi_deg"]), float(cal["tol_deg"])
@@ -87,7 +90,8 @@ def c1(study):
     else:  # contact.source table2: the material downstream is Table 2's own
         phi = phi_t2
         tol = float((study.config.get("calibration") or {}).get("tol_deg", 1.0))
-        material = f"no calibration (contact.source: table2): the material is Table 2's, phi = {phi:.2f} deg"
+        material = (f"no calibration (contact.source: {source or 'table2'}): the material is Table 2's, "
+                    f"phi = {phi:.2f} deg")
     ok = abs(phi - paper_phi) <= tol and abs(phi - LAB_PHI) <= 2.0
     return (f"{material}; Table 2's own angle {phi_t2:.2f} deg (c = {float(s.get('cohesion_pa', math.nan)) / 1e3:.2f}"
             f" kPa); |phi - 30.65| = {abs(phi - paper_phi):.2f} deg (tolerance {tol:g}), |phi - 28.9| = "
