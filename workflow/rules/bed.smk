@@ -1,11 +1,15 @@
-# The equilibrated bed (paper Figure 4), shared by every case of the profile.
+# The equilibrated bed (paper Figure 4), shared by every case of the profile; with
+# contact.source calibrated, of the calibration's micro-parameters.
 
 
 rule bed:
+    input:
+        **CALIBRATION_INPUT,
     output:
         BED,
     params:
         config=CFG,
+        calibration=CALIBRATION_ARG,
         settings=settings(*SCENE, drop=SCENE_DROP),
     threads: 2
     resources:
@@ -16,12 +20,14 @@ rule bed:
     benchmark:
         f"{R}/benchmarks/bed.tsv"
     shell:
-        ENV + " leakdem bed --config {params.config} --out {output} > {log} 2>&1"
+        ENV + " leakdem bed --config {params.config} {params.calibration} --out {output} > {log} 2>&1"
 
 
 # The beds of further realisations (leakage.replicates, cases.<name>.replicates): the same
 # scene with seed bed.seed + r, so each replicate is an independent packing.
 rule bed_replicate:
+    input:
+        **CALIBRATION_INPUT,
     output:
         f"{R}/beds/bed_r{{r}}.h5",
     wildcard_constraints:
@@ -29,6 +35,7 @@ rule bed_replicate:
     params:
         config=CFG,
         seed=lambda wc: RUN.bed_seed(int(wc.r)),
+        calibration=CALIBRATION_ARG,
         settings=lambda wc: settings(*SCENE, drop=SCENE_DROP) + f" seed {RUN.bed_seed(int(wc.r))}",
     threads: 2
     resources:
@@ -39,4 +46,4 @@ rule bed_replicate:
     benchmark:
         f"{R}/benchmarks/bed_r{{r}}.tsv"
     shell:
-        ENV + " leakdem bed --config {params.config} --seed {params.seed} --out {output} > {log} 2>&1"
+        ENV + " leakdem bed --config {params.config} {params.calibration} --seed {params.seed} --out {output} > {log} 2>&1"

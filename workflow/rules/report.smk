@@ -30,12 +30,14 @@ rule claims:
         bed=BED,
         shear=SHEAR,
         cases=CASE_FILES,
+        **CALIBRATION_INPUT,
     output:
         csv=CLAIMS,
         md=CLAIMS_MD,
         plot=CLAIMS_PLOT,
     params:
         config=CFG,
+        calibration=CALIBRATION_ARG,
         cases=case_args(),
     threads: 1
     resources:
@@ -47,7 +49,7 @@ rule claims:
         f"{R}/benchmarks/claims.tsv"
     shell:
         "leakdem claims --config {params.config} --bed {input.bed} --shear {input.shear}"
-        " {params.cases} --csv {output.csv} --md {output.md} --plot {output.plot} > {log} 2>&1"
+        " {params.calibration} {params.cases} --csv {output.csv} --md {output.md} --plot {output.plot} > {log} 2>&1"
 
 
 rule report:
@@ -55,12 +57,14 @@ rule report:
         bed=BED,
         shear=SHEAR,
         cases=CASE_FILES,
+        **CALIBRATION_INPUT,
         claims=CLAIMS,
         figures=FIGURE_FILES,
     output:
         REPORT,
     params:
         config=CFG,
+        calibration=CALIBRATION_ARG,
         cases=case_args(),
         figdir=FIGURE_DIR,
         benchmarks=f"{R}/benchmarks",
@@ -74,5 +78,5 @@ rule report:
         f"{R}/benchmarks/report.tsv"
     shell:
         "leakdem report --config {params.config} --bed {input.bed} --shear {input.shear}"
-        " {params.cases} --claims {input.claims} --figures-dir {params.figdir}"
+        " {params.calibration} {params.cases} --claims {input.claims} --figures-dir {params.figdir}"
         " --benchmarks {params.benchmarks} --out {output} > {log} 2>&1"
