@@ -8,7 +8,9 @@ import yaml
 
 from conftest import job_counts, run_snakemake
 
-DOWNSTREAM = {"calibrate": 1, "bed": 1, "case": 5, "figures": 1, "claims": 1, "report": 1, "all": 1}
+# The default profile: five distinct cases, the baseline on three packings (two more beds).
+DOWNSTREAM = {"calibrate": 1, "bed": 1, "bed_replicate": 2, "case": 7, "figures": 1, "claims": 1, "report": 1,
+              "all": 1}
 
 
 def _config(cwd, name, edit=None, base=None):

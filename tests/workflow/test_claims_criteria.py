@@ -54,9 +54,10 @@ def _set(f, name, value):
 
 def test_every_claim_passes_on_the_unedited_study(files):
     v = _verdicts(files)
-    # C10 and C13 are shaped off the paper's numbers in the synthetic study.
+    # C10 and C13 are shaped off the paper's numbers in the synthetic study; C1's counterexamples
+    # are in test_report.py (the calibration).
     assert {k for k, c in v.items() if c.verdict == "reproduced"} >= {
-        "C1", "C2", "C3", "C4", "C6", "C7", "C8", "C9", "C11", "C12", "C14"}, {k: c.ours for k, c in v.items()}
+        "C2", "C3", "C4", "C6", "C7", "C8", "C9", "C11", "C12", "C14"}, {k: c.ours for k, c in v.items()}
 
 
 BASE = "2"   # W 15 cm, GWL 4 m

@@ -6,14 +6,18 @@ import yaml
 from conftest import job_counts, run_snakemake
 
 
-def _expected(n_sigma, n_cases):
-    return {"shear_test": n_sigma, "shear_fit": 1, "calibrate": 1, "bed": 1, "case": n_cases, "figures": 1,
-            "claims": 1, "report": 1, "all": 1}
+def _expected(n_sigma, n_cases, n_beds=0):
+    out = {"shear_test": n_sigma, "shear_fit": 1, "calibrate": 1, "bed": 1, "case": n_cases, "figures": 1,
+           "claims": 1, "report": 1, "all": 1}
+    if n_beds:
+        out["bed_replicate"] = n_beds
+    return out
 
 
 def test_default_profile_plans_every_job(workflow_copy):
     out = run_snakemake(workflow_copy, "-n").stdout
-    assert job_counts(out) == _expected(4, 5)  # six cases, case 6 = case 2
+    # Six cases, case 6 = case 2; the baseline (case 2) on three packings.
+    assert job_counts(out) == _expected(4, 7, 2)
     assert "results/default/cases/W0.15_gwl4_r0.h5" in out
     assert "results/default/shear/sigma_100000.h5" in out
 
@@ -42,14 +46,15 @@ def test_replicates_add_case_jobs(workflow_copy):
     def two(c):
         c["leakage"]["replicates"] = 2
     out = run_snakemake(workflow_copy, "-n", "--configfile", _edited_config(workflow_copy, two)).stdout
-    assert job_counts(out)["case"] == 10
-    assert job_counts(out)["bed_replicate"] == 1   # replicate 1 runs on its own packing
+    assert job_counts(out)["case"] == 4 * 2 + 3    # case 2 keeps its own three
+    assert job_counts(out)["bed_replicate"] == 2   # replicates run on their own packings
     assert "W0.15_gwl4_r1.h5" in out and "beds/bed_r1.h5" in out
 
 
 def test_a_case_can_ask_for_its_own_replicates(workflow_copy):
     def baseline_three(c):
         c["cases"]["2"]["replicates"] = 3
+        c["cases"]["1"]["replicates"] = 1
     out = run_snakemake(workflow_copy, "-n", "-p", "--configfile", _edited_config(workflow_copy, baseline_three)).stdout
     counts = job_counts(out)
     assert counts["case"] == 5 + 2 and counts["bed_replicate"] == 2
@@ -103,7 +108,7 @@ def test_changes_reach_exactly_their_dependants(workflow_copy, fake_cli_env):
     # Seepage settings matter only to the cases with water (4 of the 5 simulations).
     def seep(c):
         c["seepage"] = {"coupling_interval": 50}
-    assert _replan(cwd, env, _edited_config(cwd, seep, "seep.yaml"))["case"] == 4
+    assert _replan(cwd, env, _edited_config(cwd, seep, "seep.yaml"))["case"] == 4 + 2  # case 2 on three packings
 
     # A shear setting reruns the shear tests and what uses them: the calibration is made
     # on the same box, so the calibrated bed and cases too (with contact.source table2,
@@ -111,7 +116,7 @@ def test_changes_reach_exactly_their_dependants(workflow_copy, fake_cli_env):
     def shear(c):
         c["shear"]["shear_velocity"] = 0.01
     plan = _replan(cwd, env, _edited_config(cwd, shear, "shear.yaml"))
-    assert plan.get("shear_test") == 4 and plan["calibrate"] == 1 and plan["bed"] == 1 and plan["case"] == 5
+    assert plan.get("shear_test") == 4 and plan["calibrate"] == 1 and plan["bed"] == 1 and plan["case"] == 7
 
     def shear_table2(c):
         c["shear"]["shear_velocity"] = 0.01
@@ -128,14 +133,14 @@ def test_changes_reach_exactly_their_dependants(workflow_copy, fake_cli_env):
     assert _replan(cwd, env, _edited_config(cwd, threads, "threads.yaml")) == {}
 
     # Case 2 moved onto case 5's settings: case 6 keeps W0.15_gwl4_r0 and case 5's
-    # artefact is reused, so no simulation reruns; only the tables and figures.
+    # artefact is reused, so only case 2's two further packings at the new level run.
     def move(c):
         c["cases"]["2"]["gwl"] = 3.0
     plan = _replan(cwd, env, _edited_config(cwd, move, "move.yaml"))
-    assert "case" not in plan and plan.get("report") == 1
+    assert plan.get("case") == 2 and "bed" not in plan and plan.get("report") == 1
 
     # The particle size changes everything.
     def scale(c):
         c["particles"]["particle_scale"] = c["particles"]["particle_scale"] + 1.0
     plan = _replan(cwd, env, _edited_config(cwd, scale, "scale.yaml"))
-    assert plan["bed"] == 1 and plan["case"] == 5 and plan["shear_test"] == 4
+    assert plan["bed"] == 1 and plan["bed_replicate"] == 2 and plan["case"] == 7 and plan["shear_test"] == 4
