@@ -394,6 +394,12 @@ class SeepageConfig:
         _positive("seepage.cell_defect_diameters", self.cell_defect_diameters)
         if self.force_model not in ("paper", "buoyancy_drag"):
             raise ConfigError("seepage.force_model", self.force_model, "one of ['buoyancy_drag', 'paper']")
+        # The seepage model checks these again (SeepageParams); here they are refused for
+        # a case without water too, before any work.
+        if self.porosity_method not in ("centre", "area"):
+            raise ConfigError("seepage.porosity_method", self.porosity_method, "one of ['area', 'centre']")
+        if self.solver not in ("lu", "cg-amg"):
+            raise ConfigError("seepage.solver", self.solver, "one of ['cg-amg', 'lu']")
         if self.coupling_interval < 1:
             raise ConfigError("seepage.coupling_interval", self.coupling_interval, "an integer >= 1 step")
 

@@ -231,3 +231,39 @@ def test_partly_older_artefact_is_reported_as_mixed(artefacts, tmp_path):
     assert s["particle_stress"] == "mixed"
     assert _read(tmp_path / "vtk" / "mixed_particles_00.vtp").GetPointData().GetArray("szz_cells")
     assert _read(tmp_path / "vtk" / "mixed_particles_01.vtp").GetPointData().GetArray("stress")
+
+
+def _datasets_without_units(path):
+    missing = []
+
+    def visit(name, obj):
+        if isinstance(obj, h5py.Dataset) and "units" not in obj.attrs:
+            missing.append(name)
+    with h5py.File(path) as f:
+        f.visititems(visit)
+    return missing
+
+
+def test_every_dataset_of_every_artefact_has_units(artefacts):
+    """The README's "every dataset has a units attribute", engine state included."""
+    _, bed, wet, dry = artefacts
+    with h5py.File(bed) as f:
+        assert f["state/particles/vx"].attrs["units"] == "m/s"
+        assert f["state/removed/time"].attrs["units"] == "s"
+        assert f["state/engine/wvel"].attrs["units"] == "m/s"
+    for path in (bed, wet, dry):
+        assert _datasets_without_units(path) == [], path.name
+
+
+def test_every_vtk_file_holds_time_value(artefacts, wet_export, tmp_path):
+    """The README's "every VTK file holds TimeValue": case snapshots and the bed (0 s)."""
+    _, bed, _, _ = artefacts
+    summary, out = wet_export
+    files = [f for f in summary["files"]]
+    files += export_artefact(bed, tmp_path)["files"]
+    assert any(f.endswith("bed_particles.vtp") for f in files)
+    for f in files:
+        t = _read(f).GetFieldData().GetArray("TimeValue")
+        assert t is not None and t.GetNumberOfTuples() == 1, f
+    for f in (tmp_path / "bed_particles.vtp", tmp_path / "bed_contacts.vtp"):
+        assert vtk_to_numpy(_read(f).GetFieldData().GetArray("TimeValue"))[0] == 0.0

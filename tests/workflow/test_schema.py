@@ -107,12 +107,60 @@ def test_workflow_refuses_a_bad_config(workflow_copy):
 
 
 def test_readme_documents_every_config_key():
-    """The README's configuration table names every key of the schema (one level into
-    the study sections), so the user's manual cannot fall behind the code."""
+    """The README's configuration table is the generated one (``python -m leakdem.docs``),
+    names every key of the schema (one level into the study sections) and shows, for each,
+    the schema default and the default profile's value (config/config.yaml), so the user's
+    manual cannot fall behind the code."""
+    from leakdem.docs import BEGIN, END, _value, config_table
     readme = (REPO / "README.md").read_text()
+    assert config_table(REPO) in readme, "README's config table is stale: run `python -m leakdem.docs`"
+    table = readme[readme.index(BEGIN):readme.index(END)]
+    rows = {}
+    for line in table.splitlines()[3:]:
+        cells = [c.strip() for c in line.strip("|").split(" | ")]
+        rows[cells[0].strip("`")] = cells
+    profile = yaml.safe_load((REPO / "config/config.yaml").read_text())
     missing = []
     for section, node in SCHEMA["properties"].items():
         props = node.get("properties") if section != "cases" else None
-        keys = [f"{section}.{k}" for k in props] if props else [section]
-        missing += [k for k in keys if f"`{k}`" not in readme]
+        items = [(f"{section}.{k}", sub) for k, sub in props.items()] if props else [(section, node)]
+        for key, sub in items:
+            if key not in rows:
+                missing.append(key)
+                continue
+            _, schema_col, profile_col, meaning = rows[key]
+            assert schema_col == _value(sub["default"]), key
+            value = profile
+            for part in key.split("."):
+                value = value.get(part, sub["default"]) if isinstance(value, dict) else sub["default"]
+            assert profile_col.strip("*") == _value(value), key
+            assert profile_col.startswith("**") == (value != sub["default"]), key
+            for allowed in sub.get("enum", ()):
+                assert f"`{allowed}`" in meaning, (key, allowed)
     assert not missing, f"README lacks {missing}"
+
+
+@pytest.mark.parametrize("key, cls, field", [
+    ("contact.dashpot_mode", ContactModel, "dashpot_mode"),
+    ("seepage.solver", SeepageConfig, "solver"),
+    ("seepage.porosity_method", SeepageConfig, "porosity_method"),
+    ("seepage.force_model", SeepageConfig, "force_model"),
+    ("leakage.time_scaling", LeakageConfig, "time_scaling"),
+])
+def test_enum_values_are_the_codes(key, cls, field):
+    """The allowed values the schema (and so the README table) lists are exactly those the
+    package accepts: each listed value passes the package's own validation, another is
+    refused naming the key and the value."""
+    from leakdem.errors import ConfigError
+    from leakdem.seepage import SeepageParams
+    section, name = key.split(".")
+    allowed = SCHEMA["properties"][section]["properties"][name]["enum"]
+
+    for value in allowed:
+        cls(**{field: value})
+        if cls is SeepageConfig:  # the seepage model accepts them too
+            SeepageParams(**{field: value})
+    with pytest.raises(ConfigError) as exc:
+        cls(**{field: "no_such_value"})
+    assert key in str(exc.value) and "no_such_value" in str(exc.value)
+    assert all(a in str(exc.value) for a in allowed)

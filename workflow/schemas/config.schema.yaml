@@ -443,13 +443,15 @@ properties:
     additionalProperties: false
     properties:
       defect_widths:
-        description: opening widths at the paper's scale (m), scaled like cases.*.defect_width
+        description: opening widths of the parameter sweep (target `sweep`) at the paper's scale (m), scaled
+          like cases.*.defect_width
         type: array
         items: {type: number, exclusiveMinimum: 0}
         uniqueItems: true
         default: []
       gwls:
-        description: groundwater levels above the model bottom (m); 0 = no water
+        description: groundwater levels of the sweep above the model bottom (m; 0 = no water); every width
+          x every level becomes a case sweep_W<w>_gwl<g> (README, Parameter sweeps)
         type: array
         items: {type: number, minimum: 0}
         uniqueItems: true

@@ -26,6 +26,33 @@ CHECKPOINT_FORMAT = "leakdem-dem-checkpoint-1"
 REMOVED_ERODED = 1
 REMOVED_ESCAPED = 2
 
+# Units of every dataset ``write_state`` writes (the ``units`` attribute; ``1`` =
+# dimensionless, indices and flags included). Quantities are per metre of thickness
+# (plane strain, t = 1 m). A multi-column array lists its columns' units in order.
+STATE_UNITS = {
+    "particles": {
+        "x": "m", "z": "m", "vx": "m/s", "vz": "m/s", "w": "rad/s", "r": "m", "m": "kg/m",
+        "inertia": "kg m^2/m", "ids": "1", "alive": "1", "ext_fx": "N/m", "ext_fz": "N/m",
+        "x0": "m", "z0": "m", "layer": "1", "fx": "N/m", "fz": "N/m", "tq": "N m/m",
+        "xref": "m", "zref": "m", "removed_step": "1", "status": "1",
+    },
+    "engine": {
+        "nb_start": "1", "nb_j": "1",
+        "hist": "N/m, N m/m (shear force, rolling moment)",
+        "out": "N/m, N/m, N m/m, N m/m (fx, fz on the second body; torque on the first, on the second)",
+        "rv_start": "1", "rv_k": "1", "ws_start": "1", "ws_p": "1", "ws_wall": "1",
+        "ws_hist": "N/m, N m/m (shear force, rolling moment)",
+        "ws_out": "N/m, N/m, N m/m (fx, fz, torque on the particle)",
+        "wkind": "1",
+        "wgeom": "m, rad (segment: x0, z0, x1, z1 in m; arc: xc, zc, radius in m, theta0, span in rad)",
+        "wvel": "m/s", "wmu": "1", "wmur": "1", "wforce": "N/m",
+        "wdisp": "m", "servo_target": "N/m", "servo_dir": "1", "servo_gain": "(m/s)/(N/m)",
+        "servo_vmax": "m/s", "pipe": "m (xc, zc, radius)", "domain": "m (x0, x1, z0, z1)",
+        "flags": "1",
+    },
+    "removed": {"id": "1", "step": "1", "time": "s", "mass": "kg/m", "x": "m", "z": "m", "kind": "1"},
+}
+
 
 @dataclass(frozen=True)
 class Contacts:
@@ -547,13 +574,14 @@ class Simulation:
             self.write_state(f.create_group("state"))
 
     def write_state(self, group) -> None:
-        """Store the complete state in HDF5 group ``group``."""
+        """Store the complete state in HDF5 group ``group``; every dataset carries a
+        ``units`` attribute (``STATE_UNITS``; per metre of thickness, the model is 2D)."""
         g = group.create_group("particles")
         for name in Particles.FIELDS:
-            g.create_dataset(name, data=getattr(self.p, name))
+            g.create_dataset(name, data=getattr(self.p, name)).attrs["units"] = STATE_UNITS["particles"][name]
         s = group.create_group("engine")
         for name in self._STATE_ARRAYS:
-            s.create_dataset(name, data=getattr(self, name))
+            s.create_dataset(name, data=getattr(self, name)).attrs["units"] = STATE_UNITS["engine"][name]
         for name in self._STATE_SCALARS:
             s.attrs[name] = getattr(self, name)
         s.attrs["gravity"] = self.gravity
@@ -566,7 +594,8 @@ class Simulation:
         w.attrs["pipe"] = self.walls.pipe if self.walls.pipe is not None else ()
         r = group.create_group("removed")
         for k, v in self.removed.items():
-            r.create_dataset(k, data=np.asarray(v, float if k in ("time", "mass", "x", "z") else np.int64))
+            r.create_dataset(k, data=np.asarray(v, float if k in ("time", "mass", "x", "z") else np.int64)
+                             ).attrs["units"] = STATE_UNITS["removed"][k]
 
     @classmethod
     def load_checkpoint(cls, path) -> "Simulation":

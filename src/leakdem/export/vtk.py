@@ -27,7 +27,9 @@ Axes: the model is a vertical section in (x, z), z up. Points are written as
 ``(x, z, 0)``, so VTK's y is the model's height and ParaView's default XY view shows the
 section upright; vectors are ``(vx, vz, 0)`` and the stress tensor is
 ``[[sxx, sxz, 0], [sxz, szz, 0], [0, 0, 0]]`` in that frame (the out-of-plane stress
-is not modelled and written as 0). Every file holds a field array ``TimeValue`` (s).
+is not modelled and written as 0). Every file holds a field array ``TimeValue`` (s):
+the snapshot's simulated time since the start of leakage, 0 for a bed (the state every
+case starts from).
 
 Files are VTK XML, binary appended and zlib-compressed, written with VTK's own writers.
 """
@@ -280,6 +282,10 @@ def export_case(path, out_dir, snapshot=None) -> dict:
                                                  "cells" if fallback == len(keys) else "mixed")}
 
 
+# The bed is the state every case starts from: leakage time 0 s.
+BED_TIME = 0.0
+
+
 def export_bed(path, out_dir) -> dict:
     """Write the VTK files of a bed artefact's final (equilibrated) state."""
     from .. import measure as ms
@@ -294,9 +300,9 @@ def export_bed(path, out_dir) -> dict:
     sxx, szz, sxz = ms.particle_stress(p.x, p.z, p.r, c.i, c.j, c.cx, c.cz, c.fx, c.fz,
                                        wall=(c.wall_p, c.wall_cx, c.wall_cz, c.wall_fx, c.wall_fz))
     pd = particles_polydata(p.x[a], p.z[a], p.r[a], (p.x - p.x0)[a], (p.z - p.z0)[a], p.vx[a], p.vz[a],
-                            p.layer[a], stress=(sxx[a], szz[a], sxz[a]), ids=p.ids[a])
+                            p.layer[a], stress=(sxx[a], szz[a], sxz[a]), ids=p.ids[a], time=BED_TIME)
     files = [write_vtk(pd, out / f"{path.stem}_particles.vtp")]
-    cd = contacts_polydata(p.x[c.i], p.z[c.i], p.x[c.j], p.z[c.j], c.fn)
+    cd = contacts_polydata(p.x[c.i], p.z[c.i], p.x[c.j], p.z[c.j], c.fn, time=BED_TIME)
     files.append(write_vtk(cd, out / f"{path.stem}_contacts.vtp"))
     return {"artefact": str(path), "kind": "leakdem-bed", "files": [str(x) for x in files],
             "time_series": [], "particle_stress": "particles"}
