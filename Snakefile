@@ -1,8 +1,9 @@
 # leakdem: the whole numerical study of Wang et al., Water 2025, 17, 3400, in one command.
 #
 #   snakemake -j2                                   # default reproduction (config/config.yaml)
-#   snakemake -j2 --configfile config/smoke.yaml    # tiny end-to-end check, a few minutes
+#   snakemake -j2 --configfile config/smoke.yaml    # tiny end-to-end check, 1-2 min (README)
 #   snakemake -j2 --configfile config/paper.yaml    # the paper's particle size and duration
+#   snakemake -j2 sweep --configfile my-sweep.yaml  # a target goes BEFORE --configfile
 #
 # A profile file is complete on its own: with --configfile, config/config.yaml is NOT
 # read, and every key the profile leaves out takes the schema default (which equals the

@@ -1,5 +1,6 @@
 # Smoke profile: a tiny box that runs the whole chain (shear, bed, three cases, figures,
-# claims, report) in a few minutes. Not a reproduction: its claims verdicts mean nothing.
+# claims, report) in 1-2 minutes on two cores (README, "Profiles"). Not a reproduction:
+# its claims verdicts mean nothing.
 # A complete profile: config/config.yaml is not read with --configfile.
 profile: smoke
 description: >-

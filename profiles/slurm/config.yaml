@@ -2,7 +2,7 @@
 #
 #   pip install -e '.[cluster]'          # the plugin, into the environment that has leakdem
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml
-#   snakemake --profile profiles/slurm --configfile my-sweep.yaml sweep
+#   snakemake --profile profiles/slurm sweep --configfile my-sweep.yaml   # a target goes before --configfile
 #
 # Run it from the repository root on a login node, inside a terminal multiplexer (tmux,
 # screen): this Snakemake process submits every job with sbatch and waits for them. The
@@ -11,8 +11,8 @@
 # Edit before the first run: slurm_account and slurm_partition below (delete a line to
 # use your cluster's default). Memory (mem_mb) and wall time (runtime, minutes) come from
 # the rules themselves and grow with the profile's particle count (workflow/rules/
-# common.smk: a case asks ~20 min at particle_scale 3 and ~24 h at the paper's scale on
-# one core); a value under set-resources replaces a rule's own.
+# common.smk: a case asks 19 min at particle_scale 3 and 19 h at the paper's scale on
+# one core, from `snakemake -n`, 2026-12-15); a value under set-resources replaces a rule's own.
 
 executor: slurm
 jobs: 100                  # jobs queued or running at once
