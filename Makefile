@@ -22,6 +22,9 @@ reproduce: install
 	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/snakemake -j$(CORES)
 
 bench: install
+	@echo "make bench: DEM throughput at particle_scale 2 and 1 (the paper's size), 1 and 2 threads."
+	@echo "  The first run generates and caches a settled bed per scale in results/bench/ (~36,000 disks,"
+	@echo "  1-2 min; ~146,000 disks, 10-13 min on two cores); every later run starts timing at once."
 	$(VENV)/bin/leakdem bench --scale 2 1
 
 # The README's images, copied from a finished default run (make reproduce; the

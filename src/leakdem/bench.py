@@ -7,7 +7,9 @@ contacts_per_particle, rebuilds, peak_rss_mb``.
 from __future__ import annotations
 
 import json
+import math
 import resource
+import sys
 import time
 from pathlib import Path
 
@@ -21,13 +23,42 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def bed_for_scale(scale: float, cache_dir: Path, seed: int = 1):
-    """A settled bed at ``particle_scale = scale``, generated once and cached."""
+def expected_particles(cfg: SceneConfig) -> float:
+    """Disks in the paper's box at the config's scale: solid area over the mean disk area
+    (the estimate the workflow sizes its jobs with, workflow/rules/common.smk)."""
+    g, p = cfg.geometry, cfg.particles
+    a, b = p.radius_range
+    area = (g.width * g.height - math.pi * g.pipe_radius ** 2) * (1.0 - cfg.bed.porosity)
+    return area / (math.pi * (a * a + a * b + b * b) / 3.0)
+
+
+def expected_bed_seconds(cfg: SceneConfig) -> float:
+    """Rough wall time of generating the bed on two cores: measured 28 s at 17,000 disks
+    and 622 s at 146,000 (README, "Bed and shear"), ~N^1.5."""
+    return 30.0 * (expected_particles(cfg) / 17000.0) ** 1.5 * 0.8 / cfg.dem.timestep_safety
+
+
+def _minutes(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60.0:.0f} min"
+
+
+def bed_for_scale(scale: float, cache_dir: Path, seed: int = 1, announce=None):
+    """A settled bed at ``particle_scale = scale``, generated once and cached.
+
+    Generating one takes minutes (about 10 at the paper's scale), so it is announced
+    first through ``announce`` (default: a line on stderr)."""
     path = Path(cache_dir) / f"bench_bed_scale{scale:g}_seed{seed}.h5"
     if not path.exists():
         cfg = SceneConfig.from_dict({"particles": {"particle_scale": scale}, "bed": {"seed": seed}})
+        say = announce or (lambda msg: print(msg, file=sys.stderr, flush=True))
+        say(f"bench: no settled bed cached for particle_scale {scale:g} in {path.parent}/: generating "
+            f"one first (~{expected_particles(cfg):,.0f} disks, the paper's 8 m x 4 m box with the pipe; "
+            f"about {_minutes(expected_bed_seconds(cfg))} on two cores, once; cached as {path.name}, "
+            f"later runs start timing at once)")
+        t0 = time.perf_counter()
         sim, report = generate_bed(cfg)
         write_bed(path, sim, cfg, report)
+        say(f"bench: bed for particle_scale {scale:g} generated in {_minutes(time.perf_counter() - t0)}")
     return path
 
 

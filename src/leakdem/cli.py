@@ -89,6 +89,25 @@ def cmd_info(args):
     return EXIT_OK
 
 
+class HelpFormatter(argparse.HelpFormatter):
+    """Wraps the description paragraph by paragraph (blank lines kept) and shows every
+    option's default (SI units are in each option's text), leaving out defaults that say
+    nothing (None, False, an empty list)."""
+
+    def _fill_text(self, text, width, indent):
+        import textwrap
+        return "\n\n".join(textwrap.fill(" ".join(par.split()), width, initial_indent=indent,
+                                          subsequent_indent=indent) for par in text.split("\n\n"))
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if ("%(default)" in text or default is argparse.SUPPRESS or default is None or default is False
+                or default == [] or not action.option_strings or action.nargs == 0):
+            return text
+        return text + " (default: %(default)s)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="leakdem",
@@ -98,28 +117,66 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("-v", "--verbose", action="store_true", help="debug output")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
 
-    b = sub.add_parser("bench", help="DEM throughput (particle-steps per second), static and flowing bed")
+    b = sub.add_parser(
+        "bench", help="DEM throughput (particle-steps per second), static and flowing bed",
+        formatter_class=HelpFormatter,
+        description="Time the leakage-stage DEM step on a settled bed of the paper's 8 m x 4 m box "
+                    "with the pipe: 'static' (the equilibrated bed) and 'flowing' (the same bed "
+                    "draining through an opening of --opening m at the crown), for every --scale and "
+                    "thread count. Prints one JSON line per measurement and a table: particles, "
+                    "threads, steps, wall s, million particle-steps per second (wall and CPU), "
+                    "contacts per particle, neighbour-list rebuilds, peak RSS in MB.\n\n"
+                    "The first run at a scale generates and caches its settled bed in --cache-dir: "
+                    "minutes (about 1-2 min at scale 2 and 10-13 min at scale 1, the paper's 146,000 "
+                    "disks, on two cores); it is announced before it starts. Later runs reuse it.")
     b.add_argument("--scale", type=float, nargs="+", default=[2.0],
-                   help="particle_scale values (1 = paper's 6-9 mm radii; 2 = twice as large)")
+                   help="particle_scale values (-; 1 = the paper's 6-9 mm radii; 2 = twice as large)")
     b.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="numba thread counts to time")
-    b.add_argument("--steps", type=int, default=2000, help="timed steps per measurement")
-    b.add_argument("--opening", type=float, default=0.4, help="pipe opening (m) for the flowing bed")
-    b.add_argument("--cache-dir", default="results/bench", help="where settled beds are cached")
+    b.add_argument("--steps", type=int, default=2000, help="timed DEM steps per measurement")
+    b.add_argument("--opening", type=float, default=0.4, help="pipe opening of the flowing bed (m)")
+    b.add_argument("--cache-dir", default="results/bench", help="folder where settled beds are cached")
     b.set_defaults(func=cmd_bench)
 
-    d = sub.add_parser("bed", help="generate and equilibrate the bed (Figure 4); writes one HDF5 artefact")
-    d.add_argument("--config", help="YAML config (sections geometry, particles, contact, dem, bed)")
+    d = sub.add_parser(
+        "bed", help="generate and equilibrate the bed (Figure 4); writes one HDF5 artefact",
+        formatter_class=HelpFormatter,
+        description="Generate the bed of paper Figure 4: frictionless radius expansion to the "
+                    "target porosity (bed.porosity), deposition under gravity with the contact "
+                    "friction, levelling at geometry.height (m), and equilibration until the mean "
+                    "unbalanced-force ratio is below bed.ratio_tolerance. Writes one artefact (kind "
+                    "leakdem-bed): particles (m, kg/m), the complete engine state the cases start "
+                    "from, porosity/coordination profiles and the vertical-stress field (Pa); every "
+                    "dataset carries its units. Takes ~30 s at particle_scale 3 and ~10 min at the "
+                    "paper's scale on two cores. Exit status 3 when the packing misses its target.")
+    d.add_argument("--config",
+                   help="YAML config (sections geometry, particles, contact, dem, bed; other sections "
+                        "are ignored). Without it every key takes its default (particle_scale 1: the "
+                        "paper's 146,000 disks)")
     d.add_argument("--out", required=True, type=Path, help="output artefact (.h5)")
     d.set_defaults(func=cmd_bed)
 
-    c = sub.add_parser("case", help="run one leakage case (Table 3) from a bed; writes one HDF5 artefact")
+    c = sub.add_parser(
+        "case", help="run one leakage case (Table 3) from a bed; writes one HDF5 artefact",
+        formatter_class=HelpFormatter,
+        description="Run one leakage case of the config's 'cases' from a bed artefact: open the "
+                    "pipe's defect (cases.NAME.defect_width, m), apply the Darcy seepage force when "
+                    "the water table (cases.NAME.gwl, m above the model bottom) is above the crown, "
+                    "and record time series (s, m, Pa, kg/m), snapshots and the removed disks. "
+                    "Checkpoints go to the work dir every leakage.checkpoint_interval s of simulated "
+                    "time (the two newest are kept), so an interrupted run continues with --resume. "
+                    "Writes one artefact (kind leakdem-case). Exit status 2 for bad input (before any "
+                    "work), 3 when the run goes unstable (last good checkpoint kept).")
     c.add_argument("--config", required=True, help="YAML config (all sections; cases under 'cases')")
-    c.add_argument("--bed", required=True, type=Path, help="bed artefact from 'leakdem bed'")
+    c.add_argument("--bed", required=True, type=Path, help="bed artefact from 'leakdem bed' (.h5)")
     c.add_argument("--case", required=True, help="case name as in the config's 'cases' (e.g. 2)")
     c.add_argument("--out", required=True, type=Path, help="output artefact (.h5)")
-    c.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in the work dir")
-    c.add_argument("--work-dir", type=Path, help="checkpoints and mesh cache (default: OUT with .work)")
-    c.add_argument("--threads", type=int, default=0, help="numba threads (0: config dem.threads or all cores)")
+    c.add_argument("--resume", action="store_true",
+                   help="continue from the newest checkpoint in the work dir (refused if it was made "
+                        "with other settings)")
+    c.add_argument("--work-dir", type=Path, help="checkpoints and fluid-mesh cache (default: OUT with .work "
+                                                   "instead of .h5)")
+    c.add_argument("--threads", type=int, default=0,
+                   help="numba threads (0: the config's dem.threads, or numba's default, all cores)")
     c.add_argument("--replicate", type=int, default=0,
                    help="replicate index: 0 is the case itself; k > 0 adds a seeded velocity "
                         "perturbation (1e-5 m/s) so the chaotic flow gives an independent realisation")

@@ -1,6 +1,6 @@
 """Contact fabric: orientation histograms, directional retention R = N/N0.
 
-Definitions (SPEC Sec. 4, paper Sec. 3.3.1)
+Definitions (paper Sec. 3.3.1; claims C6, C10 and C13 in the README)
 -------------------------------------------
 * Contact normal angle ``theta = atan2(nz, nx)`` in degrees, in [0, 360),
   measured anticlockwise from +x; 90 deg is vertical.

@@ -77,7 +77,8 @@ def add_report_parsers(subparsers):
     """Register ``figures``, ``claims`` and ``report`` on an argparse subparsers object."""
     f = subparsers.add_parser(
         "figures", help="draw the paper's Figures 4-18 (PNG) from the artefacts",
-        description="Draw Figures 4-18 from the bed, shear and case artefacts. Axes in SI units "
+        description="Draw Figures 4-18 from the bed, shear and case artefacts (not Figure 8: it "
+                    "shows the paper's laboratory test, not the simulation). Axes in SI units "
                     "(lengths m, time s with a second axis in the paper's PFC steps, stresses kPa). A "
                     "figure whose inputs are missing is written as a panel naming what is missing.")
     _common(f)
@@ -88,7 +89,9 @@ def add_report_parsers(subparsers):
 
     c = subparsers.add_parser(
         "claims", help="measure claims C1-C14 on the artefacts; write claims.csv and claims.md",
-        description="Evaluate claims C1-C14 (SPEC Sec. 4) on the artefacts. Columns: id, claim, "
+        description="Evaluate claims C1-C14 (the paper's statements of its Secs. 2.2.3 "
+                    "(direct-shear calibration) to 3.3 (parametric effects); listed in the README, \"The default run: what reproduced\") on the "
+                    "artefacts. Columns: id, claim, "
                     "paper_value, ours, criterion, verdict (reproduced / not reproduced / not "
                     "measurable). Angles in deg, stresses in kPa, settlements in m, changes in %.")
     _common(c)

@@ -377,14 +377,28 @@ def _plot(df, noise, conv, path):
 
 # ---------------------------------------------------------------------------- CLI
 def add_convergence_parser(sub) -> None:
-    c = sub.add_parser("convergence", help="tabulate and plot the speed/accuracy study from its case artefacts")
-    c.add_argument("--config", required=True, type=Path, help="the profile's effective config (YAML)")
+    from ..cli import HelpFormatter
+    c = sub.add_parser(
+        "convergence", help="tabulate and plot the speed/accuracy study from its case artefacts",
+        formatter_class=HelpFormatter,
+        description="The speed/accuracy study (workflow target `convergence`): compare the "
+                    "end-of-run results of every run (maximum settlement m, removed mass kg/m, peak "
+                    "vertical stress Pa, contact retention R_H and R_V) with the run at each knob's "
+                    "finest value, and the baseline's replicates for the noise floor. Writes "
+                    "convergence.csv (every number, SI units), convergence.md (the tables, "
+                    "deviations in %) and convergence.png (CPU seconds against deviation). The runs "
+                    "expected are planned from the config's 'convergence' section; every one must "
+                    "be given with --run.")
+    c.add_argument("--config", required=True, type=Path,
+                   help="the profile's effective config (YAML; results/<profile>/config.yaml)")
     c.add_argument("--run", action="append", default=[], metavar="NAME=ARTEFACT",
-                   help="one run of the study (name as planned, e.g. particle_scale-2) and its case artefact")
+                   help="one run of the study (name as planned, e.g. particle_scale-2) and its case "
+                        "artefact (.h5); repeat for every run")
     c.add_argument("--out-dir", required=True, type=Path,
                    help="where convergence.csv, convergence.md and convergence.png go")
     c.add_argument("--benchmark-dir", type=Path,
-                   help="Snakemake benchmark files case_NAME.tsv, for the CPU seconds of each run")
+                   help="Snakemake benchmark files case_NAME.tsv, for the CPU seconds of each run "
+                        "(without it the CPU column is empty)")
     c.set_defaults(func=cmd_convergence)
 
 

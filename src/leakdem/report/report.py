@@ -131,7 +131,8 @@ def write_report(study: Study, out, claims_csv=None, figures_dir=None, benchmark
               + ("" if profile == "default" else f" --configfile config/{profile}.yaml") + "`.", ""]
 
     # Claims
-    parts += ["## Claims (SPEC Sec. 4)", ""]
+    parts += ["## Claims (C1-C14: the paper's statements of Secs. 2.2.3-3.3 of Wang et al. 2025, listed in "
+              "the README, \"The default run: what reproduced\")", ""]
     if claims_csv and Path(claims_csv).exists():
         from .claims import COLUMNS, _md_cell
         with open(claims_csv) as f:

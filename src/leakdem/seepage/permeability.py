@@ -1,4 +1,4 @@
-"""Kozeny-Carman hydraulic conductivity (paper Eq. 8, SPEC section 3)."""
+"""Kozeny-Carman hydraulic conductivity (paper Eq. 8, Sec. 2.2.1)."""
 from __future__ import annotations
 
 import numpy as np
