@@ -52,7 +52,7 @@ keeps this list equal to what is parsed):
     leakdem info case2.h5 [--json]
     leakdem info ARTEFACT.h5
     make test, make reproduce, make test PYTHON=python3.12, make reproduce CORES=8,
-    make bench, make docs-figures, make docs-table
+    make install PYTHON=python3.13, make bench, make docs-figures, make docs-table
     python -m leakdem.docs
     the h5py/pandas example
 """
