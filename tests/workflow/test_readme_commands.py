@@ -22,7 +22,7 @@ What is run, in a throw-away copy of the workflow (so nothing is written in the 
 - ``python -m leakdem.docs`` as ``--check`` (the configuration table is current);
 - the cluster table's per-rule requests, checked against the dry runs' resources.
 
-Not run (listed in ``NOT_RUN``): simulations and installs (``leakdem bed/shear/case/
+Not run (listed in ``NOT_RUN``): simulations and installs (``leakdem bed/shear/calibrate/case/
 bench/export/sweep``, ``make`` without ``-n``, ``pip``, ``git clone``, ``rm``).
 
 The commands covered by the README of this revision (``test_docstring_lists_the_commands``
@@ -78,7 +78,7 @@ README = (REPO / "README.md").read_text()
 LEAKDEM = str(BIN / "leakdem")
 RUN_PREFIXES = ("snakemake", "leakdem", "make", "python -m leakdem", "cp ", "time snakemake")
 # Documented but too costly or not local: simulations, installs, clones, removals.
-NOT_RUN = ("leakdem bed", "leakdem shear", "leakdem case  --config", "leakdem case --config", "leakdem case  ...",
+NOT_RUN = ("leakdem bed", "leakdem shear", "leakdem calibrate", "leakdem case  --config", "leakdem case --config", "leakdem case  ...",
            "leakdem bench", "leakdem export", "leakdem sweep", "leakdem figures", "leakdem claims",
            "leakdem report", "leakdem convergence --config", "pip ", ".venv/bin/pip", "git clone", "rm ",
            "cffconvert", "python benchmarks/", "leakdem case ...")
