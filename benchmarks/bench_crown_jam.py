@@ -1,0 +1,307 @@
+"""Does the crown opening jam? The probability, over independent beds, that the leakage
+case's opening arrests the erosion at its start, per particle scale, material, opening
+and water table.
+
+    NUMBA_NUM_THREADS=1 python benchmarks/bench_crown_jam.py \
+        [--scales 3] [--materials table2 calibrated] [--widths 0.13 0.15 0.17] \
+        [--gwls 0 4] [--seeds 1 2 3 4 5] [--window 1.0] [--pipe same] \
+        [--calibration results/jam/calibration.h5] [--out results/jam]
+
+Scene: the default profile (config/config.yaml: the paper's 8 m x 4 m box and 1 m pipe),
+with the particle scale given and the opening scaled with the particles as the default
+profile does (W/d = 8.7, 10, 11.3 for the paper's 13, 15, 17 cm at any scale). Each run
+starts from an equilibrated bed (the project's own bed generation with ``bed.seed``; beds
+are cached per scale, material and seed under ``<out>/beds/`` and built once) and runs
+the leakage case (the project's case runner, seepage coupled when the water table is
+above the crown) for ``--window`` seconds of simulated time; no time scaling.
+
+Materials (contact friction mu, rolling resistance mu_r; everything else Table 2):
+
+- ``table2``: mu = mu_r = 0.3, the paper's Table 2 as published;
+- ``calibrated``: the friction and rolling resistance of the direct-shear calibration
+  artefact (``leakdem shear --calibrate``) given by ``--calibration``.
+
+Pipe contacts (``--pipe``): ``same`` (the disk-disk coefficients, the default of the
+engine), or ``mu=<a>,mu_r=<b>`` to give the pipe wall (ball-facet contacts) its own
+coefficients, set on the bed's walls before the case starts.
+
+Verdict of one run: ``jammed`` when no grain was eroded in the second half of the window
+(t > window / 2), else ``flowing``. Why: a grain over a W/d ~ 10 opening that is not held
+falls one diameter in sqrt(2 d / g) ~ 0.1 s (scale 3) and the free discharge of such an
+opening is hundreds of grains per second, so half a second without a single grain is an
+arch that holds under its own overburden, not a lull in the flow. ``eroded_count`` tells
+an arch that formed at once (a handful of grains) from one that formed after a flow.
+
+Writes ``jam.csv`` (one row per run; a run already there is skipped, so a stopped study
+continues where it stopped), ``jam_series.csv`` (eroded mass against time per run) and
+``jam.md`` (per setting: jammed / beds with the Wilson 95 % interval of the probability).
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import csv
+import logging
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from leakdem.config import RunConfig, load_yaml
+from leakdem.scenes.bed import generate_bed, write_bed
+from leakdem.scenes.case import CaseRun
+
+TABLE2 = (0.3, 0.3)
+COLUMNS = ["scale", "material", "mu", "mu_r", "pipe", "W_paper_m", "W_model_m", "W_over_d", "gwl_m", "seed",
+           "window_s", "n_particles", "eroded_count", "eroded_mass_kg_per_m", "t_first_s", "t_last_s",
+           "eroded_last_half", "verdict", "wall_s", "bed_wall_s"]
+# Sensitivity of the verdict: a run with fewer grains than this in the window's second half
+# is a trickle through a nearly closed arch (flowing runs carry tens to hundreds there).
+TRICKLE = 5
+KEY = ("scale", "material", "pipe", "W_paper_m", "gwl_m", "seed", "window_s")
+
+
+def wilson(k: int, n: int, z: float = 1.96):
+    """Wilson score interval of a binomial proportion k / n."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = k / n
+    den = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def calibrated_material(path: Path):
+    with h5py.File(path, "r") as f:
+        g = f["calibration"]
+        best = int(g.attrs["best"])
+        return (float(g.attrs["friction"]), float(g.attrs["rolling_friction"]),
+                float(g["phi_deg"][()][best]), bool(g.attrs["converged"]))
+
+
+def parse_pipe(text: str):
+    """``same`` -> None; ``mu=0,mu_r=0`` -> (0.0, 0.0)."""
+    if text == "same":
+        return None
+    vals = dict(kv.split("=") for kv in text.split(","))
+    return float(vals["mu"]), float(vals["mu_r"])
+
+
+def base_config(profile: Path, scale: float, mu: float, mu_r: float, seed: int, window: float) -> dict:
+    cfg = load_yaml(profile)
+    for k in ("profile", "description", "convergence", "shear", "sweep", "overwrite"):
+        cfg.pop(k, None)
+    cfg = copy.deepcopy(cfg)
+    cfg.setdefault("particles", {})["particle_scale"] = float(scale)
+    cfg["contact"] = {**cfg.get("contact", {}), "friction": float(mu), "rolling_friction": float(mu_r)}
+    cfg.setdefault("bed", {})["seed"] = int(seed)
+    lk = cfg.setdefault("leakage", {})
+    lk.update({"duration": float(window), "output_interval": window / 20.0, "time_scaling": "none",
+               "checkpoint_interval": 1e3 * window,  # no checkpoints: a run is short
+               "scale_opening_with_particles": True, "replicates": 1})
+    return cfg
+
+
+def bed_path(out: Path, scale, material, seed) -> Path:
+    return out / "beds" / f"bed_s{scale:g}_{material}_seed{seed}.h5"
+
+
+def ensure_bed(path: Path, cfg: dict) -> float:
+    """Build the bed once; returns the wall seconds it took (0 when cached)."""
+    if path.exists():
+        return 0.0
+    path.parent.mkdir(parents=True, exist_ok=True)
+    scene = RunConfig.from_dict(cfg).scene
+    t0 = time.perf_counter()
+    sim, report = generate_bed(scene)
+    write_bed(path, sim, scene, report, raw_config=cfg)
+    wall = time.perf_counter() - t0
+    print(f"  bed {path.name}: {int(sim.p.alive.sum())} particles, porosity {report['porosity']:.4f}, "
+          f"{wall:.0f} s", flush=True)
+    return wall
+
+
+def one_run(cfg: dict, W: float, gwl: float, bed: Path, pipe, work: Path, mesh_root: Path) -> dict:
+    cfg = {**cfg, "cases": {"jam": {"defect_width": float(W), "gwl": float(gwl)}}}
+    run = RunConfig.from_dict(cfg)
+    scale = run.scene.particles.particle_scale
+    out = work / "case.h5"
+    # The seepage mesh depends on the opening and the scale only: cached across seeds.
+    wd = mesh_root / f"s{scale:g}_W{W:g}_gwl{gwl:g}"
+    t0 = time.perf_counter()
+    cr = CaseRun(run, "jam", bed, out, work_dir=wd, progress=False)
+    m = cr.sim0.model
+    assert math.isclose(m.friction, run.scene.contact.friction) and \
+        math.isclose(m.rolling_friction, run.scene.contact.rolling_friction), "bed material differs"
+    if pipe is not None:
+        iw = cr.sim0.walls.index("pipe")
+        cr.sim0.walls.mu[iw], cr.sim0.walls.mu_r[iw] = pipe
+        cr.sim0.set_model(cr.sim0.model)  # re-resolve the walls' coefficients
+    summary = cr.execute()
+    wall = time.perf_counter() - t0
+    with h5py.File(out) as f:
+        kind = f["removed/kind"][()]
+        t_rm = f["removed/t"][()][kind == 1]
+        m_rm = f["removed/mass"][()][kind == 1]
+        series_t = f["series/t"][()]
+        series_m = f["series/removed_mass"][()]
+    T = summary["duration"]
+    late = int(np.sum(t_rm > 0.5 * T))
+    d = run.scene.particles.mean_diameter
+    return {"W_model_m": cr.width, "W_over_d": cr.width / d, "n_particles": summary["n_particles_initial"],
+            "eroded_count": int(t_rm.size), "eroded_mass_kg_per_m": float(m_rm.sum()),
+            "t_first_s": float(t_rm.min()) if t_rm.size else math.nan,
+            "t_last_s": float(t_rm.max()) if t_rm.size else math.nan,
+            "eroded_last_half": late, "verdict": "flowing" if late else "jammed",
+            "wall_s": wall, "series": (series_t, series_m)}
+
+
+def fmt(v):
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return v
+
+
+def key_of(row) -> tuple:
+    out = []
+    for k in KEY:
+        v = row[k]
+        out.append(round(float(v), 6) if k in ("scale", "W_paper_m", "gwl_m", "window_s") else
+                   (int(v) if k == "seed" else str(v)))
+    return tuple(out)
+
+
+def read_rows(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def write_md(rows: list[dict], path: Path, note: str):
+    groups = {}
+    for r in rows:
+        k = (float(r["scale"]), r["material"], r["pipe"], float(r["W_paper_m"]), float(r["gwl_m"]),
+             float(r["window_s"]))
+        groups.setdefault(k, []).append(r)
+    lines = ["# Crown-opening jam probability", "", note, "",
+             "| scale | material | pipe contacts | W paper (cm) | W/d | water | window (s) | jammed / beds | "
+             f"P(jam) | Wilson 95 % | seeds jammed | < {TRICKLE} grains in 2nd half | "
+             "eroded kg/m (flowing runs, min-max) | wall s / run |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for k in sorted(groups):
+        rs = sorted(groups[k], key=lambda r: int(r["seed"]))
+        n = len(rs)
+        jam = [r for r in rs if r["verdict"] == "jammed"]
+        lo, hi = wilson(len(jam), n)
+        flow = [float(r["eroded_mass_kg_per_m"]) for r in rs if r["verdict"] != "jammed"]
+        mass = f"{min(flow):.0f}-{max(flow):.0f}" if flow else "-"
+        seeds = ",".join(r["seed"] for r in jam) or "-"
+        wall = np.mean([float(r["wall_s"]) for r in rs])
+        slow = [r for r in rs if int(r["eroded_last_half"]) < TRICKLE]
+        lo2, hi2 = wilson(len(slow), n)
+        water = "dry" if k[4] == 0 else f"GWL {k[4]:g} m"
+        lines.append(f"| {k[0]:g} | {k[1]} | {k[2]} | {100 * k[3]:g} | {float(rs[0]['W_over_d']):.1f} | {water} | "
+                     f"{k[5]:g} | {len(jam)}/{n} | {len(jam) / n:.2f} | {lo:.2f}-{hi:.2f} | {seeds} | "
+                     f"{len(slow)}/{n} ({lo2:.2f}-{hi2:.2f}) | {mass} | "
+                     f"{wall:.0f} |")
+    path.write_text("\n".join(lines) + "\n")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--profile", type=Path, default=Path("config/config.yaml"))
+    ap.add_argument("--scales", type=float, nargs="+", default=[3.0])
+    ap.add_argument("--materials", nargs="+", default=["table2", "calibrated"], choices=["table2", "calibrated"])
+    ap.add_argument("--widths", type=float, nargs="+", default=[0.13, 0.15, 0.17], help="openings at the paper's scale (m)")
+    ap.add_argument("--gwls", type=float, nargs="+", default=[0.0, 4.0], help="water tables (m; 0 = dry)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
+    ap.add_argument("--window", type=float, default=1.0, help="simulated seconds per run")
+    ap.add_argument("--pipe", default="same", help="'same' or 'mu=<a>,mu_r=<b>' for the disk-pipe contacts")
+    ap.add_argument("--calibration", type=Path, default=Path("results/jam/calibration.h5"))
+    ap.add_argument("--out", type=Path, default=Path("results/jam"))
+    ap.add_argument("--stop-at", default=None, help="local time HH:MM after which no new run starts")
+    a = ap.parse_args()
+    logging.getLogger("leakdem.scenes.case").setLevel(logging.ERROR)
+    a.out.mkdir(parents=True, exist_ok=True)
+    mats = {"table2": TABLE2}
+    note = ("Verdict: `jammed` = no grain eroded in the second half of the window; the column "
+            f"'< {TRICKLE} grains' counts the runs that jammed or only trickled there. "
+            "Table 2: mu = mu_r = 0.3.")
+    if "calibrated" in a.materials or a.calibration.exists():
+        mu, mu_r, phi, conv = calibrated_material(a.calibration)
+        mats["calibrated"] = (mu, mu_r)
+        note += (f" Calibrated: mu = {mu:.4g}, mu_r = {mu_r:.4g} (direct shear {phi:.2f} deg, "
+                 f"{'converged' if conv else 'NOT converged'}; {a.calibration}).")
+    pipe = parse_pipe(a.pipe)
+    csv_path = a.out / "jam.csv"
+    series_path = a.out / "jam_series.csv"
+    rows = read_rows(csv_path)
+    done = {key_of(r) for r in rows}
+    mesh_root = a.out / "work"
+    new_csv = not csv_path.exists()
+    fh = open(csv_path, "a", newline="")
+    w = csv.DictWriter(fh, fieldnames=COLUMNS)
+    if new_csv:
+        w.writeheader()
+    sfh = open(series_path, "a", newline="")
+    sw = csv.writer(sfh)
+    if series_path.stat().st_size == 0:
+        sw.writerow(["scale", "material", "pipe", "W_paper_m", "gwl_m", "seed", "t_s", "eroded_mass_kg_per_m"])
+    stop = None
+    if a.stop_at:
+        hh, mm = (int(v) for v in a.stop_at.split(":"))
+        stop = (hh, mm)
+    # Seeds outermost: a study stopped early has (nearly) the same number of beds per setting.
+    for seed in a.seeds:
+        for scale in a.scales:
+            for mat in a.materials:
+                mu, mu_r = mats[mat]
+                cfg = base_config(a.profile, scale, mu, mu_r, seed, a.window)
+                bed = bed_path(a.out, scale, mat, seed)
+                bed_wall = None
+                for W in a.widths:
+                    for gwl in a.gwls:
+                        row = {"scale": scale, "material": mat, "mu": mu, "mu_r": mu_r, "pipe": a.pipe,
+                               "W_paper_m": W, "gwl_m": gwl, "seed": seed, "window_s": a.window}
+                        if key_of(row) in done:
+                            continue
+                        if stop is not None and time.localtime()[3:5] >= stop:
+                            print(f"stop time {a.stop_at} reached: not starting more runs", flush=True)
+                            fh.close()
+                            sfh.close()
+                            write_md(read_rows(csv_path), a.out / "jam.md", note)
+                            return
+                        if bed_wall is None:
+                            bed_wall = ensure_bed(bed, cfg)
+                        with tempfile.TemporaryDirectory() as tmp:
+                            r = one_run(cfg, W, gwl, bed, pipe, Path(tmp), mesh_root)
+                        st, sm = r.pop("series")
+                        row.update(r)
+                        row["bed_wall_s"] = bed_wall
+                        bed_wall = 0.0
+                        w.writerow({k: fmt(row[k]) for k in COLUMNS})
+                        fh.flush()
+                        for t_, m_ in zip(st, sm):
+                            sw.writerow([scale, mat, a.pipe, W, gwl, seed, f"{t_:.4g}", f"{m_:.6g}"])
+                        sfh.flush()
+                        done.add(key_of(row))
+                        print(f"s{scale:g} {mat:10s} pipe {a.pipe} W {W:.2f} ({r['W_over_d']:.1f} d) gwl {gwl:g} "
+                              f"seed {seed}: {r['eroded_count']:5d} grains ({r['eroded_mass_kg_per_m']:7.1f} kg/m), "
+                              f"last {r['t_last_s']:.3f} s, {r['eroded_last_half']} in 2nd half -> {r['verdict']} "
+                              f"({r['wall_s']:.0f} s)", flush=True)
+    fh.close()
+    sfh.close()
+    write_md(read_rows(csv_path), a.out / "jam.md", note)
+    print((a.out / "jam.md").read_text())
+
+
+if __name__ == "__main__":
+    main()
