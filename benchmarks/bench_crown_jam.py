@@ -4,7 +4,7 @@ and water table.
 
     NUMBA_NUM_THREADS=1 python benchmarks/bench_crown_jam.py \
         [--scales 3] [--materials table2 calibrated] [--widths 0.13 0.15 0.17] \
-        [--gwls 0 4] [--seeds 1 2 3 4 5] [--window 1.0] [--pipe same] \
+        [--gwls 0 4] [--seeds 1 2 3 4 5] [--window 0.5] [--pipe same] \
         [--calibration results/jam/calibration.h5] [--out results/jam]
 
 Scene: the default profile (config/config.yaml: the paper's 8 m x 4 m box and 1 m pipe),
@@ -26,7 +26,7 @@ engine), or ``mu=<a>,mu_r=<b>`` to give the pipe wall (ball-facet contacts) its 
 coefficients, set on the bed's walls before the case starts.
 
 Verdict of one run: ``jammed`` when no grain was eroded in the second half of the window
-(t > window / 2), else ``flowing``. Why: a grain over a W/d ~ 10 opening that is not held
+(t > window / 2), else ``flowing``; docs/jamming.md gives the measured results. Why: a grain over a W/d ~ 10 opening that is not held
 falls one diameter in sqrt(2 d / g) ~ 0.1 s (scale 3) and the free discharge of such an
 opening is hundreds of grains per second, so half a second without a single grain is an
 arch that holds under its own overburden, not a lull in the flow. ``eroded_count`` tells
@@ -223,7 +223,7 @@ def main():
     ap.add_argument("--widths", type=float, nargs="+", default=[0.13, 0.15, 0.17], help="openings at the paper's scale (m)")
     ap.add_argument("--gwls", type=float, nargs="+", default=[0.0, 4.0], help="water tables (m; 0 = dry)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
-    ap.add_argument("--window", type=float, default=1.0, help="simulated seconds per run")
+    ap.add_argument("--window", type=float, default=0.5, help="simulated seconds per run")
     ap.add_argument("--pipe", default="same", help="'same' or 'mu=<a>,mu_r=<b>' for the disk-pipe contacts")
     ap.add_argument("--calibration", type=Path, default=Path("results/jam/calibration.h5"))
     ap.add_argument("--out", type=Path, default=Path("results/jam"))
