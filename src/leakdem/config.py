@@ -382,6 +382,7 @@ class SeepageConfig:
     n_min: float = 0.10
     n_max: float = 0.90
     porosity_method: str = "centre"
+    kernel_diameters: float = 4.0
     force_model: str = "paper"
     coupling_interval: int = 100
     porosity_tol: float = 0.0
@@ -392,6 +393,7 @@ class SeepageConfig:
     def __post_init__(self):
         _positive("seepage.cell_far_diameters", self.cell_far_diameters)
         _positive("seepage.cell_defect_diameters", self.cell_defect_diameters)
+        _positive("seepage.kernel_diameters", self.kernel_diameters)
         if self.force_model not in ("paper", "buoyancy_drag"):
             raise ConfigError("seepage.force_model", self.force_model, "one of ['buoyancy_drag', 'paper']")
         if self.coupling_interval < 1:

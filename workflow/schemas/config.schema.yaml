@@ -355,7 +355,14 @@ properties:
         enum:
         - centre
         - area
+        - kernel
         default: centre
+      kernel_diameters:
+        description: 'width of the porosity kernel of porosity_method kernel (side of its square
+          support, mean diameters): a physical length, independent of the fluid cells'
+        type: number
+        exclusiveMinimum: 0
+        default: 4.0
       force_model:
         description: 'seepage force on particles: the paper''s V_p gamma_w i, or with buoyancy and Darcy
           drag'

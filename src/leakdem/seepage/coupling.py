@@ -98,7 +98,10 @@ class SeepageParams:
             finite, at about 1e4 times the K of the 0.16 bed: such a cell is
             then nearly equipotential, as free water is, while the matrix
             stays well conditioned.
-        porosity_method : "centre" (paper) or "area" (see ``porosity``).
+        porosity_method : "centre" (paper), "area" or "kernel" (see ``porosity``).
+        kernel_diameters : width of the smoothing kernel of ``"kernel"`` (side of
+            its square support) in mean particle diameters ``d_p``; a physical
+            length, independent of the fluid cells (see ``kernel``).
     Force and coupling
         force_model : "paper" or "buoyancy_drag".
         coupling_interval : DEM steps between solves.  Default 100: at a
@@ -133,6 +136,7 @@ class SeepageParams:
     n_min: float = 0.10
     n_max: float = 0.90
     porosity_method: str = "centre"
+    kernel_diameters: float = 4.0
     force_model: str = "paper"
     coupling_interval: int = 100
     porosity_tol: Optional[float] = 0.05
@@ -147,7 +151,7 @@ class SeepageParams:
                                                     and math.isfinite(v)):
                 raise SeepageParamError(f"{_num(f.name, v)} must be a finite number")
         pos = ["width", "height", "rp", "defect_width", "h_far", "h_defect",
-               "d_p", "C0", "rho_w", "g", "mu", "tolerance"]
+               "d_p", "C0", "rho_w", "g", "mu", "tolerance", "kernel_diameters"]
         for k in pos:
             if getattr(self, k) <= 0:
                 raise SeepageParamError(f"{_num(k, getattr(self, k))} must be > 0")
@@ -181,9 +185,10 @@ class SeepageParams:
             raise SeepageParamError(
                 f"seepage.n_min = {self.n_min}, seepage.n_max = {self.n_max}: "
                 "need 0 < n_min < n_max < 1")
-        if self.porosity_method not in ("centre", "area"):
+        if self.porosity_method not in ("centre", "area", "kernel"):
             raise SeepageParamError(
-                f"{_num('porosity_method', self.porosity_method)}; allowed: 'centre', 'area'")
+                f"{_num('porosity_method', self.porosity_method)}; allowed: 'centre', 'area', "
+                "'kernel'")
         if self.force_model not in ("paper", "buoyancy_drag"):
             raise SeepageParamError(
                 f"{_num('force_model', self.force_model)}; allowed: 'paper', 'buoyancy_drag'")
@@ -204,6 +209,11 @@ class SeepageParams:
     def active(self) -> bool:
         """True when water stands above the pipe crown (a flow to solve)."""
         return self.gwl > self.zc + self.rp
+
+    @property
+    def kernel_width(self) -> float:
+        """Side of the porosity kernel's support (m): ``kernel_diameters * d_p``."""
+        return self.kernel_diameters * self.d_p
 
     @property
     def gamma_w(self) -> float:
@@ -247,6 +257,7 @@ class SeepageCoupling:
         self.cache_dir = os.fspath(cache_dir)
         self.fluid = None
         self.solver = None
+        self.kernel = None
         self.mesh_path = None
         self.last_solve_step = None
         self.n_solves = 0
@@ -273,6 +284,10 @@ class SeepageCoupling:
         self.solver = DarcySolver(
             self.fluid, {"top": float(p.gwl), "defect": float(geom.defect_elevation)},
             solver=p.solver, tolerance=p.tolerance)
+        if p.porosity_method == "kernel":
+            from .kernel import KernelSolidFraction
+            self.kernel = KernelSolidFraction(self.fluid.vertices, self.fluid.triangles,
+                                              p.kernel_width, pipe=(p.xc, p.zc, p.rp))
 
     # ------------------------------------------------------------- scheduling
     def should_update(self, step, x=None, z=None, r=None, alive=None) -> bool:
@@ -301,7 +316,8 @@ class SeepageCoupling:
     # ----------------------------------------------------------------- update
     def _bounded_porosity(self, x, z, r, alive):
         n_raw, host = cell_porosity(self.fluid.locator, self.fluid.cell_areas,
-                                    x, z, r, alive, method=self.params.porosity_method)
+                                    x, z, r, alive, method=self.params.porosity_method,
+                                    kernel=self.kernel)
         return np.clip(n_raw, self.params.n_min, self.params.n_max), (n_raw, host)
 
     def update(self, x, z, r, alive=None, step=None):

@@ -17,12 +17,19 @@ Two estimates:
     so no solid area is lost while the centre is in the mesh.  Costs seven
     locations per particle (each tried first in the disk's host cell):
     0.085 s for 146,000 particles against 0.011 s for ``"centre"``.
+``"kernel"``
+    The solid fraction is a field of its own, independent of the fluid cells: each
+    disk's area is spread by a smooth kernel whose width is a physical length
+    (``seepage.kernel_diameters`` mean diameters) and integrated over every cell,
+    conserving the total solid area to round-off; see :mod:`.kernel`.  The remedy of
+    unresolved CFD-DEM for cells near the particle size: the cell porosity no longer
+    jumps between its bounds when the mesh is refined.
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["disk_areas", "cell_porosity", "host_cells", "DISK_PARTS"]
+__all__ = ["disk_areas", "cell_porosity", "host_cells", "DISK_PARTS", "METHODS"]
 
 
 def _disk_parts():
@@ -55,8 +62,11 @@ def host_cells(locator, x, z, alive=None):
     return cell
 
 
+METHODS = ("centre", "area", "kernel")
+
+
 def cell_porosity(locator, cell_areas, x, z, r, alive=None, method="centre",
-                  host=None):
+                  host=None, kernel=None):
     """Unbounded porosity of each cell (may be < 0 or = 1).
 
     Parameters
@@ -67,9 +77,11 @@ def cell_porosity(locator, cell_areas, x, z, r, alive=None, method="centre",
     x, z, r : (np,) array_like
         Particle centres and radii (m).
     alive : (np,) bool array_like, optional
-    method : {"centre", "area"}
+    method : {"centre", "area", "kernel"}
     host : (np,) int ndarray, optional
         Precomputed host cells of the centres.
+    kernel : KernelSolidFraction, optional
+        Needed by ``method="kernel"`` (built once per mesh and kernel width).
 
     Returns
     -------
@@ -95,6 +107,11 @@ def cell_porosity(locator, cell_areas, x, z, r, alive=None, method="centre",
         cell = np.where(cell >= 0, cell, np.tile(hi, 7))
         w = np.tile(area[inside] / 7.0, 7)
         solid = np.bincount(cell, weights=w, minlength=nc)
+    elif method == "kernel":
+        if kernel is None:
+            raise ValueError("porosity_method 'kernel' needs a KernelSolidFraction")
+        solid = kernel.solid_area(x, z, r, host)
     else:
-        raise ValueError(f"seepage.porosity_method = {method!r}; allowed: 'centre', 'area'")
+        raise ValueError(f"seepage.porosity_method = {method!r}; allowed: "
+                         + ", ".join(repr(m) for m in METHODS))
     return 1.0 - solid / cell_areas, host
