@@ -149,16 +149,30 @@ def _fold(i, n):
     return i
 
 
+@nb.njit(cache=True, inline="always")
+def _weights(xp, lo, sx, n, inv_b, b, w, idx):
+    """1D weights of a kernel centred at ``xp`` on the grid columns it reaches, folded at
+    the grid sides (a mirror image); returns how many."""
+    i0 = int(np.floor((xp - b - lo) / sx))
+    i1 = int(np.floor((xp + b - lo) / sx))
+    for a in range(i1 - i0 + 1):
+        xa = lo + (i0 + a) * sx - xp
+        w[a] = _cdf((xa + sx) * inv_b) - _cdf(xa * inv_b)
+        idx[a] = _fold(i0 + a, n)
+    return i1 - i0 + 1
+
+
 @nb.njit(cache=True)
-def _deposit(x, z, area, use, x0, z0, sx, sz, nx, nz, b, fdom, target, clear):
-    """Grid-square solid area of the particles with ``use`` set (see module doc).
+def _deposit(x, z, area, use, x0, z0, sx, sz, nx, nz, b, fdom, clear, xc, zc, rp):
+    """Grid-rectangle solid area of the particles with ``use`` set (see module doc).
 
     The 1D weights are folded at the four sides of the grid (the box walls and the
-    water table: a mirror image), the part of a square outside the domain (the pipe)
-    goes to the square ``target`` holding its mirror image across the pipe wall, and
-    what still has nowhere to go is removed by renormalising the particle's weights.
-    ``clear`` marks the rectangles whose particles' kernels lie wholly inside the grid
-    and the domain (no fold, no mirror: the fast path).
+    water table: an exact mirror image); a particle within ``b`` of the pipe wall
+    (centre ``xc, zc``, radius ``rp``; ``rp <= 0``: no pipe) gets an image particle
+    mirrored across the wall (at radius ``2 rp - rho``); the in-domain parts of the
+    particle's and its image's kernels (``fdom``: domain fraction of each rectangle)
+    are then renormalised to the particle's area.  ``clear`` marks the rectangles from
+    which a kernel meets neither a grid side nor the pipe (the fast path).
     Returns the grid array and a mask of particles none of whose kernel met the domain
     (their area is given to the host cell by the caller)."""
     grid = np.zeros(nx * nz)
@@ -169,61 +183,68 @@ def _deposit(x, z, area, use, x0, z0, sx, sz, nx, nz, b, fdom, target, clear):
     wz = np.zeros(mz)
     ix = np.zeros(mx, dtype=np.int64)
     iz = np.zeros(mz, dtype=np.int64)
+    vx = np.zeros(mx)
+    vz = np.zeros(mz)
+    jx = np.zeros(mx, dtype=np.int64)
+    jz = np.zeros(mz, dtype=np.int64)
     inv_b = 1.0 / b
     for p in range(x.shape[0]):
         if not use[p]:
             continue
-        i0 = int(np.floor((x[p] - b - x0) / sx))
-        i1 = int(np.floor((x[p] + b - x0) / sx))
-        j0 = int(np.floor((z[p] - b - z0) / sz))
-        j1 = int(np.floor((z[p] + b - z0) / sz))
-        ni = i1 - i0 + 1
-        nj = j1 - j0 + 1
         ic = int(np.floor((x[p] - x0) / sx))
         jc = int(np.floor((z[p] - z0) / sz))
         if 0 <= ic < nx and 0 <= jc < nz and clear[jc * nx + ic]:
+            i0 = int(np.floor((x[p] - b - x0) / sx))
+            j0 = int(np.floor((z[p] - b - z0) / sz))
+            ni = int(np.floor((x[p] + b - x0) / sx)) - i0 + 1
+            nj = int(np.floor((z[p] + b - z0) / sz)) - j0 + 1
             for a in range(ni):
                 xa = x0 + (i0 + a) * sx - x[p]
                 wx[a] = _cdf((xa + sx) * inv_b) - _cdf(xa * inv_b)
             for c in range(nj):
-                zc = z0 + (j0 + c) * sz - z[p]
-                fz = area[p] * (_cdf((zc + sz) * inv_b) - _cdf(zc * inv_b))
+                zq = z0 + (j0 + c) * sz - z[p]
+                fz = area[p] * (_cdf((zq + sz) * inv_b) - _cdf(zq * inv_b))
                 row = (j0 + c) * nx + i0
                 for a in range(ni):
                     grid[row + a] += fz * wx[a]
             continue
-        for a in range(ni):
-            xa = x0 + (i0 + a) * sx - x[p]
-            wx[a] = _cdf((xa + sx) * inv_b) - _cdf(xa * inv_b)
-            ix[a] = _fold(i0 + a, nx)
+        ni = _weights(x[p], x0, sx, nx, inv_b, b, wx, ix)
+        nj = _weights(z[p], z0, sz, nz, inv_b, b, wz, iz)
+        tot = 0.0
         for c in range(nj):
-            zc = z0 + (j0 + c) * sz - z[p]
-            wz[c] = _cdf((zc + sz) * inv_b) - _cdf(zc * inv_b)
-            iz[c] = _fold(j0 + c, nz) * nx
-        # Weight with nowhere to go (outside the domain, no mirror target).
-        lost = 0.0
-        for c in range(nj):
+            acc = 0.0
             for a in range(ni):
-                g = iz[c] + ix[a]
-                if fdom[g] < 1.0 and target[g] < 0:
-                    lost += wz[c] * wx[a] * (1.0 - fdom[g])
-        if not lost < 1.0 - 1e-12:
+                acc += wx[a] * fdom[iz[c] * nx + ix[a]]
+            tot += wz[c] * acc
+        mi = 0
+        mj = 0
+        if rp > 0.0:
+            dx = x[p] - xc
+            dz = z[p] - zc
+            rho = np.sqrt(dx * dx + dz * dz)
+            if rho > 0.0 and rho - rp < b:
+                sc = (2.0 * rp - rho) / rho
+                mi = _weights(xc + dx * sc, x0, sx, nx, inv_b, b, vx, jx)
+                mj = _weights(zc + dz * sc, z0, sz, nz, inv_b, b, vz, jz)
+                for c in range(mj):
+                    acc = 0.0
+                    for a in range(mi):
+                        acc += vx[a] * fdom[jz[c] * nx + jx[a]]
+                    tot += vz[c] * acc
+        if not tot > 1e-12:
             missed[p] = True
             continue
-        f = area[p] / (1.0 - lost)
+        f = area[p] / tot
         for c in range(nj):
             fz = f * wz[c]
             for a in range(ni):
-                g = iz[c] + ix[a]
-                w = fz * wx[a]
-                fd = fdom[g]
-                if fd >= 1.0:
-                    grid[g] += w
-                else:
-                    grid[g] += w * fd
-                    t = target[g]
-                    if t >= 0:
-                        grid[t] += w * (1.0 - fd)
+                g = iz[c] * nx + ix[a]
+                grid[g] += fz * wx[a] * fdom[g]
+        for c in range(mj):
+            fz = f * vz[c]
+            for a in range(mi):
+                g = jz[c] * nx + jx[a]
+                grid[g] += fz * vx[a] * fdom[g]
     return grid, missed
 
 
@@ -277,7 +298,7 @@ class KernelSolidFraction:
         frac = dom / (self.sx * self.sz)
         # Round-off of the clipping: a rectangle inside the domain counts as whole.
         self.fdom = np.where(frac > 1.0 - 1e-9, 1.0, np.clip(frac, 0.0, 1.0))
-        self.target = self._mirror_targets(pipe)
+        self.pipe = (0.0, 0.0, 0.0) if pipe is None else tuple(float(v) for v in pipe)
         self.clear = self._clear_rectangles()
         inv = np.zeros_like(dom)
         inv[dom > 0] = 1.0 / dom[dom > 0]
@@ -287,42 +308,21 @@ class KernelSolidFraction:
 
     def _clear_rectangles(self):
         """Rectangles from which a kernel (plus one rectangle of slack) reaches neither a
-        grid side nor a rectangle outside the domain."""
+        grid side, nor a rectangle outside the domain, nor the pipe wall."""
         from scipy.ndimage import binary_dilation
         mi = int(np.ceil(self.b / self.sx)) + 2
         mj = int(np.ceil(self.b / self.sz)) + 2
         bad = (self.fdom < 1.0).reshape(self.nz, self.nx)
         bad = np.pad(bad, ((mj, mj), (mi, mi)), constant_values=True)
         bad = binary_dilation(bad, structure=np.ones((2 * mj + 1, 2 * mi + 1), dtype=bool))
-        return np.ascontiguousarray(~bad[mj:-mj, mi:-mi]).ravel()
-
-    def _mirror_targets(self, pipe):
-        """For each rectangle partly outside the domain, the rectangle holding the mirror
-        image of its centre across the pipe wall (-1: none)."""
-        target = np.full(self.nx * self.nz, -1, dtype=np.int64)
-        part = np.flatnonzero(self.fdom < 1.0)
-        if pipe is None or part.size == 0:
-            return target
-        xc, zc, rp = (float(v) for v in pipe)
-        j, i = np.divmod(part, self.nx)
-        cx = self.x0 + (i + 0.5) * self.sx
-        cz = self.z0 + (j + 0.5) * self.sz
-        rho = np.hypot(cx - xc, cz - zc)
-        ok = rho > 0
-        # Inside the pipe: the mirror image; centre outside (a rectangle cut by the
-        # wall): the rectangle one step further out.
-        img = np.where(rho < rp, 2.0 * rp - rho, rho + max(self.sx, self.sz))
-        scale = np.where(ok, img / np.where(ok, rho, 1.0), 0.0)
-        mx = xc + (cx - xc) * scale
-        mz = zc + (cz - zc) * scale
-        ti = np.floor((mx - self.x0) / self.sx).astype(np.int64)
-        tj = np.floor((mz - self.z0) / self.sz).astype(np.int64)
-        inside = ok & (ti >= 0) & (ti < self.nx) & (tj >= 0) & (tj < self.nz)
-        t = np.where(inside, tj * self.nx + ti, -1)
-        # Only into rectangles wholly in the domain, so the image is not cut again.
-        good = inside & (self.fdom[np.where(inside, t, 0)] >= 1.0)
-        target[part[good]] = t[good]
-        return target
+        clear = ~bad[mj:-mj, mi:-mi]
+        xc, zc, rp = self.pipe
+        if rp > 0:
+            cx = self.x0 + (np.arange(self.nx) + 0.5) * self.sx
+            cz = self.z0 + (np.arange(self.nz) + 0.5) * self.sz
+            rho = np.hypot(cx[None, :] - xc, cz[:, None] - zc)
+            clear &= rho - rp > self.b + 2.0 * max(self.sx, self.sz)
+        return np.ascontiguousarray(clear).ravel()
 
     def solid_area(self, x, z, r, host):
         """Solid area (m^2) in each cell from the particles whose ``host`` cell is >= 0."""
@@ -332,7 +332,7 @@ class KernelSolidFraction:
         area = np.ascontiguousarray(np.pi * r * r)
         use = np.ascontiguousarray(host >= 0)
         grid, missed = _deposit(x, z, area, use, self.x0, self.z0, self.sx, self.sz,
-                                self.nx, self.nz, self.b, self.fdom, self.target, self.clear)
+                                self.nx, self.nz, self.b, self.fdom, self.clear, *self.pipe)
         solid = self.to_cells @ grid
         if missed.any():
             solid += np.bincount(host[missed], weights=area[missed], minlength=self.n_cells)
