@@ -383,6 +383,7 @@ class SeepageConfig:
     n_max: float = 0.90
     porosity_method: str = "centre"
     kernel_diameters: float = 4.0
+    k_layers: tuple = ()
     force_model: str = "paper"
     coupling_interval: int = 100
     porosity_tol: float = 0.0
@@ -394,6 +395,13 @@ class SeepageConfig:
         _positive("seepage.cell_far_diameters", self.cell_far_diameters)
         _positive("seepage.cell_defect_diameters", self.cell_defect_diameters)
         _positive("seepage.kernel_diameters", self.kernel_diameters)
+        if self.k_layers:
+            from .seepage.layers import check_layers
+            try:
+                check_layers(self.k_layers)
+            except (ValueError, TypeError) as exc:
+                raise ConfigError("seepage.k_layers", list(self.k_layers),
+                                  f"[z_bottom, z_top, multiplier] triples ({exc})") from None
         if self.force_model not in ("paper", "buoyancy_drag"):
             raise ConfigError("seepage.force_model", self.force_model, "one of ['buoyancy_drag', 'paper']")
         if self.coupling_interval < 1:

@@ -363,6 +363,16 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 4.0
+      k_layers:
+        description: 'horizontal layers [z_bottom, z_top, multiplier] (m, m, -) multiplying the
+          Kozeny-Carman K; cut cells take the area-weighted mean (default: none)'
+        type: array
+        items:
+          type: array
+          items: {type: number}
+          minItems: 3
+          maxItems: 3
+        default: []
       force_model:
         description: 'seepage force on particles: the paper''s V_p gamma_w i, or with buoyancy and Darcy
           drag'

@@ -102,6 +102,10 @@ class SeepageParams:
         kernel_diameters : width of the smoothing kernel of ``"kernel"`` (side of
             its square support) in mean particle diameters ``d_p``; a physical
             length, independent of the fluid cells (see ``kernel``).
+    Prescribed layers
+        k_layers : horizontal layers ``(z_bottom, z_top, multiplier)`` (m, m, -)
+            multiplying the Kozeny-Carman K (default none); cut cells take the
+            area-weighted mean, faces the layers' own value (see ``layers``).
     Force and coupling
         force_model : "paper" or "buoyancy_drag".
         coupling_interval : DEM steps between solves.  Default 100: at a
@@ -137,6 +141,7 @@ class SeepageParams:
     n_max: float = 0.90
     porosity_method: str = "centre"
     kernel_diameters: float = 4.0
+    k_layers: tuple = ()
     force_model: str = "paper"
     coupling_interval: int = 100
     porosity_tol: Optional[float] = 0.05
@@ -189,6 +194,12 @@ class SeepageParams:
             raise SeepageParamError(
                 f"{_num('porosity_method', self.porosity_method)}; allowed: 'centre', 'area', "
                 "'kernel'")
+        if self.k_layers:
+            from .layers import check_layers
+            try:
+                check_layers(self.k_layers)
+            except (ValueError, TypeError) as exc:
+                raise SeepageParamError(f"{_num('k_layers', self.k_layers)}: {exc}") from None
         if self.force_model not in ("paper", "buoyancy_drag"):
             raise SeepageParamError(
                 f"{_num('force_model', self.force_model)}; allowed: 'paper', 'buoyancy_drag'")
@@ -283,7 +294,7 @@ class SeepageCoupling:
         self.z_top = geom.z_top
         self.solver = DarcySolver(
             self.fluid, {"top": float(p.gwl), "defect": float(geom.defect_elevation)},
-            solver=p.solver, tolerance=p.tolerance)
+            solver=p.solver, tolerance=p.tolerance, layers=p.k_layers or None)
         if p.porosity_method == "kernel":
             from .kernel import KernelSolidFraction
             self.kernel = KernelSolidFraction(self.fluid.vertices, self.fluid.triangles,
@@ -349,6 +360,8 @@ class SeepageCoupling:
         K = kozeny_carman(n, p.d_p, C0=p.C0, rho_w=p.rho_w, g=p.g, mu=p.mu)
         t2 = time.perf_counter()
         self._head = self.solver.solve(K)
+        if self.solver.cell_multiplier is not None:
+            K = K * self.solver.cell_multiplier  # the cell value: area-weighted mean
         t3 = time.perf_counter()
         self._grad = self.fluid.cell_gradient(self.solver.face_normal_gradient())
         self._n, self._n_raw, self._K = n, n_raw, K

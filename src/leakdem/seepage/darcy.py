@@ -214,10 +214,14 @@ class DarcySolver:
         Relative residual ``|b - A h| / |b|`` required.
     max_iterations : int
         Iteration cap for the Krylov solver.
+    layers : sequence of (z_bottom, z_top, multiplier), optional
+        A prescribed layered conductivity multiplying ``K``: the face conductivity is
+        the harmonic mean of the cell values times the layers' face multiplier, and
+        :attr:`cell_multiplier` their area-weighted cell mean (see :mod:`.layers`).
     """
 
     def __init__(self, fluid, fixed_heads, solver="lu", tolerance=1e-10,
-                 max_iterations=2000):
+                 max_iterations=2000, layers=None):
         import fipy as fp
 
         self.fluid = fluid
@@ -243,6 +247,12 @@ class DarcySolver:
             raise ValueError("Darcy problem needs at least one fixed-head face")
         self.K = fp.CellVariable(mesh=mesh, name="K", value=1.0)
         self._Kf = self.K.harmonicFaceValue
+        self.cell_multiplier = None
+        if layers:
+            from .layers import layered_face_multiplier, layered_multiplier
+            self.cell_multiplier = layered_multiplier(fluid.vertices, fluid.triangles, layers)
+            self._Mf = fp.FaceVariable(mesh=mesh, value=layered_face_multiplier(fluid, layers))
+            self._Kf = self._Kf * self._Mf
         self._eq = fp.DiffusionTerm(coeff=self._Kf)
         # Keep the assembled system so the residual can be checked.
         self._eq.cacheMatrix()

@@ -1,0 +1,101 @@
+"""Layered soil: a prescribed K given as horizontal layers, parallel and series to the flow."""
+import numpy as np
+import pytest
+
+from leakdem.seepage.darcy import DarcySolver, load_fluid_mesh
+from leakdem.seepage.layers import (layer_area_fraction, layered_face_multiplier,
+                                    layered_multiplier)
+
+Z_I = 0.5037      # interface, off the mesh faces
+CONTRAST = 100.0  # K2 / K1
+
+
+def rect_mesh(path, h):
+    """Unstructured triangles of size h on the unit square; curves left/right/bottom/top."""
+    import gmsh
+
+    from leakdem.seepage.mesh import _GMSH_LOCK
+    with _GMSH_LOCK:
+        gmsh.initialize()
+        try:
+            gmsh.option.setNumber("General.Terminal", 0)
+            gmsh.model.add("rect")
+            s = gmsh.model.occ.addRectangle(0, 0, 0, 1, 1)
+            gmsh.model.occ.synchronize()
+            for _, c in gmsh.model.getBoundary([(2, s)], oriented=False):
+                x, y, _ = gmsh.model.occ.getCenterOfMass(1, c)
+                name = ("bottom" if y < 1e-9 else "top" if y > 1 - 1e-9
+                        else "left" if x < 1e-9 else "right")
+                gmsh.model.addPhysicalGroup(1, [c], name=name)
+            gmsh.model.addPhysicalGroup(2, [s], name="fluid")
+            gmsh.option.setNumber("Mesh.MeshSizeMin", h)
+            gmsh.option.setNumber("Mesh.MeshSizeMax", h)
+            gmsh.model.mesh.generate(2)
+            gmsh.option.setNumber("Mesh.MshFileVersion", 2.2)
+            gmsh.write(str(path))
+        finally:
+            gmsh.finalize()
+    return path
+
+
+@pytest.fixture(scope="module")
+def square50(tmp_path_factory):
+    return load_fluid_mesh(rect_mesh(tmp_path_factory.mktemp("layers") / "sq50.msh", 1.0 / 50))
+
+
+def flux(fl, inlet, outlet, layers=None, cell_k=None):
+    s = DarcySolver(fl, {inlet: 1.0, outlet: 0.0}, tolerance=1e-12, layers=layers)
+    s.solve(np.ones(fl.n_cells) if cell_k is None else cell_k)
+    return s.boundary_flux(outlet), s
+
+
+def test_area_fraction_exact(square50):
+    fl = square50
+    f = layer_area_fraction(fl.vertices, fl.triangles, Z_I, 1.0)
+    assert np.all((f >= 0) & (f <= 1))
+    assert np.sum(f * fl.cell_areas) == pytest.approx(1.0 - Z_I, rel=1e-12)
+    cut = (f > 0) & (f < 1)
+    assert cut.sum() > 50  # the interface really cuts cells
+    m = layered_multiplier(fl.vertices, fl.triangles, [(Z_I, 1.0, CONTRAST)])
+    assert np.sum(m * fl.cell_areas) == pytest.approx(Z_I + CONTRAST * (1 - Z_I), rel=1e-12)
+
+
+def test_parallel_and_series_layers_within_one_percent(square50):
+    # Two layers K and 100 K, interface off the faces, cells of 1/50 of the domain: the
+    # flux along the layers must be the arithmetic value, across them the harmonic one.
+    fl = square50
+    layers = [(Z_I, 2.0, CONTRAST)]
+    arith = Z_I + CONTRAST * (1 - Z_I)
+    harm = 1.0 / (Z_I + (1 - Z_I) / CONTRAST)
+    q_par, s = flux(fl, "left", "right", layers)
+    q_ser, _ = flux(fl, "bottom", "top", layers)
+    assert abs(q_par / arith - 1) < 0.01, q_par / arith - 1     # measured -0.5 %
+    assert abs(q_ser / harm - 1) < 0.01, q_ser / harm - 1       # measured +0.6 %
+    # The cell value is the area-weighted mean.
+    assert np.allclose(s.cell_multiplier,
+                       layered_multiplier(fl.vertices, fl.triangles, layers))
+    # What the layers replace: a cell-centre K loses flux along the layers, and the
+    # area-weighted cell value alone overshoots across them (the reason for face values).
+    centre = np.where(fl.cell_centres[:, 1] > Z_I, CONTRAST, 1.0)
+    mean = layered_multiplier(fl.vertices, fl.triangles, layers)
+    q_ser_mean, _ = flux(fl, "bottom", "top", cell_k=mean)
+    assert abs(q_ser_mean / harm - 1) > abs(q_ser / harm - 1)
+    q_par_centre, _ = flux(fl, "left", "right", cell_k=centre)
+    assert q_par_centre < q_par
+
+
+def test_uniform_layers_change_nothing(square50):
+    fl = square50
+    m = layered_face_multiplier(fl, [(0.2, 0.4, 1.0)])
+    assert np.allclose(m, 1.0, rtol=0, atol=1e-12)
+    q0, _ = flux(fl, "left", "right")
+    q1, _ = flux(fl, "left", "right", [(-1.0, 2.0, 3.0)])
+    assert q1 == pytest.approx(3.0 * q0, rel=1e-10)
+
+
+def test_bad_layers_refused():
+    from leakdem.seepage.layers import check_layers
+    for bad in ([(0.5, 0.4, 1.0)], [(0.0, 1.0, -1.0)], [(0.0, 0.6, 2.0), (0.5, 1.0, 2.0)],
+                [(0.0, 1.0)]):
+        with pytest.raises(ValueError):
+            check_layers(bad)
