@@ -73,6 +73,25 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
     assert len({v.settings for v in plan.values()}) == len(plan)
 
 
+def test_kernel_width_is_a_knob_of_the_kernel_porosity_only():
+    # With the centre binning the kernel width changes nothing and is not run; with the
+    # kernel porosity it is a knob, and the mesh runs keep the kernel width fixed.
+    cfg = _profile()
+    conv = ConvergenceConfig.from_dict(dict(cfg["convergence"], kernel_diameters=[2.0, 4.0, 8.0]))
+    assert not any(v.knob == "kernel_diameters" for v in plan_variants(cfg, conv).values())
+    cfg["seepage"] = dict(cfg["seepage"], porosity_method="kernel", kernel_diameters=4.0)
+    plan = plan_variants(cfg, conv)
+    assert {n for n, v in plan.items() if v.knob == "kernel_diameters"} == \
+        {"kernel_diameters-2", "kernel_diameters-8"}
+    base = plan["base"].config["seepage"]
+    k = plan["kernel_diameters-8"].config["seepage"]
+    assert {key for key in base if k[key] != base[key]} == {"kernel_diameters"}
+    assert k["kernel_diameters"] == 8.0
+    for name in ("mesh_factor-0.5", "mesh_factor-0.25"):
+        assert plan[name].config["seepage"]["kernel_diameters"] == 4.0
+        assert plan[name].config["seepage"]["porosity_method"] == "kernel"
+
+
 def test_plan_refuses_a_dry_or_unknown_case():
     cfg = _profile()
     with pytest.raises(ConfigError, match="convergence.case"):

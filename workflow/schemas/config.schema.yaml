@@ -512,6 +512,13 @@ properties:
         items: {type: number, exclusiveMinimum: 0}
         minItems: 2
         default: [1.0, 0.5]
+      kernel_diameters:
+        description: porosity-kernel widths to run (mean diameters; only with
+          seepage.porosity_method kernel); the smallest is the reference
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 2
+        default: [2.0, 4.0, 8.0]
       stress_cell:
         description: Love-Weber cell sizes to run (m); the smallest is the reference
         type: array

@@ -11,6 +11,9 @@ speed set to each of a few values while the others keep the profile's values:
 * ``coupling_interval`` DEM steps between seepage solves,
 * ``mesh_factor``      multiplies both fluid-cell sizes (``seepage.cell_far_diameters``
   and ``seepage.cell_defect_diameters``),
+* ``kernel_diameters`` width of the porosity kernel (``seepage.kernel_diameters``), run
+  only when the profile's ``seepage.porosity_method`` is ``kernel``; the kernel is a
+  physical length, so the ``mesh_factor`` runs refine the fluid mesh at a fixed kernel,
 * ``stress_cell``      Love-Weber averaging cell (m); changes the measurement only,
 
 plus ``replicates`` independent realisations of the baseline whose spread is the noise
@@ -45,6 +48,7 @@ KNOBS = {
     "timestep_safety": ("dem", "timestep_safety"),
     "coupling_interval": ("seepage", "coupling_interval"),
     "mesh_factor": ("seepage", None),
+    "kernel_diameters": ("seepage", "kernel_diameters"),
     "stress_cell": ("leakage", "stress_cell"),
 }
 MESH_KEYS = ("cell_far_diameters", "cell_defect_diameters")
@@ -70,7 +74,9 @@ class ConvergenceConfig:
     case : name of the case to vary (a key of ``cases``); particle_scale : disk-size
     multipliers (-); timestep_safety : fractions of the critical step (-);
     coupling_interval : DEM steps between seepage solves; mesh_factor : multipliers of
-    both fluid-cell sizes (-); stress_cell : Love-Weber cell sizes (m); replicates :
+    both fluid-cell sizes (-); kernel_diameters : porosity-kernel widths (mean diameters;
+    run only with ``seepage.porosity_method: kernel``); stress_cell : Love-Weber cell
+    sizes (m); replicates :
     realisations of the baseline (>= 2) giving the noise floor; tolerance : the accepted
     relative deviation from the finest setting (-).
     """
@@ -80,6 +86,7 @@ class ConvergenceConfig:
     timestep_safety: tuple = (0.8, 0.5, 0.3)
     coupling_interval: tuple = (400, 100, 25)
     mesh_factor: tuple = (1.0, 0.5)
+    kernel_diameters: tuple = (2.0, 4.0, 8.0)
     stress_cell: tuple = (0.4, 0.2)
     replicates: int = 3
     tolerance: float = 0.10
@@ -89,6 +96,7 @@ class ConvergenceConfig:
                   "timestep_safety": (0.0, 1.0, "fractions of the critical step in (0, 1]"),
                   "coupling_interval": (0.0, math.inf, "whole numbers of steps >= 1"),
                   "mesh_factor": (0.0, math.inf, "cell-size multipliers > 0"),
+                  "kernel_diameters": (0.0, math.inf, "kernel widths > 0 mean diameters"),
                   "stress_cell": (0.0, math.inf, "cell sizes > 0 m")}
         for knob, (lo, hi, allowed) in limits.items():
             values = getattr(self, knob)
@@ -150,6 +158,14 @@ def _baseline_value(config: dict, knob: str) -> float:
     return config[section][key]
 
 
+def _studied(config: dict, knob: str) -> bool:
+    """Whether the knob changes anything in this profile (the kernel width only acts with
+    the kernel porosity)."""
+    if knob == "kernel_diameters":
+        return config["seepage"].get("porosity_method") == "kernel"
+    return True
+
+
 def plan_variants(config: dict, conv: ConvergenceConfig) -> dict[str, Variant]:
     """Every run of the study, by name; a value equal to the profile's is the baseline run.
 
@@ -166,6 +182,8 @@ def plan_variants(config: dict, conv: ConvergenceConfig) -> dict[str, Variant]:
     plan = {"base": Variant("base", "base", math.nan, base_cfg)}
     for knob in KNOBS:
         section, key = KNOBS[knob]
+        if not _studied(config, knob):
+            continue
         base = _baseline_value(config, knob)
         for v in getattr(conv, knob):
             if math.isclose(float(v), float(base), rel_tol=1e-12):
@@ -233,6 +251,8 @@ def summarise(plan: dict[str, Variant], runs: dict[str, dict], conv: Convergence
     rows = []
     base = plan["base"].config
     for knob in KNOBS:
+        if not _studied(base, knob):
+            continue
         entries = [(n, v.value) for n, v in plan.items() if v.knob == knob]
         entries.append(("base", float(_baseline_value(base, knob))))
         entries.sort(key=lambda e: e[1])
@@ -284,6 +304,8 @@ def recommend(rows, noise, conv: ConvergenceConfig) -> dict:
     out = {}
     for knob in KNOBS:
         mine = [r for r in rows if r["knob"] == knob]
+        if not mine:
+            continue  # not studied in this profile
         within = lambda r, m: not math.isfinite(r[f"dev_{m}"]) or r[f"dev_{m}"] <= conv.tolerance  # noqa: E731
         best = _cheapest([r for r in mine if all(within(r, m) for m in ms)])
         per = {m: _cheapest([r for r in mine if within(r, m)]) for m in METRICS}
@@ -354,7 +376,7 @@ def _plot(df, noise, conv, path):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 3, figsize=(12, 7), sharex=True)
-    markers = dict(zip(list(KNOBS) + ["replicate"], "osD^vx"))
+    markers = dict(zip(list(KNOBS) + ["replicate"], "osD^v<x"))
     for ax, m in zip(axes.flat, METRICS):
         for knob, grp in df.groupby("knob", sort=False):
             dev = 100 * grp[f"dev_{m}"].to_numpy(float)
