@@ -16,6 +16,23 @@ Usage::
 
     python benchmarks/bench_seepage.py [--repeats 7] [--dem-step-seconds 0.0146]
         [--coupling-interval 100] [--solvers lu cg-amg] [--cache-dir DIR]
+        [--porosity-method centre|area|kernel] [--kernel-diameters 4]
+
+Measured (December 2026, one numba thread, LU, 146,000 particles, 8,294 cells) on a
+machine whose two cores were shared with other simulations (load 5-8), so absolute
+times are 2-3x a quiet core's and vary by 30 % between runs; compare the methods within
+one session (medians of 9 updates, two sessions each for centre and kernel 4 d):
+
+    centre:          update 0.25-0.27 s (porosity 0.076 s)
+    kernel, 4 d:     update 0.29-0.36 s (porosity 0.17-0.22 s)
+    kernel, 8 d:     update 0.32 s      (porosity 0.16 s)
+    kernel, 2 d:     update 0.66 s      (porosity 0.50 s: the auxiliary grid of b/4
+                                         has 2.3 million rectangles at this width)
+
+The kernel adds 0.1 s to an update at 4 d (a deposit of 100 grid rectangles per
+particle plus one sparse product); its setup (grid-mesh overlaps) is done once per mesh.
+share_of_case here divides by the nominal (quiet-core) DEM time, so it overstates the
+share on a loaded machine; the shares measured inside whole cases are in the README.
 """
 from __future__ import annotations
 
@@ -57,6 +74,7 @@ def main(argv=None):
     ap.add_argument("--coupling-interval", type=int, default=100)
     ap.add_argument("--solvers", nargs="+", default=["lu", "cg-amg"])
     ap.add_argument("--porosity-method", default="centre")
+    ap.add_argument("--kernel-diameters", type=float, default=4.0)
     ap.add_argument("--cache-dir", default=os.path.join(tempfile.gettempdir(),
                                                          "leakdem_seepage_mesh"))
     a = ap.parse_args(argv)
@@ -73,6 +91,7 @@ def main(argv=None):
     for solver in a.solvers:
         t0 = time.perf_counter()
         c = SeepageCoupling(SeepageParams(solver=solver, porosity_method=a.porosity_method,
+                                          kernel_diameters=a.kernel_diameters,
                                           coupling_interval=a.coupling_interval),
                             a.cache_dir)
         t_setup = time.perf_counter() - t0
@@ -102,6 +121,7 @@ def main(argv=None):
                               coupling_interval=a.coupling_interval,
                               dem_step_seconds=a.dem_step_seconds,
                               porosity_method=a.porosity_method,
+                              kernel_diameters=a.kernel_diameters,
                               parts={k: round(v, 4) for k, v in med.items()})))
 
 
