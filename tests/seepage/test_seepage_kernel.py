@@ -10,8 +10,6 @@ from leakdem.seepage.kernel import KernelSolidFraction
 from leakdem.seepage.mesh import build_mesh_file
 from leakdem.seepage.porosity import cell_porosity
 
-from conftest import hex_packing
-
 D = 0.015  # mean diameter of the default disks (m)
 PIPE = (4.0, 1.0, 0.5)
 
@@ -34,6 +32,22 @@ def square_lattice(r=0.007, nx=516, width=8.0, height=4.0):
     x, z = X.ravel(), Z.ravel()
     keep = np.hypot(x - PIPE[0], z - PIPE[1]) > PIPE[2] + r
     return x[keep], z[keep], np.full(keep.sum(), r), 1.0 - np.pi * r * r / (a * a)
+
+
+def hex_packing(width, height, xc, zc, rp, seed=0):
+    """Jittered hexagonal fill of a box outside the pipe (as the seepage conftest's)."""
+    rng = np.random.default_rng(seed)
+    d = 0.0155
+    xs, zs = [], []
+    for j, zz in enumerate(np.arange(0.008, height, d * np.sqrt(3) / 2)):
+        xx = np.arange(0.008 + (j % 2) * d / 2, width, d)
+        xs.append(xx)
+        zs.append(np.full_like(xx, zz))
+    x, z = np.concatenate(xs), np.concatenate(zs)
+    keep = np.hypot(x - xc, z - zc) > rp + 0.008
+    x, z = x[keep], z[keep]
+    r = rng.uniform(0.006, 0.009, x.size)
+    return (x + rng.uniform(-5e-4, 5e-4, x.size), z + rng.uniform(-5e-4, 5e-4, x.size), r)
 
 
 def wall_distance(fl):
