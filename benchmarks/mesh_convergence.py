@@ -57,13 +57,11 @@ def variant(base, method, kernel, factor):
     return cfg
 
 
-def inflow_end(path):
+def inflow(path):
+    """Inflow through the water table (m^2/s) at the start (the static bed) and the end."""
     with h5py.File(path, "r") as f:
-        s = f["series"]
-        for name in ("inflow", "inflow_top", "q_in"):
-            if name in s:
-                return float(s[name][-1])
-    return float("nan")
+        q = f["series"]["inflow"][:]
+    return float(q[0]), float(q[-1])
 
 
 def run(cmd, log):
@@ -126,19 +124,39 @@ def main(argv=None):
         if path.exists():
             r = read_run(path)
             r.update(name=name, method=method, kernel=kernel, factor=factor, replicate=rep,
-                     inflow=inflow_end(path))
+                     inflow0=inflow(path)[0], inflow=inflow(path)[1])
             rows.append(r)
     if not rows:
         return
     print(f"\n# case {case}, particle_scale {a.particle_scale:g}; end of run")
     print("| run | method | kernel (d) | mesh factor | eroded mass (kg/m) | max settlement (m) "
-          "| pit width (m) | inflow (m^3/s/m) | wall (s) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "| pit width (m) | inflow at start (m^2/s) | inflow at end (m^2/s) | wall (s) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['name']} | {r['method']} | {'' if r['kernel'] is None else format(r['kernel'], 'g')} "
               f"| {r['factor']:g} | {r['removed_mass']:.1f} | {r['max_settlement']:.3f} "
-              f"| {r['pit_width']:.2f} | {r['inflow']:.3e} | {r['wall_seconds']:.0f} |")
+              f"| {r['pit_width']:.2f} | {r['inflow0']:.2f} | {r['inflow']:.3g} | {r['wall_seconds']:.0f} |")
     (out / "table.json").write_text(json.dumps(rows, indent=1, default=float))
+    # Deviation of each run from the finest mesh of its method and kernel, and the noise
+    # floor (range over mean) of the realisations at mesh factor 1.
+    keys = [("removed_mass", "eroded mass"), ("max_settlement", "settlement"),
+            ("pit_width", "pit width"), ("inflow0", "inflow at start"), ("inflow", "inflow at end")]
+    reps = [r for r in rows if r["factor"] == 1.0 and (r["replicate"] or f"{r['name']}-rep1"
+                                                      in {q["name"] for q in rows})]
+    if len(reps) >= 2:
+        print(f"\nnoise floor ({len(reps)} realisations of {reps[0]['name']}): " + ", ".join(
+            f"{lab} {100 * (max(q[k] for q in reps) - min(q[k] for q in reps)) / abs(np.mean([q[k] for q in reps])):.1f} %"
+            for k, lab in keys))
+    print("\n| run | " + " | ".join(f"{lab} dev" for _, lab in keys) + " |")
+    print("|---|" + "---|" * len(keys))
+    for r in rows:
+        if r["replicate"]:
+            continue
+        fam = [q for q in rows if q["method"] == r["method"] and q["kernel"] == r["kernel"]
+               and not q["replicate"]]
+        ref = min(fam, key=lambda q: q["factor"])
+        print(f"| {r['name']} (ref {ref['name']}) | " + " | ".join(
+            f"{100 * (r[k] - ref[k]) / abs(ref[k]):+.1f} %" for k, _ in keys) + " |")
 
 
 if __name__ == "__main__":
