@@ -141,7 +141,7 @@ def test_quadrature_error_against_a_finer_grid(mesh_cache):
         phi = {}
         for g in (4, 16):
             k = KernelSolidFraction(fl.vertices, fl.triangles, 4 * D, grid_per_halfwidth=g,
-                                    pipe=(1.0, 1.0, 0.5))
+                                    pipe=(1.0, 1.0, 0.5), max_grid_cells=None)
             phi[g] = k.solid_area(x, z, r, host) / fl.cell_areas
         err = np.abs(phi[4] - phi[16])
         assert err.max() < tol and np.percentile(err, 99) < tol99, (f, err.max())

@@ -9,7 +9,7 @@ standard deviation per axis ``b / sqrt(7) = 0.19 width``).
 Two steps, both conservative:
 
 1. **Deposit on an auxiliary grid.** A uniform grid of spacing ``s = b / 4`` (independent
-   of the fluid cells) receives each particle's kernel integrated *exactly* over every
+   of the fluid cells; coarsened where that would exceed ``MAX_GRID_CELLS``) receives each particle's kernel integrated *exactly* over every
    grid square: the biweight's cumulative function is a polynomial, so the weight of
    square ``(i, j)`` is ``(F(x_{i+1}) - F(x_i)) (F(z_{j+1}) - F(z_j))`` and the weights of
    one particle sum to 1 to round-off (telescoping).
@@ -40,6 +40,11 @@ import scipy.sparse as sp
 __all__ = ["KernelSolidFraction", "triangle_rect_overlaps", "GRID_PER_HALFWIDTH"]
 
 GRID_PER_HALFWIDTH = 4  # auxiliary grid squares per kernel half-width
+# Cap on the auxiliary grid (rectangles): a narrow kernel on a large box would otherwise
+# make a grid whose zeroing and product dominate the update (2.3 million rectangles and
+# 0.5 s for a 2 d kernel on the 8 m x 4 m box at 146,000 disks); above the cap the grid
+# is coarsened, trading quadrature accuracy for time.
+MAX_GRID_CELLS = 600_000
 
 
 @nb.njit(cache=True, inline="always")
@@ -273,10 +278,15 @@ class KernelSolidFraction:
         Side of the kernel's square support (m), e.g. 4 mean diameters.
     grid_per_halfwidth : int
         Auxiliary grid squares per kernel half-width (quadrature resolution).
+    pipe : (xc, zc, rp), optional
+        The pipe, across whose wall disks near it are mirrored.
+    max_grid_cells : int or None
+        Coarsen the grid beyond ``grid_per_halfwidth`` to at most this many rectangles
+        (None: no cap).
     """
 
     def __init__(self, vertices, triangles, width, grid_per_halfwidth=GRID_PER_HALFWIDTH,
-                 pipe=None):
+                 pipe=None, max_grid_cells=MAX_GRID_CELLS):
         if not (width > 0 and np.isfinite(width)):
             raise ValueError(f"kernel width {width!r} must be a positive length (m)")
         v = np.asarray(vertices, dtype=float)
@@ -285,6 +295,8 @@ class KernelSolidFraction:
         self.b = 0.5 * self.width
         s = self.b / int(grid_per_halfwidth)
         lo, hi = v.min(axis=0), v.max(axis=0)
+        if max_grid_cells:
+            s = max(s, float(np.sqrt(np.prod(hi - lo) / max_grid_cells)))
         # The grid spans the mesh's bounding box exactly (the box walls and the water
         # table), so folding the weights at its sides is an exact mirror at those walls.
         self.x0, self.z0 = float(lo[0]), float(lo[1])
