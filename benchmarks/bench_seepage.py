@@ -74,7 +74,7 @@ def main(argv=None):
     ap.add_argument("--coupling-interval", type=int, default=100)
     ap.add_argument("--solvers", nargs="+", default=["lu", "cg-amg"])
     ap.add_argument("--porosity-method", default="centre")
-    ap.add_argument("--kernel-diameters", type=float, default=4.0)
+    ap.add_argument("--kernel-diameters", type=float, default=8.0)
     ap.add_argument("--cache-dir", default=os.path.join(tempfile.gettempdir(),
                                                          "leakdem_seepage_mesh"))
     a = ap.parse_args(argv)

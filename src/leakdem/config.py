@@ -382,7 +382,7 @@ class SeepageConfig:
     n_min: float = 0.10
     n_max: float = 0.90
     porosity_method: str = "centre"
-    kernel_diameters: float = 4.0
+    kernel_diameters: float = 8.0
     k_layers: tuple = ()
     force_model: str = "paper"
     coupling_interval: int = 100

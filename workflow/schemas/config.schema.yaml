@@ -362,7 +362,7 @@ properties:
           support, mean diameters): a physical length, independent of the fluid cells'
         type: number
         exclusiveMinimum: 0
-        default: 4.0
+        default: 8.0
       k_layers:
         description: 'horizontal layers [z_bottom, z_top, multiplier] (m, m, -) multiplying the
           Kozeny-Carman K; cut cells take the area-weighted mean (default: none)'

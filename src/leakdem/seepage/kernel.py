@@ -28,7 +28,7 @@ in the fluid mesh puts exactly ``A_p`` into it; particles whose centre is outsid
 the water table, in the pipe, dead) put nothing, as with the centre binning.  Total solid
 area is therefore conserved to round-off.
 
-Cost, 146,000 particles on the 8,294-cell case mesh (kernel 4 d): see
+Cost, 146,000 particles on the 8,294-cell case mesh: see
 ``benchmarks/bench_seepage.py``.
 """
 from __future__ import annotations
@@ -275,7 +275,7 @@ class KernelSolidFraction:
     vertices : (nv, 2) ndarray
     triangles : (nc, 3) int ndarray
     width : float
-        Side of the kernel's square support (m), e.g. 4 mean diameters.
+        Side of the kernel's square support (m), e.g. 8 mean diameters.
     grid_per_halfwidth : int
         Auxiliary grid squares per kernel half-width (quadrature resolution).
     pipe : (xc, zc, rp), optional
