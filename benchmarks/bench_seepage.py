@@ -18,21 +18,20 @@ Usage::
         [--coupling-interval 100] [--solvers lu cg-amg] [--cache-dir DIR]
         [--porosity-method centre|area|kernel] [--kernel-diameters 4]
 
-Measured (December 2026, one numba thread, LU, 146,000 particles, 8,294 cells) on a
-machine whose two cores were shared with other simulations (load 5-8), so absolute
-times are 2-3x a quiet core's and vary by 30 % between runs; compare the methods within
-one session (medians of 9 updates, two sessions each for centre and kernel 4 d):
+Measured (December 2026, one numba thread, LU, 146,000 particles, 8,294 cells, medians
+of 7 updates, one session at load 4.6 on the two cores):
 
-    centre:          update 0.25-0.27 s (porosity 0.076 s)
-    kernel, 4 d:     update 0.29-0.36 s (porosity 0.17-0.22 s)
-    kernel, 8 d:     update 0.32 s      (porosity 0.16 s)
-    kernel, 2 d:     update 0.66 s      (porosity 0.50 s: the auxiliary grid of b/4
-                                         has 2.3 million rectangles at this width)
+    centre:          update 0.064 s (porosity 0.019 s), share_of_case 0.042
+    kernel, 2 d:     update 0.084 s (porosity 0.043 s), share_of_case 0.055
+    kernel, 4 d:     update 0.085 s (porosity 0.049 s), share_of_case 0.055
+    kernel, 8 d:     update 0.090 s (porosity 0.045 s), share_of_case 0.058
 
-The kernel adds 0.1 s to an update at 4 d (a deposit of 100 grid rectangles per
-particle plus one sparse product); its setup (grid-mesh overlaps) is done once per mesh.
-share_of_case here divides by the nominal (quiet-core) DEM time, so it overstates the
-share on a loaded machine; the shares measured inside whole cases are in the README.
+(At load 5-8 every figure was 2-4x larger: centre 0.25-0.27 s, kernel 4 d 0.29-0.36 s,
+kernel 8 d 0.32 s; before the grid cap a 2 d kernel took 0.66 s.)  The kernel adds
+0.02-0.03 s to an update: a deposit of about 100 grid rectangles per particle plus one
+sparse product; its setup (grid-mesh overlaps) is done once per mesh.  share_of_case
+divides by the nominal quiet-core DEM time (0.0146 s per step); the shares measured
+inside whole cases are in the README.
 """
 from __future__ import annotations
 
