@@ -16,6 +16,22 @@ Usage::
 
     python benchmarks/bench_seepage.py [--repeats 7] [--dem-step-seconds 0.0146]
         [--coupling-interval 100] [--solvers lu cg-amg] [--cache-dir DIR]
+        [--porosity-method centre|area|kernel] [--kernel-diameters 4]
+
+Measured (December 2026, one numba thread, LU, 146,000 particles, 8,294 cells, medians
+of 7 updates, one session at load 4.6 on the two cores):
+
+    centre:          update 0.064 s (porosity 0.019 s), share_of_case 0.042
+    kernel, 2 d:     update 0.084 s (porosity 0.043 s), share_of_case 0.055
+    kernel, 4 d:     update 0.085 s (porosity 0.049 s), share_of_case 0.055
+    kernel, 8 d:     update 0.090 s (porosity 0.045 s), share_of_case 0.058
+
+(At load 5-8 every figure was 2-4x larger: centre 0.25-0.27 s, kernel 4 d 0.29-0.36 s,
+kernel 8 d 0.32 s; before the grid cap a 2 d kernel took 0.66 s.)  The kernel adds
+0.02-0.03 s to an update: a deposit of about 100 grid rectangles per particle plus one
+sparse product; its setup (grid-mesh overlaps) is done once per mesh.  share_of_case
+divides by the nominal quiet-core DEM time (0.0146 s per step); the shares measured
+inside whole cases are in the README.
 """
 from __future__ import annotations
 
@@ -57,6 +73,7 @@ def main(argv=None):
     ap.add_argument("--coupling-interval", type=int, default=100)
     ap.add_argument("--solvers", nargs="+", default=["lu", "cg-amg"])
     ap.add_argument("--porosity-method", default="centre")
+    ap.add_argument("--kernel-diameters", type=float, default=8.0)
     ap.add_argument("--cache-dir", default=os.path.join(tempfile.gettempdir(),
                                                          "leakdem_seepage_mesh"))
     a = ap.parse_args(argv)
@@ -73,6 +90,7 @@ def main(argv=None):
     for solver in a.solvers:
         t0 = time.perf_counter()
         c = SeepageCoupling(SeepageParams(solver=solver, porosity_method=a.porosity_method,
+                                          kernel_diameters=a.kernel_diameters,
                                           coupling_interval=a.coupling_interval),
                             a.cache_dir)
         t_setup = time.perf_counter() - t0
@@ -102,6 +120,7 @@ def main(argv=None):
                               coupling_interval=a.coupling_interval,
                               dem_step_seconds=a.dem_step_seconds,
                               porosity_method=a.porosity_method,
+                              kernel_diameters=a.kernel_diameters,
                               parts={k: round(v, 4) for k, v in med.items()})))
 
 

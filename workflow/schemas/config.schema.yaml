@@ -435,7 +435,24 @@ properties:
         enum:
         - centre
         - area
+        - kernel
         default: centre
+      kernel_diameters:
+        description: 'width of the porosity kernel of porosity_method kernel (side of its square
+          support, mean diameters): a physical length, independent of the fluid cells'
+        type: number
+        exclusiveMinimum: 0
+        default: 8.0
+      k_layers:
+        description: 'horizontal layers [z_bottom, z_top, multiplier] (m, m, -) multiplying the
+          Kozeny-Carman K; cut cells take the area-weighted mean (default: none)'
+        type: array
+        items:
+          type: array
+          items: {type: number}
+          minItems: 3
+          maxItems: 3
+        default: []
       force_model:
         description: 'seepage force on particles: the paper''s V_p gamma_w i, or with buoyancy and Darcy
           drag'
@@ -582,6 +599,13 @@ properties:
         items: {type: number, exclusiveMinimum: 0}
         minItems: 2
         default: [1.0, 0.5]
+      kernel_diameters:
+        description: porosity-kernel widths to run (mean diameters; only with
+          seepage.porosity_method kernel); the smallest is the reference
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 2
+        default: [2.0, 4.0, 8.0]
       stress_cell:
         description: Love-Weber cell sizes to run (m); the smallest is the reference
         type: array

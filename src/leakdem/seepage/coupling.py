@@ -98,7 +98,14 @@ class SeepageParams:
             finite, at about 1e4 times the K of the 0.16 bed: such a cell is
             then nearly equipotential, as free water is, while the matrix
             stays well conditioned.
-        porosity_method : "centre" (paper) or "area" (see ``porosity``).
+        porosity_method : "centre" (paper), "area" or "kernel" (see ``porosity``).
+        kernel_diameters : width of the smoothing kernel of ``"kernel"`` (side of
+            its square support) in mean particle diameters ``d_p``; a physical
+            length, independent of the fluid cells (see ``kernel``).
+    Prescribed layers
+        k_layers : horizontal layers ``(z_bottom, z_top, multiplier)`` (m, m, -)
+            multiplying the Kozeny-Carman K (default none); cut cells take the
+            area-weighted mean, faces the layers' own value (see ``layers``).
     Force and coupling
         force_model : "paper" or "buoyancy_drag".
         coupling_interval : DEM steps between solves.  Default 100: at a
@@ -133,6 +140,8 @@ class SeepageParams:
     n_min: float = 0.10
     n_max: float = 0.90
     porosity_method: str = "centre"
+    kernel_diameters: float = 8.0
+    k_layers: tuple = ()
     force_model: str = "paper"
     coupling_interval: int = 100
     porosity_tol: Optional[float] = 0.05
@@ -147,7 +156,7 @@ class SeepageParams:
                                                     and math.isfinite(v)):
                 raise SeepageParamError(f"{_num(f.name, v)} must be a finite number")
         pos = ["width", "height", "rp", "defect_width", "h_far", "h_defect",
-               "d_p", "C0", "rho_w", "g", "mu", "tolerance"]
+               "d_p", "C0", "rho_w", "g", "mu", "tolerance", "kernel_diameters"]
         for k in pos:
             if getattr(self, k) <= 0:
                 raise SeepageParamError(f"{_num(k, getattr(self, k))} must be > 0")
@@ -181,9 +190,16 @@ class SeepageParams:
             raise SeepageParamError(
                 f"seepage.n_min = {self.n_min}, seepage.n_max = {self.n_max}: "
                 "need 0 < n_min < n_max < 1")
-        if self.porosity_method not in ("centre", "area"):
+        if self.porosity_method not in ("centre", "area", "kernel"):
             raise SeepageParamError(
-                f"{_num('porosity_method', self.porosity_method)}; allowed: 'centre', 'area'")
+                f"{_num('porosity_method', self.porosity_method)}; allowed: 'centre', 'area', "
+                "'kernel'")
+        if self.k_layers:
+            from .layers import check_layers
+            try:
+                check_layers(self.k_layers)
+            except (ValueError, TypeError) as exc:
+                raise SeepageParamError(f"{_num('k_layers', self.k_layers)}: {exc}") from None
         if self.force_model not in ("paper", "buoyancy_drag"):
             raise SeepageParamError(
                 f"{_num('force_model', self.force_model)}; allowed: 'paper', 'buoyancy_drag'")
@@ -204,6 +220,11 @@ class SeepageParams:
     def active(self) -> bool:
         """True when water stands above the pipe crown (a flow to solve)."""
         return self.gwl > self.zc + self.rp
+
+    @property
+    def kernel_width(self) -> float:
+        """Side of the porosity kernel's support (m): ``kernel_diameters * d_p``."""
+        return self.kernel_diameters * self.d_p
 
     @property
     def gamma_w(self) -> float:
@@ -247,6 +268,7 @@ class SeepageCoupling:
         self.cache_dir = os.fspath(cache_dir)
         self.fluid = None
         self.solver = None
+        self.kernel = None
         self.mesh_path = None
         self.last_solve_step = None
         self.n_solves = 0
@@ -272,7 +294,11 @@ class SeepageCoupling:
         self.z_top = geom.z_top
         self.solver = DarcySolver(
             self.fluid, {"top": float(p.gwl), "defect": float(geom.defect_elevation)},
-            solver=p.solver, tolerance=p.tolerance)
+            solver=p.solver, tolerance=p.tolerance, layers=p.k_layers or None)
+        if p.porosity_method == "kernel":
+            from .kernel import KernelSolidFraction
+            self.kernel = KernelSolidFraction(self.fluid.vertices, self.fluid.triangles,
+                                              p.kernel_width, pipe=(p.xc, p.zc, p.rp))
 
     # ------------------------------------------------------------- scheduling
     def should_update(self, step, x=None, z=None, r=None, alive=None) -> bool:
@@ -301,7 +327,8 @@ class SeepageCoupling:
     # ----------------------------------------------------------------- update
     def _bounded_porosity(self, x, z, r, alive):
         n_raw, host = cell_porosity(self.fluid.locator, self.fluid.cell_areas,
-                                    x, z, r, alive, method=self.params.porosity_method)
+                                    x, z, r, alive, method=self.params.porosity_method,
+                                    kernel=self.kernel)
         return np.clip(n_raw, self.params.n_min, self.params.n_max), (n_raw, host)
 
     def update(self, x, z, r, alive=None, step=None):
@@ -333,6 +360,8 @@ class SeepageCoupling:
         K = kozeny_carman(n, p.d_p, C0=p.C0, rho_w=p.rho_w, g=p.g, mu=p.mu)
         t2 = time.perf_counter()
         self._head = self.solver.solve(K)
+        if self.solver.cell_multiplier is not None:
+            K = K * self.solver.cell_multiplier  # the cell value: area-weighted mean
         t3 = time.perf_counter()
         self._grad = self.fluid.cell_gradient(self.solver.face_normal_gradient())
         self._n, self._n_raw, self._K = n, n_raw, K
