@@ -170,3 +170,12 @@ def test_no_horizon_makes_time_dependent_claims_not_measurable(files):
         _edit(_case(files, name), lambda f: _set(f, "series/peak_szz", np.full(f["series/peak_szz"].shape, 5e4)))
     s = Study({k: [v] for k, v in files["cases"].items()}, files["bed"], files["shear"])
     assert [h.name for h in horizons(s)] == ["paper_steps"]
+
+
+def test_claims_at_an_early_horizon_shorter_than_the_smoothing_window(files):
+    # A horizon a few samples in: every claim still answers (a verdict or "not measurable").
+    from leakdem.report.claims import evaluate_at
+    from leakdem.report.horizon import Horizon
+    s = Study({k: [v] for k, v in files["cases"].items()}, files["bed"], files["shear"])
+    for c in evaluate_at(s, Horizon("probe", 0.06, "")):
+        assert c.verdict in ("reproduced", "not reproduced", "not measurable"), c.id

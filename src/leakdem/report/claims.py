@@ -389,7 +389,10 @@ def c8(ev: Evaluation):
     for r in runs:
         t, y = r.until("peak_disp", ev.t)
         times.append(_level_time(t, y, level))
+        if t.size < 2:
+            raise Missing("fewer than two samples of the peak displacement before the horizon")
         k = max(1, int(round(smoothing_window(r.series("t")) / max(float(np.median(np.diff(t))), 1e-12))))
+        k = min(k, t.size)  # a window no longer than the series (np.convolve 'same' would grow it)
         ys = np.convolve(y, np.ones(k) / k, mode="same")
         rates.append(float(np.nanmax(np.gradient(ys, t))))
     ok = _monotone(times, True) and _monotone(rates, False)
