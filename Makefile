@@ -31,6 +31,8 @@ bench: install
 # convergence plot from snakemake -j2 convergence).
 DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/fig06_default.png \
                results/default/figures/fig07_displacement_maps.png:docs/fig07_default.png \
+               results/default/claims_vs_horizon.png:docs/claims_vs_horizon_default.png \
+               results/default/claims.md:docs/claims_default.md \
                results/default/convergence/convergence.png:docs/convergence_default.png
 docs-figures:
 	@for pair in $(DOCS_FIGURES); do \
