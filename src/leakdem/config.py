@@ -471,8 +471,8 @@ class SeepageConfig:
             raise ConfigError("seepage.force_model", self.force_model, "one of ['buoyancy_drag', 'paper']")
         # The seepage model checks these again (SeepageParams); here they are refused for
         # a case without water too, before any work.
-        if self.porosity_method not in ("centre", "area"):
-            raise ConfigError("seepage.porosity_method", self.porosity_method, "one of ['area', 'centre']")
+        if self.porosity_method not in ("centre", "area", "kernel"):
+            raise ConfigError("seepage.porosity_method", self.porosity_method, "one of ['area', 'centre', 'kernel']")
         if self.solver not in ("lu", "cg-amg"):
             raise ConfigError("seepage.solver", self.solver, "one of ['cg-amg', 'lu']")
         if self.coupling_interval < 1:
