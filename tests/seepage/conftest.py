@@ -26,6 +26,13 @@ def hex_packing(width=8.0, height=4.0, xc=4.0, zc=1.0, rp=0.5, seed=0):
 
 
 @pytest.fixture(scope="session")
+def hex_fill():
+    """``hex_packing`` itself, for tests that fill boxes of their own (the module name
+    conftest is shared with other test folders, so it is not imported by name)."""
+    return hex_packing
+
+
+@pytest.fixture(scope="session")
 def packing():
     """The default jittered hexagonal packing of the case box (x, z, r)."""
     return hex_packing()

@@ -34,22 +34,6 @@ def square_lattice(r=0.007, nx=516, width=8.0, height=4.0):
     return x[keep], z[keep], np.full(keep.sum(), r), 1.0 - np.pi * r * r / (a * a)
 
 
-def hex_packing(width, height, xc, zc, rp, seed=0):
-    """Jittered hexagonal fill of a box outside the pipe (as the seepage conftest's)."""
-    rng = np.random.default_rng(seed)
-    d = 0.0155
-    xs, zs = [], []
-    for j, zz in enumerate(np.arange(0.008, height, d * np.sqrt(3) / 2)):
-        xx = np.arange(0.008 + (j % 2) * d / 2, width, d)
-        xs.append(xx)
-        zs.append(np.full_like(xx, zz))
-    x, z = np.concatenate(xs), np.concatenate(zs)
-    keep = np.hypot(x - xc, z - zc) > rp + 0.008
-    x, z = x[keep], z[keep]
-    r = rng.uniform(0.006, 0.009, x.size)
-    return (x + rng.uniform(-5e-4, 5e-4, x.size), z + rng.uniform(-5e-4, 5e-4, x.size), r)
-
-
 def wall_distance(fl):
     c = fl.cell_centres
     return (np.minimum.reduce([c[:, 0], 8.0 - c[:, 0], c[:, 1], 4.0 - c[:, 1]]),
@@ -124,7 +108,7 @@ def test_near_continuum_uniform_up_to_the_pipe(mesh_cache):
         assert np.max(np.abs(n - n0)) < 0.05
 
 
-def test_quadrature_error_against_a_finer_grid(mesh_cache):
+def test_quadrature_error_against_a_finer_grid(mesh_cache, hex_fill):
     # The one approximation: the field taken uniform within an auxiliary-grid rectangle
     # (b/4).  Against rectangles 4x finer (b/16) the cell solid fraction of the jittered
     # packing differs by at most 0.011 on cells of the default sizes and 0.05 on cells of
@@ -132,7 +116,7 @@ def test_quadrature_error_against_a_finer_grid(mesh_cache):
     # with kernels of 4 and 8 diameters).  Checked here on a 2 m box around the pipe,
     # where the fine cells at the defect weigh more: measured 0.010 / 0.039 at most,
     # 0.006 / 0.014 for 99 % of cells.
-    x, z, r = hex_packing(width=2.0, height=2.0, xc=1.0, zc=1.0, rp=0.5)
+    x, z, r = hex_fill(width=2.0, height=2.0, xc=1.0, zc=1.0, rp=0.5)
     for f, tol, tol99 in ((1.0, 0.02, 0.01), (0.25, 0.07, 0.015)):
         p = SeepageParams(width=2.0, height=2.0, gwl=2.0, xc=1.0, zc=1.0, rp=0.5,
                           h_far=0.10 * f, h_defect=0.03 * f, refine_radius=0.5)
