@@ -148,9 +148,13 @@ def settlement(run: Run, t: float) -> float:
 
 
 def _smoothed_series(run: Run, name: str):
-    """A series on the moving average the horizon uses (window from the whole run)."""
-    ts = run.series("t")
-    return ts, smooth(ts, run.series(name), smoothing_window(ts))
+    """A series on the moving average the horizon uses (window from the whole run);
+    computed once per run and series (claims, spreads and the horizon plot reread it)."""
+    key = ("smoothed", name)
+    if key not in run._cache:
+        ts = run.series("t")
+        run._cache[key] = (ts, smooth(ts, run.series(name), smoothing_window(ts)))
+    return run._cache[key]
 
 
 def smoothed(run: Run, name: str, t: float) -> float:
@@ -820,7 +824,7 @@ def plot_against_horizon(study: Study, path, n: int = 15):
     timed = [(fn, c) for fn, c in CLAIMS if c.id not in TIMELESS]
     vals = {c.id: [] for _, c in timed}
     verdicts = {c.id: [] for _, c in timed}
-    bands = {}
+    bands, last = {}, {}
     for t in ts:
         ev = Evaluation(study, Horizon("probe", float(t), ""))
         for fn, template in timed:
@@ -828,6 +832,7 @@ def plot_against_horizon(study: Study, path, n: int = 15):
             vals[c.id].append(c.value)
             verdicts[c.id].append(c.verdict)
             bands[c.id] = c.band
+            last[c.id] = c
     fig, axes = plt.subplots(3, 4, figsize=(14, 9), sharex=True)
     for ax, (_, c) in zip(axes.flat, timed):
         y = np.array(vals[c.id], float)
@@ -850,9 +855,8 @@ def plot_against_horizon(study: Study, path, n: int = 15):
         ax.set_ylabel(VALUE_LABELS.get(c.id, ""), fontsize=7)
         ax.tick_params(labelsize=7)
         if not np.isfinite(y).any():
-            why = next((cc for cc in [_judge(fn, template, study, Evaluation(study, Horizon("probe", float(ts[-1]), "")))
-                                      for fn, template in timed if template.id == c.id]), None)
-            ax.text(0.5, 0.5, "not measurable:\n" + (why.ours[16:90] if why else ""), ha="center", va="center",
+            why = last[c.id].ours  # at the latest probe, "not measurable: ..."
+            ax.text(0.5, 0.5, "not measurable:\n" + why[16:90], ha="center", va="center",
                     fontsize=6, wrap=True, transform=ax.transAxes)
     for ax in axes.flat[len(timed):]:
         ax.axis("off")
