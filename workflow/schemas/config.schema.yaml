@@ -156,6 +156,30 @@ properties:
         type: integer
         minimum: 0
         default: 0
+      sleep:
+        description: 'let resting bodies sleep during leakage: a body calm for sleep_dwell is not integrated,
+          and a contact between two resting bodies is not recomputed, until a force change, a contact that
+          forms or breaks, or a moving wall wakes it (README, Sleeping bodies); false integrates every body
+          every step'
+        type: boolean
+        default: false
+      sleep_velocity:
+        description: speed (and rim speed) below which a body counts as calm, as a fraction of sqrt(g d_mean)
+          (-)
+        type: number
+        exclusiveMinimum: 0
+        default: 0.001
+      sleep_force:
+        description: change of a body's net force (and torque / radius) that counts as calm per step and wakes
+          it from the value it fell asleep with, as a fraction of its own weight (-)
+        type: number
+        exclusiveMinimum: 0
+        default: 0.05
+      sleep_dwell:
+        description: time a body must stay calm before it sleeps (s)
+        type: number
+        exclusiveMinimum: 0
+        default: 0.01
   bed:
     description: Bed generation and equilibration (paper Sec. 2, Figure 4).
     type: object

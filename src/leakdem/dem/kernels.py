@@ -13,6 +13,12 @@ its slot, and each particle then gathers its slots (as first body) and its rever
 Integration is PFC's centred finite difference: ``v(t + dt/2) = v(t - dt/2) + a(t) dt``,
 ``x(t + dt) = x(t) + v(t + dt/2) dt``. Local damping (PFC) acts per degree of freedom
 against the velocity with magnitude ``alpha |F_unbalanced|``.
+
+Still bodies (``motion``): a FIXED body is never integrated; an ASLEEP one is not
+integrated until it wakes (``SleepPolicy`` in ``sleep.py`` says when a body falls asleep
+and what wakes it). A contact between two still bodies is not recomputed: its force and
+history stay as they are. With every body AWAKE the arithmetic is exactly that of a
+scene without still bodies.
 """
 from __future__ import annotations
 
@@ -29,28 +35,38 @@ DONE = 0
 NEEDS_REBUILD = 1
 UNSTABLE = 2
 
+# Per-particle motion states.
+AWAKE = 0
+ASLEEP = 1
+FIXED = 2
+
 # Per-particle status codes written on instability.
 BAD_OVERLAP = 1
 BAD_NONFINITE = 2
 
 
 @nb.njit(parallel=True, cache=True)
-def _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist, out, status, flags,
-                 law, coef, dt, max_overlap_ratio):
+def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, nb_start, nb_j, hist, out, status,
+                 flags, law, coef, dt, max_overlap_ratio):
     """Ball-ball contacts: one slot per half-list pair; ``out[k]`` = (fx, fz) on the
     second body, torque on the first, torque on the second; ``hist[k]`` = (fs, mr).
-    ``law``, ``coef``: the contact law's code and coefficient row (``ContactModel``)."""
+    ``law``, ``coef``: the contact law's code and coefficient row (``ContactModel``).
+    A pair of still bodies keeps its slot as it is; a contact that forms or breaks at
+    an asleep body sets its ``wake`` flag (a benign race: every writer stores 1)."""
     n = x.shape[0]
     mu = coef[C_MU]
     mu_r = coef[C_MU_R]
     dashpot_mode = int(coef[C_DASHPOT])
     for a in nb.prange(n):
         alive_a = alive[a]
+        still_a = motion[a] != AWAKE
         xa = x[a]
         za = z[a]
         ra = r[a]
         for k in range(nb_start[a], nb_start[a + 1]):
             b = nb_j[k]
+            if still_a and motion[b] != AWAKE and alive_a and alive[b]:
+                continue  # neither body moves: force and history stand
             dx = x[b] - xa
             dz = z[b] - za
             rsum = ra + r[b]
@@ -58,6 +74,12 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist, out, status
             if d2 >= rsum * rsum or not (alive_a and alive[b]):
                 # Separated: clear only what is set, so idle slots cost a read, not writes.
                 if out[k, 0] != 0.0 or out[k, 1] != 0.0 or hist[k, 0] != 0.0 or hist[k, 1] != 0.0:
+                    if out[k, 0] != 0.0 or out[k, 1] != 0.0:
+                        # a contact broke: an asleep partner must see it
+                        if motion[a] == ASLEEP:
+                            wake[a] = 1
+                        if motion[b] == ASLEEP:
+                            wake[b] = 1
                     hist[k, 0] = 0.0
                     hist[k, 1] = 0.0
                     out[k, 0] = 0.0
@@ -65,6 +87,12 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist, out, status
                     out[k, 2] = 0.0
                     out[k, 3] = 0.0
                 continue
+            if out[k, 0] == 0.0 and out[k, 1] == 0.0:
+                # a contact formed: an asleep partner must see it
+                if motion[a] == ASLEEP:
+                    wake[a] = 1
+                if motion[b] == ASLEEP:
+                    wake[b] = 1
             dist = math.sqrt(d2)
             nx = dx / dist
             nz = dz / dist
@@ -94,14 +122,20 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist, out, status
 
 
 @nb.njit(parallel=True, cache=True)
-def _wall_forces(x, z, vx, vz, w, r, m, alive, ws_p, ws_wall, ws_hist, ws_out,
-                 wkind, wgeom, wvel, wmu, wmur, status, flags, law, coef, dt, max_overlap_ratio):
+def _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_hist, ws_out,
+                 wkind, wgeom, wvel, wmoving, wmu, wmur, status, flags, law, coef, dt, max_overlap_ratio):
     """Ball-wall contacts, one slot per candidate pair; ``ws_out[k]`` = (fx, fz, torque)
-    on the particle, ``ws_hist[k]`` = (fs, mr). Friction is each wall's (``wmu``, ``wmur``)."""
+    on the particle, ``ws_hist[k]`` = (fs, mr). Friction is each wall's (``wmu``, ``wmur``).
+    A still body at a wall that does not move keeps its slot; a moving wall wakes it."""
     dashpot_mode = int(coef[C_DASHPOT])
     for k in nb.prange(ws_p.shape[0]):
         p = ws_p[k]
         iw = ws_wall[k]
+        if motion[p] != AWAKE and alive[p]:
+            if not wmoving[iw]:
+                continue
+            if motion[p] == ASLEEP:
+                wake[p] = 1
         cx, cz = closest_point(wkind[iw], wgeom[iw], x[p], z[p])
         dx = x[p] - cx
         dz = z[p] - cz
@@ -141,8 +175,18 @@ def _wall_forces(x, z, vx, vz, w, r, m, alive, ws_p, ws_wall, ws_hist, ws_out,
 def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq,
                xref, zref, removed_step, status, flags,
                nb_start, out, rv_start, rv_k, ws_start, ws_out,
-               gx, gz, alpha, dt, half_skin2, pipe, domain, step):
+               gx, gz, alpha, dt, half_skin2, pipe, domain, step,
+               motion, wake, calm, fx_sleep, fz_sleep, tq_sleep, sleep):
+    """Gather each body's forces and advance it. ``sleep`` = (speed threshold (m/s),
+    force threshold per unit mass (m/s^2), dwell (steps)); a dwell of 0 puts nothing to
+    sleep. An awake body calm for the dwell (speed, rim speed and the per-step change of
+    its net force and torque below the thresholds) falls asleep at rest, remembering its
+    net force; an asleep body wakes when its net force or torque moved beyond the force
+    threshold from that, or when ``wake`` was set this step."""
     n = x.shape[0]
+    v_calm = sleep[0]
+    a_calm = sleep[1]
+    dwell = int(sleep[2])
     for i in nb.prange(n):
         if not alive[i]:
             continue
@@ -166,6 +210,48 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
         mi = m[i]
         sfx += mi * gx + ext_fx[i]
         sfz += mi * gz + ext_fz[i]
+        state = motion[i]
+        if state != AWAKE:
+            fx[i] = sfx
+            fz[i] = sfz
+            tq[i] = stq
+            if state == FIXED:
+                continue
+            f_tol = a_calm * mi
+            dfx = sfx - fx_sleep[i]
+            dfz = sfz - fz_sleep[i]
+            dtq = (stq - tq_sleep[i]) / r[i]
+            if wake[i] == 0 and dfx * dfx + dfz * dfz <= f_tol * f_tol and abs(dtq) <= f_tol:
+                continue
+            motion[i] = AWAKE
+            wake[i] = 0
+            calm[i] = 0
+        elif dwell > 0:
+            f_tol = a_calm * mi
+            dfx = sfx - fx[i]
+            dfz = sfz - fz[i]
+            dtq = (stq - tq[i]) / r[i]
+            wr = w[i] * r[i]
+            if (vx[i] * vx[i] + vz[i] * vz[i] <= v_calm * v_calm and abs(wr) <= v_calm
+                    and dfx * dfx + dfz * dfz <= f_tol * f_tol and abs(dtq) <= f_tol):
+                calm[i] += 1
+            else:
+                calm[i] = 0
+            if calm[i] >= dwell:
+                # Falls asleep at rest where it stands; the net force it keeps is the
+                # reference that wakes it.
+                motion[i] = ASLEEP
+                calm[i] = 0
+                vx[i] = 0.0
+                vz[i] = 0.0
+                w[i] = 0.0
+                fx[i] = sfx
+                fz[i] = sfz
+                tq[i] = stq
+                fx_sleep[i] = sfx
+                fz_sleep[i] = sfz
+                tq_sleep[i] = stq
+                continue
         fx[i] = sfx
         fz[i] = sfz
         tq[i] = stq
@@ -265,7 +351,8 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
             ws_start, ws_p, ws_wall, ws_hist, ws_out,
             wkind, wgeom, wvel, wmu, wmur, wforce, wdisp,
             servo_target, servo_dir, servo_gain, servo_vmax, pipe, domain,
-            law, coef, dt, gx, gz, alpha, half_skin, max_overlap_ratio):
+            law, coef, dt, gx, gz, alpha, half_skin, max_overlap_ratio,
+            motion, wake, calm, fx_sleep, fz_sleep, tq_sleep, sleep):
     """Advance up to ``n_steps`` steps; return ``(steps_done, code)``.
 
     ``law`` and ``coef`` are the contact model's law code and coefficient row
@@ -276,18 +363,24 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
     particle ``status`` says which particle and why).
     """
     half_skin2 = half_skin * half_skin
+    nw = wkind.shape[0]
+    wmoving = np.empty(nw, np.bool_)
     for s in range(n_steps):
         step = step0 + s + 1
-        _pair_forces(x, z, vx, vz, w, r, m, alive, nb_start, nb_j, hist, out, status, flags,
-                     law, coef, dt, max_overlap_ratio)
-        _wall_forces(x, z, vx, vz, w, r, m, alive, ws_p, ws_wall, ws_hist, ws_out,
-                     wkind, wgeom, wvel, wmu, wmur, status, flags, law, coef, dt, max_overlap_ratio)
+        for iw in range(nw):
+            wmoving[iw] = wvel[iw, 0] != 0.0 or wvel[iw, 1] != 0.0 or servo_gain[iw] > 0.0
+        _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, nb_start, nb_j, hist, out,
+                     status, flags, law, coef, dt, max_overlap_ratio)
+        _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_hist, ws_out,
+                     wkind, wgeom, wvel, wmoving, wmu, wmur, status, flags, law, coef, dt,
+                     max_overlap_ratio)
         if flags[0] != 0:
             return s, UNSTABLE
         _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq,
                    xref, zref, removed_step, status, flags,
                    nb_start, out, rv_start, rv_k, ws_start, ws_out,
-                   gx, gz, alpha, dt, half_skin2, pipe, domain, step)
+                   gx, gz, alpha, dt, half_skin2, pipe, domain, step,
+                   motion, wake, calm, fx_sleep, fz_sleep, tq_sleep, sleep)
         if flags[0] != 0:
             return s, UNSTABLE
         _update_walls(ws_wall, ws_out, wforce, wkind, wgeom, wvel, wdisp,

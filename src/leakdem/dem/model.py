@@ -226,6 +226,20 @@ class ContactModel:
         return float(self.stiffness(laws.WALL, radius, overlap=ov)[0][0])
 
 
+def _motion(n, fixed, vx, vz, w) -> np.ndarray:
+    motion = np.zeros(n, np.int8)
+    if fixed is None:
+        return motion
+    fixed = np.asarray(fixed, bool)
+    if fixed.shape != (n,):
+        raise ConfigError("particles.fixed", f"shape {fixed.shape}", f"a mask of {n} booleans")
+    for name, v in (("vx", vx), ("vz", vz), ("w", w)):
+        if v is not None and np.any(np.asarray(v, float)[fixed] != 0.0):
+            raise ConfigError(f"particles.{name}", "non-zero on a fixed particle", "zero: a fixed body does not move")
+    motion[fixed] = 2  # kernels.FIXED
+    return motion
+
+
 def disk_mass(r: np.ndarray, density: float) -> np.ndarray:
     """Mass (kg) of disks of radius ``r`` (m): ``rho pi R^2 t``."""
     return density * np.pi * np.asarray(r, float) ** 2 * THICKNESS
@@ -239,9 +253,12 @@ class Particles:
     r : radius (m); m : mass (kg); inertia : moment of inertia m R^2 / 2 (kg m^2);
     ids : persistent identity (int64); alive : bool; ext_fx, ext_fz : external force
     (N, e.g. seepage); x0, z0 : reference position for displacements (m);
-    layer : colour index for pictures. The remaining arrays are engine work space:
+    layer : colour index for pictures; motion : ``kernels.AWAKE``, ``ASLEEP`` or ``FIXED``
+    (a fixed body is never integrated). The remaining arrays are engine work space:
     fx, fz, tq : last unbalanced force (N) and torque (N m); xref, zref : positions at the last rebuild; removed_step : step of
-    removal (>0 eroded into the pipe, <0 left the domain); status : instability code.
+    removal (>0 eroded into the pipe, <0 left the domain); status : instability code;
+    calm : consecutive calm steps; fx_sleep, fz_sleep, tq_sleep : net force (N) and torque
+    (N m) a body fell asleep with (``sleep.SleepPolicy``).
     """
 
     x: np.ndarray
@@ -266,13 +283,23 @@ class Particles:
     zref: np.ndarray
     removed_step: np.ndarray
     status: np.ndarray
+    motion: np.ndarray
+    calm: np.ndarray
+    fx_sleep: np.ndarray
+    fz_sleep: np.ndarray
+    tq_sleep: np.ndarray
 
     FIELDS = ("x", "z", "vx", "vz", "w", "r", "m", "inertia", "ids", "alive", "ext_fx",
               "ext_fz", "x0", "z0", "layer", "fx", "fz", "tq", "xref", "zref",
-              "removed_step", "status")
+              "removed_step", "status", "motion", "calm", "fx_sleep", "fz_sleep", "tq_sleep")
+    # Fields a state written before still bodies existed lacks: (dtype, fill value).
+    LATER_FIELDS = {"motion": (np.int8, 0), "calm": (np.int32, 0), "fx_sleep": (float, 0.0),
+                    "fz_sleep": (float, 0.0), "tq_sleep": (float, 0.0)}
 
     @classmethod
-    def create(cls, x, z, r, density, vx=None, vz=None, w=None, ids=None, layer=None):
+    def create(cls, x, z, r, density, vx=None, vz=None, w=None, ids=None, layer=None, fixed=None):
+        """Disks of radius ``r`` (m) and ``density`` (kg/m^3); ``fixed`` (bool mask) marks
+        bodies that are never integrated (their velocity is zero)."""
         x = np.ascontiguousarray(x, float)
         z = np.ascontiguousarray(z, float)
         r = np.ascontiguousarray(r, float)
@@ -296,6 +323,8 @@ class Particles:
             layer=np.zeros(n, np.int16) if layer is None else np.asarray(layer, np.int16).copy(),
             fx=zeros(), fz=zeros(), tq=zeros(), xref=x.copy(), zref=z.copy(),
             removed_step=np.zeros(n, np.int64), status=np.zeros(n, np.int8),
+            motion=_motion(n, fixed, vx, vz, w), calm=np.zeros(n, np.int32),
+            fx_sleep=zeros(), fz_sleep=zeros(), tq_sleep=zeros(),
         )
 
     def __len__(self):

@@ -4,8 +4,8 @@ A rebuild (i) drops dead particles and sorts the living ones by cell, so that pa
 close in space are close in memory; (ii) builds a half list (each pair once, stored at the
 lower index) of pairs closer than ``Ra + Rb + skin`` in CSR form; (iii) carries the
 contact history (shear force, rolling moment) of every surviving pair over by the pair's
-identity; (iv) builds the reverse index used to gather forces without write races; and
-(v) does the same for particle-wall pairs closer than ``R + skin``.
+identity (the rolling moment's sign turned where the pair's index order swapped); (iv)
+builds the reverse index used to gather forces without write races; and (v) does the same for particle-wall pairs closer than ``R + skin``.
 
 The lists are data (index arrays plus reference positions); ``kernels.advance`` reports
 when any particle or wall has moved more than half the skin since the last rebuild.
@@ -93,7 +93,7 @@ def _scan_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin, fill, counts, nb_s
 
 
 @nb.njit(parallel=True, cache=True)
-def _transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_hist, hist):
+def _transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_hist, old_out, hist, out):
     n = nb_start.shape[0] - 1
     for a in nb.prange(n):
         oa = order[a]
@@ -101,12 +101,35 @@ def _transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_hist, hi
             ob = order[nb_j[k]]
             o1 = min(oa, ob)
             o2 = max(oa, ob)
+            # The rolling moment is stored as the moment on the second body, from the
+            # relative spin w_b - w_a: a pair whose index order swapped carries it with the
+            # opposite sign. The shear force is symmetric under the swap (normal and
+            # tangent both turn) and carries as it is. The force output (on the second
+            # body, torques on first and second) turns and swaps likewise; it is carried
+            # so that a contact the next step does not recompute (two still bodies) keeps
+            # its force.
+            same = oa < ob
+            roll_sign = 1.0 if same else -1.0
             hist[k, 0] = 0.0
             hist[k, 1] = 0.0
+            out[k, 0] = 0.0
+            out[k, 1] = 0.0
+            out[k, 2] = 0.0
+            out[k, 3] = 0.0
             for q in range(old_start[o1], old_start[o1 + 1]):
                 if old_j[q] == o2:
                     hist[k, 0] = old_hist[q, 0]
-                    hist[k, 1] = old_hist[q, 1]
+                    hist[k, 1] = roll_sign * old_hist[q, 1]
+                    if same:
+                        out[k, 0] = old_out[q, 0]
+                        out[k, 1] = old_out[q, 1]
+                        out[k, 2] = old_out[q, 2]
+                        out[k, 3] = old_out[q, 3]
+                    else:
+                        out[k, 0] = -old_out[q, 0]
+                        out[k, 1] = -old_out[q, 1]
+                        out[k, 2] = old_out[q, 3]
+                        out[k, 3] = old_out[q, 2]
                     break
 
 
@@ -143,8 +166,8 @@ def _count_wall_pairs(x, z, r, wkind, wgeom, skin, counts):
 
 
 @nb.njit(parallel=True, cache=True)
-def _fill_wall_pairs(x, z, r, wkind, wgeom, skin, order, ws_start, ws_p, ws_wall, ws_hist,
-                     old_ws_start, old_ws_wall, old_ws_hist):
+def _fill_wall_pairs(x, z, r, wkind, wgeom, skin, order, ws_start, ws_p, ws_wall, ws_hist, ws_out,
+                     old_ws_start, old_ws_wall, old_ws_hist, old_ws_out):
     n = x.shape[0]
     nw = wkind.shape[0]
     for p in nb.prange(n):
@@ -158,10 +181,16 @@ def _fill_wall_pairs(x, z, r, wkind, wgeom, skin, order, ws_start, ws_p, ws_wall
                 ws_p[k] = p
                 ws_hist[k, 0] = 0.0
                 ws_hist[k, 1] = 0.0
+                ws_out[k, 0] = 0.0
+                ws_out[k, 1] = 0.0
+                ws_out[k, 2] = 0.0
                 for q in range(old_ws_start[op], old_ws_start[op + 1]):
                     if old_ws_wall[q] == iw:
                         ws_hist[k, 0] = old_ws_hist[q, 0]
                         ws_hist[k, 1] = old_ws_hist[q, 1]
+                        ws_out[k, 0] = old_ws_out[q, 0]
+                        ws_out[k, 1] = old_ws_out[q, 1]
+                        ws_out[k, 2] = old_ws_out[q, 2]
                         break
                 k += 1
 
@@ -185,20 +214,23 @@ def build_pairs(x, z, r, cell_of, cell_start, ncx, ncz, skin):
     return nb_start, nb_j
 
 
-def transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_hist):
-    """History ``(n_slots, 2)`` for the new list, carried over by pair identity."""
+def transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_hist, old_out):
+    """History ``(n_slots, 2)`` and force output ``(n_slots, 4)`` for the new list,
+    carried over by pair identity."""
     hist = np.empty((nb_j.shape[0], 2))
-    _transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_hist, hist)
-    return hist
+    out = np.empty((nb_j.shape[0], 4))
+    _transfer_pair_history(order, nb_start, nb_j, old_start, old_j, old_hist, old_out, hist, out)
+    return hist, out
 
 
 def reverse_index(n, nb_j):
     return _reverse_index(n, nb_j)
 
 
-def build_wall_pairs(x, z, r, wkind, wgeom, skin, order, old_ws_start, old_ws_wall, old_ws_hist):
+def build_wall_pairs(x, z, r, wkind, wgeom, skin, order, old_ws_start, old_ws_wall, old_ws_hist,
+                     old_ws_out):
     """Particle-wall candidate list (CSR by particle, plus each slot's particle) with
-    history carried by (particle, wall)."""
+    history and force output carried by (particle, wall)."""
     n = x.shape[0]
     counts = np.empty(n, np.int64)
     _count_wall_pairs(x, z, r, wkind, wgeom, skin, counts)
@@ -207,9 +239,10 @@ def build_wall_pairs(x, z, r, wkind, wgeom, skin, order, old_ws_start, old_ws_wa
     ws_wall = np.empty(m, np.int32)
     ws_p = np.empty(m, np.int64)
     ws_hist = np.empty((m, 2))
-    _fill_wall_pairs(x, z, r, wkind, wgeom, skin, order, ws_start, ws_p, ws_wall, ws_hist,
-                     old_ws_start, old_ws_wall, old_ws_hist)
-    return ws_start, ws_p, ws_wall, ws_hist
+    ws_out = np.empty((m, 3))
+    _fill_wall_pairs(x, z, r, wkind, wgeom, skin, order, ws_start, ws_p, ws_wall, ws_hist, ws_out,
+                     old_ws_start, old_ws_wall, old_ws_hist, old_ws_out)
+    return ws_start, ws_p, ws_wall, ws_hist, ws_out
 
 
 def brute_force_pairs(x, z, r, skin):

@@ -21,6 +21,7 @@ from ..io import atomic_h5
 from . import geometry, kernels, law, partition
 from .geometry import closest_point
 from .model import ContactModel, Particles, Walls
+from .sleep import SleepPolicy
 
 CHECKPOINT_FORMAT = "leakdem-dem-checkpoint-1"
 REMOVED_ERODED = 1
@@ -34,7 +35,8 @@ STATE_UNITS = {
         "x": "m", "z": "m", "vx": "m/s", "vz": "m/s", "w": "rad/s", "r": "m", "m": "kg/m",
         "inertia": "kg m^2/m", "ids": "1", "alive": "1", "ext_fx": "N/m", "ext_fz": "N/m",
         "x0": "m", "z0": "m", "layer": "1", "fx": "N/m", "fz": "N/m", "tq": "N m/m",
-        "xref": "m", "zref": "m", "removed_step": "1", "status": "1",
+        "xref": "m", "zref": "m", "removed_step": "1", "status": "1", "motion": "1", "calm": "1",
+        "fx_sleep": "N/m", "fz_sleep": "N/m", "tq_sleep": "N m/m",
     },
     "engine": {
         "nb_start": "1", "nb_j": "1",
@@ -198,6 +200,7 @@ class Simulation:
         self.clock_step = 0  # time = clock_time + (step - clock_step) * dt: no drift with chunking
         self.clock_time = 0.0
         self.flags = np.zeros(3, np.int64)
+        self.sleep = SleepPolicy()
         self.removed = {k: [] for k in ("id", "step", "time", "mass", "x", "z", "kind")}
         self._lists_valid = False
         self.n_rebuilds = 0
@@ -207,6 +210,8 @@ class Simulation:
         self.hist = np.zeros((0, 2))
         self.ws_start, self.ws_wall = empty_i, np.zeros(0, np.int32)
         self.ws_hist = np.zeros((0, 2))
+        self.out = np.zeros((0, 4))
+        self.ws_out = np.zeros((0, 3))
         self.rebuild()
         self._resolve_dt(dt)
 
@@ -260,6 +265,43 @@ class Simulation:
         own direction."""
         iw = self.walls.index(name)
         self.wvel[iw] = (vx, vz)
+
+    def set_sleep(self, policy: SleepPolicy) -> None:
+        """Let resting bodies sleep (``SleepPolicy``); a disabled policy wakes every
+        asleep body, and the run is then integrated exactly as without sleeping."""
+        self.sleep = policy
+        if not policy.enabled:
+            asleep = self.p.motion == kernels.ASLEEP
+            self.p.motion[asleep] = kernels.AWAKE
+            self.p.calm[:] = 0
+
+    def fix(self, mask) -> None:
+        """Fix the bodies in ``mask``: they are never integrated and keep their place;
+        their velocity is set to zero. Contacts among fixed bodies are not computed."""
+        mask = self._mask("fix", mask)
+        p = self.p
+        p.motion[mask] = kernels.FIXED
+        p.vx[mask] = 0.0
+        p.vz[mask] = 0.0
+        p.w[mask] = 0.0
+
+    def free(self, mask) -> None:
+        """Release fixed (or asleep) bodies in ``mask``: integrated from the next step."""
+        mask = self._mask("free", mask)
+        self.p.motion[mask] = kernels.AWAKE
+        self.p.calm[mask] = 0
+
+    def _mask(self, what, mask) -> np.ndarray:
+        mask = np.asarray(mask, bool)
+        if mask.shape != (len(self.p),):
+            raise ConfigError(f"{what}.mask", f"shape {mask.shape}", f"a mask of {len(self.p)} booleans (one per particle)")
+        return mask
+
+    @property
+    def n_awake(self) -> int:
+        """Living bodies integrated this step (neither asleep nor fixed)."""
+        p = self.p
+        return int(np.count_nonzero(p.alive & (p.motion == kernels.AWAKE)))
 
     def set_servo(self, name, target_force, direction, gain, vmax) -> None:
         """Drive wall ``name`` along unit ``direction`` so that the particles push on it
@@ -387,18 +429,20 @@ class Simulation:
         ncz = max(1, int(math.ceil((zmax - zmin) / cell)))
         order, cell_start, cell_of = partition.cell_sort(p.x, p.z, p.alive, xmin, zmin, cell, ncx, ncz)
         old = (self.nb_start, self.nb_j, self.hist, self.ws_start, self.ws_wall, self.ws_hist)
+        old_out, old_ws_out = self.out, self.ws_out
         n_old = len(p)
         p.permute(order)
         self.nb_start, self.nb_j = partition.build_pairs(p.x, p.z, p.r, cell_of, cell_start,
                                                          ncx, ncz, self.skin)
-        self.hist = partition.transfer_pair_history(
-            order, self.nb_start, self.nb_j, _sized_csr(old[0], n_old), old[1], old[2])
+        # Forces are carried with the history: a contact between two still bodies is not
+        # recomputed by the next step.
+        self.hist, self.out = partition.transfer_pair_history(
+            order, self.nb_start, self.nb_j, _sized_csr(old[0], n_old), old[1], old[2], old_out)
         self.rv_start, self.rv_k = partition.reverse_index(len(p), self.nb_j)
-        self.ws_start, self.ws_p, self.ws_wall, self.ws_hist = partition.build_wall_pairs(
+        self.ws_start, self.ws_p, self.ws_wall, self.ws_hist, self.ws_out = partition.build_wall_pairs(
             p.x, p.z, p.r, self.wkind, self.wgeom, self.skin, order, _sized_csr(old[3], n_old),
-            old[4], old[5])
-        self.out = np.zeros((self.nb_j.shape[0], 4))
-        self.ws_out = np.zeros((self.ws_wall.shape[0], 3))
+            old[4], old[5], old_ws_out)
+        self.wake = np.zeros(len(p), np.uint8)
         p.xref = p.x.copy()
         p.zref = p.z.copy()
         self.wdisp[:] = 0.0
@@ -414,13 +458,16 @@ class Simulation:
         status = p.status.copy()
         flags = self.flags.copy()
         law, coef = self.model.law_code, self.model.coefficients()
-        kernels._pair_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, self.nb_start,
-                             self.nb_j, self.hist.copy(), self.out, status, flags, law, coef,
-                             0.0, 1.0)
-        kernels._wall_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, self.ws_p,
-                             self.ws_wall, self.ws_hist.copy(), self.ws_out, self.wkind,
-                             self.wgeom, self.wvel, self.wmu, self.wmur, status, flags,
+        # Every contact is evaluated, still bodies' included (all treated as awake).
+        awake = np.zeros(len(p), np.int8)
+        wake = np.zeros(len(p), np.uint8)
+        kernels._pair_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake,
+                             self.nb_start, self.nb_j, self.hist.copy(), self.out, status, flags,
                              law, coef, 0.0, 1.0)
+        kernels._wall_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake, self.ws_p,
+                             self.ws_wall, self.ws_hist.copy(), self.ws_out, self.wkind,
+                             self.wgeom, self.wvel, np.ones(self.wkind.shape[0], np.bool_),
+                             self.wmu, self.wmur, status, flags, law, coef, 0.0, 1.0)
 
     # ------------------------------------------------------------------ running
     def run(self, n_steps: int, observers=(), progress=None) -> None:
@@ -465,7 +512,8 @@ class Simulation:
             self.wkind, self.wgeom, self.wvel, self.wmu, self.wmur, self.wforce, self.wdisp,
             self.servo_target, self.servo_dir, self.servo_gain, self.servo_vmax, self.pipe,
             self.domain, m.law_code, m.coefficients(), self.dt, self.gravity[0],
-            self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio)
+            self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio,
+            p.motion, self.wake, p.calm, p.fx_sleep, p.fz_sleep, p.tq_sleep, self._sleep_row())
         self.step += done
         self.particle_steps += done * n_alive
         self.time = self.clock_time + (self.step - self.clock_step) * self.dt
@@ -475,6 +523,14 @@ class Simulation:
         if code == kernels.NEEDS_REBUILD:
             self._lists_valid = False
         return done
+
+    def _sleep_row(self) -> np.ndarray:
+        if not self.sleep.enabled:
+            return np.zeros(3)
+        p = self.p
+        a = p.alive
+        d_mean = 2.0 * float(p.r[a].mean()) if a.any() else 1.0
+        return self.sleep.kernel_row(d_mean, math.hypot(*self.gravity), self.dt)
 
     def _log_removals(self, before: int) -> None:
         if self.flags[2] == 0:  # nothing removed in this chunk: skip the O(N) scan
@@ -545,9 +601,10 @@ class Simulation:
                      + 0.5 * np.sum(p.inertia[a] * p.w[a] ** 2))
 
     def unbalanced_force_ratio(self) -> float:
-        """PFC mean ratio: mean unbalanced force / mean contact force over living bodies."""
+        """PFC mean ratio: mean unbalanced force / mean contact force over living bodies
+        that are not fixed (a fixed body's net force is a support's reaction)."""
         p = self.p
-        a = p.alive
+        a = p.alive & (p.motion != kernels.FIXED)
         fcon = kernels.contact_force_sums(len(p), self.nb_start, self.out, self.rv_start,
                                           self.rv_k, self.ws_start, self.ws_out)[a]
         if fcon.size == 0 or fcon.mean() == 0.0:
@@ -630,6 +687,8 @@ class Simulation:
             s.attrs[name] = getattr(self, name)
         s.attrs["gravity"] = self.gravity
         s.attrs["lists_valid"] = self._lists_valid
+        for k, v in self.sleep.__dict__.items():
+            s.attrs[f"sleep_{k}"] = v
         m = group.create_group("model")
         for k, v in self.model.__dict__.items():
             m.attrs[k] = v
@@ -656,7 +715,11 @@ class Simulation:
     @classmethod
     def read_state(cls, group) -> "Simulation":
         """Rebuild a ``Simulation`` from a group written by ``write_state``."""
-        p = Particles(**{name: group["particles"][name][()] for name in Particles.FIELDS})
+        gp = group["particles"]
+        n = gp["x"].shape[0]
+        p = Particles(**{name: gp[name][()] if name in gp else
+                         np.full(n, Particles.LATER_FIELDS[name][1], Particles.LATER_FIELDS[name][0])
+                         for name in Particles.FIELDS})
         model = ContactModel(**{k: (v.item() if hasattr(v, "item") else v)
                                 for k, v in group["model"].attrs.items()})
         walls = Walls()
@@ -682,6 +745,9 @@ class Simulation:
         sim.energy_check_interval = int(sim.energy_check_interval)
         sim.gravity = tuple(float(v) for v in s.attrs["gravity"])
         sim._lists_valid = bool(s.attrs["lists_valid"])
+        sim.sleep = SleepPolicy(**{k: (bool(s.attrs[f"sleep_{k}"]) if k == "enabled" else float(s.attrs[f"sleep_{k}"]))
+                                   for k in SleepPolicy.__dataclass_fields__ if f"sleep_{k}" in s.attrs})
+        sim.wake = np.zeros(n, np.uint8)
         walls.kind = sim.wkind.tolist()
         walls.geom = sim.wgeom.tolist()
         walls.vel = sim.wvel.tolist()

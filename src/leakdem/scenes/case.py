@@ -124,6 +124,7 @@ class CaseRun:
         sim.timestep_safety = sc.dem.timestep_safety
         sim.set_timestep(None)
         sim.set_pipe_opening("pipe", self.width, wall_thickness=sc.geometry.pipe_wall_thickness)
+        sim.set_sleep(sc.dem.sleep_policy())
         sim.reset_clock()
         sim.removed = {k: [] for k in sim.removed}
         coupling = None
