@@ -159,7 +159,7 @@ def run_leakage_benchmark(scale: float = 2.0, duration: float = 1.0, threads: in
             "n_particles": int(sim.p.alive.size), "threads": threads, "simulated_s": duration,
             "steps": int(sim.step), "seconds": round(wall, 2), "cpu_seconds": round(cpu, 2),
             "dem_seconds": round(dem_s, 2),
-            "particle_steps": int(sim.particle_steps),
+            "particle_steps": int(sim.particle_steps), "rebuilds": int(sim.n_rebuilds),
             "particle_steps_per_s": round(sim.particle_steps / wall),
             "dem_particle_steps_per_s": round(sim.particle_steps / dem_s) if dem_s == dem_s else None,
             "awake_fraction": {f"{t:.2f}": round(float(a), 3) for t, a in

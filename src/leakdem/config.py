@@ -124,7 +124,7 @@ LIMITS = {
     "dem.timestep_safety": Limit(0.0, 1.0, low_strict=True, text="a fraction in (0, 1]"),
     "dem.skin_factor": _gt(0),
     "dem.threads": _ge(0, "0 (default) or a positive thread count"),
-    "dem.sleep_velocity": _gt(0), "dem.sleep_force": _gt(0), "dem.sleep_dwell": _gt(0),
+    "dem.sleep_displacement": _gt(0), "dem.sleep_force": _gt(0), "dem.sleep_dwell": _gt(0),
     # Below hexagonal close packing (1 - pi / (2 sqrt 3) = 0.093) no disk packing of this
     # size range exists; above 0.3 a 2D bed is not stable under gravity.
     "bed.porosity": Limit(0.0931, 0.30, text="a 2D porosity in [0.0931, 0.30] (hexagonal close packing "
@@ -259,9 +259,9 @@ class DemConfig:
     skin_factor: float = 0.5
     threads: int = 0  # 0: numba's default
     sleep: bool = False
-    sleep_velocity: float = 1e-3
+    sleep_displacement: float = 1e-3
     sleep_force: float = 0.05
-    sleep_dwell: float = 0.01
+    sleep_dwell: float = 0.05
 
     def __post_init__(self):
         check_limits("dem", self)
@@ -269,7 +269,7 @@ class DemConfig:
     def sleep_policy(self):
         """The leakage stage's ``SleepPolicy`` (README, Sleeping bodies)."""
         from .dem.sleep import SleepPolicy
-        return SleepPolicy(enabled=self.sleep, velocity=self.sleep_velocity, force=self.sleep_force,
+        return SleepPolicy(enabled=self.sleep, displacement=self.sleep_displacement, force=self.sleep_force,
                            dwell=self.sleep_dwell)
 
 

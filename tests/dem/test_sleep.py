@@ -16,7 +16,7 @@ from leakdem.dem.sleep import SleepPolicy
 from leakdem.errors import ConfigError
 
 RHO = 2650.0
-ON = SleepPolicy(enabled=True, velocity=1e-3, force=0.05, dwell=0.005)
+ON = SleepPolicy(enabled=True, displacement=1e-3, force=0.05, dwell=0.005)
 
 
 def _settled(seed=3, width=0.2, height=0.2, steps=30000):

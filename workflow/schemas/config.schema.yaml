@@ -163,9 +163,9 @@ properties:
           every step'
         type: boolean
         default: false
-      sleep_velocity:
-        description: speed (and rim speed) below which a body counts as calm, as a fraction of sqrt(g d_mean)
-          (-)
+      sleep_displacement:
+        description: how far a body may move during its calm, as a fraction of its diameter (-); the calm
+          window restarts where it moved further
         type: number
         exclusiveMinimum: 0
         default: 0.001
@@ -179,7 +179,7 @@ properties:
         description: time a body must stay calm before it sleeps (s)
         type: number
         exclusiveMinimum: 0
-        default: 0.01
+        default: 0.05
   bed:
     description: Bed generation and equilibration (paper Sec. 2, Figure 4).
     type: object

@@ -44,8 +44,16 @@ def _threads(n):
 
 
 def cmd_bench(args):
-    from ..bench import format_table, run_benchmark
+    from ..bench import format_table, run_benchmark, run_leakage_benchmark
     _threads(0)
+    if args.leakage is not None and not args.leakage > 0.0:
+        from ..errors import ConfigError
+        raise ConfigError("--leakage", args.leakage, "a simulated time > 0 s")
+    if args.leakage:
+        for scale in args.scale:
+            run_leakage_benchmark(scale, duration=args.leakage, threads=max(args.threads),
+                                  cache_dir=args.cache_dir)
+        return EXIT_OK
     records = []
     for scale in args.scale:
         records += run_benchmark(scale, threads=tuple(args.threads), steps=args.steps,
@@ -134,6 +142,11 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--steps", type=int, default=2000, help="timed DEM steps per measurement")
     b.add_argument("--opening", type=float, default=0.4, help="pipe opening of the flowing bed (m)")
     b.add_argument("--cache-dir", default="results/bench", help="folder where settled beds are cached")
+    b.add_argument("--leakage", type=float, metavar="SECONDS",
+                   help="instead: run case 2 (W 15 cm, GWL 4 m, seepage on) for SECONDS of simulated time from the "
+                        "cached bed, with dem.sleep off and then on, at the largest --threads; prints effective "
+                        "particle-steps per second (living disks x steps / wall), the awake fraction over time, "
+                        "the results of both runs and peak memory")
     b.set_defaults(func=cmd_bench)
 
     d = sub.add_parser(

@@ -176,37 +176,52 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
                xref, zref, removed_step, status, flags,
                nb_start, out, rv_start, rv_k, ws_start, ws_out,
                gx, gz, alpha, dt, half_skin2, pipe, domain, step,
-               motion, wake, calm, fx_sleep, fz_sleep, tq_sleep, sleep):
-    """Gather each body's forces and advance it. ``sleep`` = (speed threshold (m/s),
-    force threshold per unit mass (m/s^2), dwell (steps)); a dwell of 0 puts nothing to
-    sleep. An awake body calm for the dwell (speed, rim speed and the per-step change of
-    its net force and torque below the thresholds) falls asleep at rest, remembering its
-    net force; an asleep body wakes when its net force or torque moved beyond the force
-    threshold from that, or when ``wake`` was set this step."""
+               motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep):
+    """Gather each body's forces and advance it. ``sleep`` = (displacement threshold as
+    a fraction of the body's diameter, force threshold as a fraction of the body's load,
+    dwell (steps), gravity (m/s^2)); a dwell of 0 puts nothing to sleep. The load is the
+    sum of the body's contact-force components, at least its weight. An awake body that
+    stayed within the displacement threshold of where its calm began, with the per-step
+    change of its net force and torque / radius below the force threshold, for the dwell,
+    falls asleep at rest, remembering its net force; an asleep body wakes when its net
+    force or torque moved beyond the force threshold from that, or when ``wake`` was set
+    this step. Displacement, not speed, decides calm, and the load, not the weight, scales
+    the force: an undamped bed rings at ~1e-2 sqrt(g d) with micrometre amplitudes and
+    contact-force swings of a few weights deep down."""
     n = x.shape[0]
-    v_calm = sleep[0]
-    a_calm = sleep[1]
+    disp_calm = sleep[0]
+    f_calm = sleep[1]
     dwell = int(sleep[2])
+    g_ref = sleep[3]
     for i in nb.prange(n):
         if not alive[i]:
             continue
         sfx = 0.0
         sfz = 0.0
         stq = 0.0
+        # The force scale of the sleep thresholds: the body's contact-force load
+        # (L1 sum), at least its own weight.
+        load = 0.0
         # As first body: the slot stores the force on the second body.
         for k in range(nb_start[i], nb_start[i + 1]):
             sfx -= out[k, 0]
             sfz -= out[k, 1]
             stq += out[k, 2]
+            if dwell > 0:
+                load += abs(out[k, 0]) + abs(out[k, 1])
         for q in range(rv_start[i], rv_start[i + 1]):
             k = rv_k[q]
             sfx += out[k, 0]
             sfz += out[k, 1]
             stq += out[k, 3]
+            if dwell > 0:
+                load += abs(out[k, 0]) + abs(out[k, 1])
         for k in range(ws_start[i], ws_start[i + 1]):
             sfx += ws_out[k, 0]
             sfz += ws_out[k, 1]
             stq += ws_out[k, 2]
+            if dwell > 0:
+                load += abs(ws_out[k, 0]) + abs(ws_out[k, 1])
         mi = m[i]
         sfx += mi * gx + ext_fx[i]
         sfz += mi * gz + ext_fz[i]
@@ -217,7 +232,7 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
             tq[i] = stq
             if state == FIXED:
                 continue
-            f_tol = a_calm * mi
+            f_tol = f_calm * max(mi * g_ref, load)
             dfx = sfx - fx_sleep[i]
             dfz = sfz - fz_sleep[i]
             dtq = (stq - tq_sleep[i]) / r[i]
@@ -227,17 +242,22 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
             wake[i] = 0
             calm[i] = 0
         elif dwell > 0:
-            f_tol = a_calm * mi
+            f_tol = f_calm * max(mi * g_ref, load)
             dfx = sfx - fx[i]
             dfz = sfz - fz[i]
             dtq = (stq - tq[i]) / r[i]
-            wr = w[i] * r[i]
-            if (vx[i] * vx[i] + vz[i] * vz[i] <= v_calm * v_calm and abs(wr) <= v_calm
+            ux = x[i] - x_calm[i]
+            uz = z[i] - z_calm[i]
+            x_tol = disp_calm * 2.0 * r[i]
+            if (calm[i] > 0 and ux * ux + uz * uz <= x_tol * x_tol
                     and dfx * dfx + dfz * dfz <= f_tol * f_tol and abs(dtq) <= f_tol):
                 calm[i] += 1
             else:
-                calm[i] = 0
-            if calm[i] >= dwell:
+                # (re)start the calm window here
+                calm[i] = 1
+                x_calm[i] = x[i]
+                z_calm[i] = z[i]
+            if calm[i] > dwell:
                 # Falls asleep at rest where it stands; the net force it keeps is the
                 # reference that wakes it.
                 motion[i] = ASLEEP
@@ -352,7 +372,7 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
             wkind, wgeom, wvel, wmu, wmur, wforce, wdisp,
             servo_target, servo_dir, servo_gain, servo_vmax, pipe, domain,
             law, coef, dt, gx, gz, alpha, half_skin, max_overlap_ratio,
-            motion, wake, calm, fx_sleep, fz_sleep, tq_sleep, sleep):
+            motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep):
     """Advance up to ``n_steps`` steps; return ``(steps_done, code)``.
 
     ``law`` and ``coef`` are the contact model's law code and coefficient row
@@ -380,7 +400,7 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
                    xref, zref, removed_step, status, flags,
                    nb_start, out, rv_start, rv_k, ws_start, ws_out,
                    gx, gz, alpha, dt, half_skin2, pipe, domain, step,
-                   motion, wake, calm, fx_sleep, fz_sleep, tq_sleep, sleep)
+                   motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep)
         if flags[0] != 0:
             return s, UNSTABLE
         _update_walls(ws_wall, ws_out, wforce, wkind, wgeom, wvel, wdisp,

@@ -35,7 +35,7 @@ STATE_UNITS = {
         "x": "m", "z": "m", "vx": "m/s", "vz": "m/s", "w": "rad/s", "r": "m", "m": "kg/m",
         "inertia": "kg m^2/m", "ids": "1", "alive": "1", "ext_fx": "N/m", "ext_fz": "N/m",
         "x0": "m", "z0": "m", "layer": "1", "fx": "N/m", "fz": "N/m", "tq": "N m/m",
-        "xref": "m", "zref": "m", "removed_step": "1", "status": "1", "motion": "1", "calm": "1",
+        "xref": "m", "zref": "m", "removed_step": "1", "status": "1", "motion": "1", "calm": "1", "x_calm": "m", "z_calm": "m",
         "fx_sleep": "N/m", "fz_sleep": "N/m", "tq_sleep": "N m/m",
     },
     "engine": {
@@ -513,7 +513,8 @@ class Simulation:
             self.servo_target, self.servo_dir, self.servo_gain, self.servo_vmax, self.pipe,
             self.domain, m.law_code, m.coefficients(), self.dt, self.gravity[0],
             self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio,
-            p.motion, self.wake, p.calm, p.fx_sleep, p.fz_sleep, p.tq_sleep, self._sleep_row())
+            p.motion, self.wake, p.calm, p.x_calm, p.z_calm, p.fx_sleep, p.fz_sleep, p.tq_sleep,
+            self._sleep_row())
         self.step += done
         self.particle_steps += done * n_alive
         self.time = self.clock_time + (self.step - self.clock_step) * self.dt
@@ -526,11 +527,8 @@ class Simulation:
 
     def _sleep_row(self) -> np.ndarray:
         if not self.sleep.enabled:
-            return np.zeros(3)
-        p = self.p
-        a = p.alive
-        d_mean = 2.0 * float(p.r[a].mean()) if a.any() else 1.0
-        return self.sleep.kernel_row(d_mean, math.hypot(*self.gravity), self.dt)
+            return np.zeros(4)
+        return self.sleep.kernel_row(math.hypot(*self.gravity), self.dt)
 
     def _log_removals(self, before: int) -> None:
         if self.flags[2] == 0:  # nothing removed in this chunk: skip the O(N) scan
