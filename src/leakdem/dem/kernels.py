@@ -46,20 +46,21 @@ BAD_NONFINITE = 2
 
 
 @nb.njit(parallel=True, cache=True)
-def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, nb_start, nb_j, hist, out, status,
-                 flags, law, coef, dt, max_overlap_ratio):
+def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, nb_start, nb_j, hist, out,
+                 status, flags, law, coef, dt, max_overlap_ratio):
     """Ball-ball contacts: one slot per half-list pair; ``out[k]`` = (fx, fz) on the
     second body, torque on the first, torque on the second; ``hist[k]`` = (fs, mr).
     ``law``, ``coef``: the contact law's code and coefficient row (``ContactModel``).
     A pair of still bodies keeps its slot as it is; a contact that forms or breaks at
-    an asleep body sets its ``wake`` flag (a benign race: every writer stores 1)."""
+    an asleep body sets its ``wake`` flag (a benign race: every writer stores 1).
+    ``any_still`` False (no body asleep or fixed, sleeping off) skips those checks."""
     n = x.shape[0]
     mu = coef[C_MU]
     mu_r = coef[C_MU_R]
     dashpot_mode = int(coef[C_DASHPOT])
     for a in nb.prange(n):
         alive_a = alive[a]
-        still_a = motion[a] != AWAKE
+        still_a = any_still and motion[a] != AWAKE
         xa = x[a]
         za = z[a]
         ra = r[a]
@@ -74,7 +75,7 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, nb_start, nb_j, his
             if d2 >= rsum * rsum or not (alive_a and alive[b]):
                 # Separated: clear only what is set, so idle slots cost a read, not writes.
                 if out[k, 0] != 0.0 or out[k, 1] != 0.0 or hist[k, 0] != 0.0 or hist[k, 1] != 0.0:
-                    if out[k, 0] != 0.0 or out[k, 1] != 0.0:
+                    if any_still and (out[k, 0] != 0.0 or out[k, 1] != 0.0):
                         # a contact broke: an asleep partner must see it
                         if motion[a] == ASLEEP:
                             wake[a] = 1
@@ -87,7 +88,7 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, nb_start, nb_j, his
                     out[k, 2] = 0.0
                     out[k, 3] = 0.0
                 continue
-            if out[k, 0] == 0.0 and out[k, 1] == 0.0:
+            if any_still and out[k, 0] == 0.0 and out[k, 1] == 0.0:
                 # a contact formed: an asleep partner must see it
                 if motion[a] == ASLEEP:
                     wake[a] = 1
@@ -385,12 +386,18 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
     half_skin2 = half_skin * half_skin
     nw = wkind.shape[0]
     wmoving = np.empty(nw, np.bool_)
+    any_still = sleep[2] > 0.0
+    if not any_still:
+        for i in range(motion.shape[0]):
+            if motion[i] != AWAKE:
+                any_still = True
+                break
     for s in range(n_steps):
         step = step0 + s + 1
         for iw in range(nw):
             wmoving[iw] = wvel[iw, 0] != 0.0 or wvel[iw, 1] != 0.0 or servo_gain[iw] > 0.0
-        _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, nb_start, nb_j, hist, out,
-                     status, flags, law, coef, dt, max_overlap_ratio)
+        _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, nb_start, nb_j, hist,
+                     out, status, flags, law, coef, dt, max_overlap_ratio)
         _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_hist, ws_out,
                      wkind, wgeom, wvel, wmoving, wmu, wmur, status, flags, law, coef, dt,
                      max_overlap_ratio)

@@ -461,7 +461,7 @@ class Simulation:
         # Every contact is evaluated, still bodies' included (all treated as awake).
         awake = np.zeros(len(p), np.int8)
         wake = np.zeros(len(p), np.uint8)
-        kernels._pair_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake,
+        kernels._pair_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake, False,
                              self.nb_start, self.nb_j, self.hist.copy(), self.out, status, flags,
                              law, coef, 0.0, 1.0)
         kernels._wall_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake, self.ws_p,
