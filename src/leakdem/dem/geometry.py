@@ -9,6 +9,10 @@ Walls are stored as rows of a ``(n_walls, 6)`` float array with an integer kind:
   with an opening at its crown is an arc whose two end points are rigid corners. A sixth
   entry ``open_ends`` = 1 gives the end points to the walls that meet the arc there (the
   radial faces of a pipe wall of finite thickness), so no corner is counted twice.
+
+A wall switched off during a run (``Simulation.set_wall_active``) keeps its row and its
+index, its kind shifted by ``INACTIVE``: its closest point is infinitely far, so it
+exerts no force and no particle-wall pair is listed for it.
 """
 from __future__ import annotations
 
@@ -19,11 +23,14 @@ import numba as nb
 SEGMENT = 0
 ARC = 1
 TWO_PI = 2.0 * math.pi
+INACTIVE = 8  # kind offset of a switched-off wall (SEGMENT + INACTIVE, ARC + INACTIVE)
 
 
 @nb.njit(inline="always", cache=True)
 def closest_point(kind, g, px, pz):
     """Closest point ``(cx, cz)`` of wall geometry row ``g`` to the point ``(px, pz)``."""
+    if kind >= INACTIVE:
+        return px + 1e30, pz  # switched off: never within reach of a disk
     if kind == SEGMENT:
         ex = g[2] - g[0]
         ez = g[3] - g[1]

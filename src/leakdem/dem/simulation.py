@@ -194,6 +194,7 @@ class Simulation:
         self.domain = np.array(domain if domain is not None else self._default_domain(), float)
         self.rmax = float(particles.r.max()) if len(particles) else 1.0
         self.step = 0
+        self.next_id = int(particles.ids.max()) + 1 if len(particles) else 0  # add_particles' next id
         self.time = 0.0
         self.clock_step = 0  # time = clock_time + (step - clock_step) * dt: no drift with chunking
         self.clock_time = 0.0
@@ -259,6 +260,7 @@ class Simulation:
         """Prescribe wall ``name``'s velocity (m/s); a servo on it keeps controlling its
         own direction."""
         iw = self.walls.index(name)
+        self._refuse_inactive(name, iw, "set_wall_velocity")
         self.wvel[iw] = (vx, vz)
 
     def set_servo(self, name, target_force, direction, gain, vmax) -> None:
@@ -266,6 +268,7 @@ class Simulation:
         along ``-direction`` with ``target_force`` (N); speed ``gain * error`` (m/s per N),
         capped at ``vmax`` (m/s)."""
         iw = self.walls.index(name)
+        self._refuse_inactive(name, iw, "set_servo")
         d = np.asarray(direction, float)
         d = d / np.linalg.norm(d)
         if not (target_force > 0 and gain > 0 and vmax > 0):
@@ -366,6 +369,72 @@ class Simulation:
         self.servo_dir = np.vstack([self.servo_dir, np.zeros((1, 2))])
         self.servo_gain = np.append(self.servo_gain, 0.0)
         self.servo_vmax = np.append(self.servo_vmax, 0.0)
+
+    # ------------------------------------------------------------------ scene changes
+    def wall_active(self, name) -> bool:
+        """Whether wall ``name`` is switched on (exerts forces)."""
+        return bool(self.wkind[self.walls.index(name)] < geometry.INACTIVE)
+
+    def _refuse_inactive(self, name, iw, what) -> None:
+        # An inactive wall must stay at rest: the kernel moves a segment by its kind.
+        if self.wkind[iw] >= geometry.INACTIVE:
+            raise ConfigError(f"walls.{name}", "inactive", f"an active wall for {what} (set_wall_active first)")
+
+    def set_wall_active(self, name, active: bool) -> None:
+        """Switch wall ``name`` on or off during a run, keeping every wall's index.
+
+        An inactive wall exerts no force and is skipped by the wall-pair search; its
+        particle-wall histories are dropped, every other contact history is kept. It must
+        be at rest when switched off (no prescribed velocity, no servo), and stays so."""
+        iw = self.walls.index(name)
+        if not isinstance(active, (bool, np.bool_)):
+            raise ConfigError(f"walls.{name}.active", active, "True or False")
+        if bool(active) == self.wall_active(name):
+            return
+        if not active and (np.any(self.wvel[iw] != 0.0) or self.servo_gain[iw] > 0.0):
+            raise ConfigError(f"walls.{name}.active", False,
+                              f"a wall at rest before it is switched off (velocity {self.wvel[iw].tolist()} m/s, "
+                              f"servo gain {self.servo_gain[iw]}): set_wall_velocity(name, 0, 0) and clear_servo first")
+        self.wkind[iw] += -geometry.INACTIVE if active else geometry.INACTIVE
+        self.walls.kind[iw] = int(self.wkind[iw])
+        self.wforce[iw] = 0.0
+        self.rebuild()
+
+    def add_particles(self, x, z, r, density, vx=None, vz=None, w=None, layer=None) -> np.ndarray:
+        """Insert disks into the running scene; return their new persistent ids.
+
+        Every per-particle array (``Particles.FIELDS``) grows by the new disks' values
+        from ``Particles.create``; the lists are rebuilt and every existing contact
+        history is kept. The new disks must lie inside the domain and not be smaller or
+        lighter than the running timestep allows (their own critical estimate >= dt);
+        placing them without overlap is the caller's task (see ``scene.Pourer``)."""
+        new = Particles.create(x, z, r, density, vx=vx, vz=vz, w=w, layer=layer)
+        n_new = len(new)
+        if n_new == 0:
+            return np.zeros(0, np.int64)
+        x0, x1, z0, z1 = self.domain
+        for key, v, lo, hi in (("x", new.x, x0, x1), ("z", new.z, z0, z1)):
+            bad = ~(np.isfinite(v) & (v > lo) & (v < hi))
+            if bad.any():
+                raise ConfigError(f"add_particles.{key}", float(v[bad][0]), f"a position inside the domain ({lo:.4g}, {hi:.4g}) m")
+        crit = critical_timestep(new, self.model)
+        if self.dt > crit:
+            raise ConfigError("add_particles.r", float(new.r.min()),
+                              f"disks whose critical step ({crit:.4g} s) is at least the running dt {self.dt:.4g} s "
+                              "(set_timestep first)")
+        new.ids = np.arange(self.next_id, self.next_id + n_new, dtype=np.int64)
+        self.next_id += n_new
+        p = self.p
+        for name in Particles.FIELDS:
+            old = getattr(p, name)
+            setattr(p, name, np.ascontiguousarray(np.concatenate([old, getattr(new, name).astype(old.dtype)])))
+        # The new rows have no pairs yet: extend the CSR offsets so that the rebuild
+        # carries every existing history over by pair identity.
+        self.nb_start = np.concatenate([self.nb_start, np.full(n_new, self.nb_start[-1])])
+        self.ws_start = np.concatenate([self.ws_start, np.full(n_new, self.ws_start[-1])])
+        self.rmax = max(self.rmax, float(new.r.max()))
+        self.rebuild()
+        return new.ids.copy()
 
     def delete(self, mask: np.ndarray) -> int:
         """Delete the particles in ``mask`` (e.g. levelling a surface); not logged as removed."""
@@ -603,7 +672,7 @@ class Simulation:
                      "pipe", "domain", "flags")
     _STATE_SCALARS = ("step", "time", "clock_step", "clock_time", "dt", "dt_critical", "skin", "local_damping",
                       "max_overlap_ratio", "timestep_safety", "rmax", "n_rebuilds",
-                      "energy_check_interval", "particle_steps")
+                      "energy_check_interval", "particle_steps", "next_id")
 
     def save_checkpoint(self, path, attrs: dict | None = None) -> None:
         """Write the complete state to HDF5 (atomically: temp file then rename).
@@ -669,7 +738,7 @@ class Simulation:
         for name in cls._STATE_ARRAYS:
             setattr(sim, name, s[name][()])
         for name in cls._STATE_SCALARS:
-            if name in ("clock_step", "clock_time", "particle_steps") and name not in s.attrs:
+            if name in ("clock_step", "clock_time", "particle_steps", "next_id") and name not in s.attrs:
                 continue  # older files: the clock starts at the saved step
             v = s.attrs[name]
             setattr(sim, name, v.item() if hasattr(v, "item") else v)
@@ -688,6 +757,10 @@ class Simulation:
         walls.mu = sim.wmu.tolist()
         walls.mu_r = sim.wmur.tolist()
         sim.removed = {k: group["removed"][k][()].tolist() for k in group["removed"]}
+        if "next_id" not in s.attrs:  # older files: above every id alive or logged
+            sim.next_id = max([int(p.ids.max()) if len(p) else -1]
+                              + [int(i) for i in sim.removed.get("id", [])]) + 1
+        sim.next_id = int(sim.next_id)
         return sim
 
 
