@@ -67,7 +67,8 @@ def _violations(importers, forbidden):
 RULES = [
     # (importers, what they must not import, why)
     (["leakdem.dem", "leakdem.seepage", "leakdem.measure"],
-     ["leakdem.config", "leakdem.artefacts", "leakdem.scenes", "leakdem.export", "leakdem.report", "leakdem.cli"],
+     ["leakdem.config", "leakdem.artefacts", "leakdem.scenes", "leakdem.export", "leakdem.report", "leakdem.cli",
+      "leakdem.verify"],
      "kernels, seepage and measurements import nothing above them"),
     (["leakdem.naming", "leakdem.errors", "leakdem.io", "leakdem.helpformat"],
      ["leakdem.config", "leakdem.artefacts", "leakdem.scenes", "leakdem.export", "leakdem.report", "leakdem.cli"],
@@ -78,6 +79,11 @@ RULES = [
      "artefacts are read and written below the scenes and their readers"),
     (["leakdem.export", "leakdem.report"], ["leakdem.scenes", "leakdem.cli"],
      "export and report read artefacts and never import scenes or the command line"),
+    (["leakdem.verify"], ["leakdem.config", "leakdem.artefacts", "leakdem.scenes", "leakdem.export",
+                          "leakdem.report", "leakdem.cli"],
+     "the verification gallery builds its scenes from the engine, seepage and measurement API only"),
+    (["leakdem.config", "leakdem.artefacts", "leakdem.scenes", "leakdem.export", "leakdem.report"],
+     ["leakdem.verify"], "only the command line runs the verification gallery"),
     ([""], ["leakdem.cli"], "nothing imports the command line"),
 ]
 

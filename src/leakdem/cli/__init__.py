@@ -5,7 +5,7 @@ written; 3 the simulation went unstable or did not reach its target (any
 ``leakdem.errors.RunFailedError``: instability, a failed seepage solve, a packing short of
 its target); 1 anything else.
 
-Subcommands: bench, bed, case, export, info here; shear and calibrate in ``cli.shear``;
+Subcommands: bench, bed, case, export, info, verify here; shear and calibrate in ``cli.shear``;
 figures, claims, report and sweep in ``cli.report``; convergence registers its own
 (``report.convergence``).
 """
@@ -105,6 +105,18 @@ def cmd_info(args):
     d = describe(args.artefact)
     print(json.dumps(d, indent=1, allow_nan=False) if args.json else format_info(d))
     return EXIT_OK
+
+
+def cmd_verify(args):
+    from ..verify import run_gallery
+    scenes = args.scenes.split(",") if args.scenes else None
+    rows, walls = run_gallery(args.out, quick=args.quick, scenes=scenes, seed=args.seed,
+                              log=log.info)
+    failed = [r for r in rows if not r.passed]
+    print((args.out / "verify.md").read_text())
+    print(f"{len(rows) - len(failed)} of {len(rows)} checks pass; {sum(walls.values()):.0f} s; "
+          f"table in {args.out / 'verify.csv'}")
+    return EXIT_OK if not failed or not args.strict else EXIT_FAILURE
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -212,6 +224,22 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("artefact", metavar="ARTEFACT", type=Path, help="any leakdem artefact (.h5)")
     i.add_argument("--json", action="store_true", help="machine-readable JSON (NaN written as null)")
     i.set_defaults(func=cmd_info)
+
+    v = sub.add_parser(
+        "verify", help="the verification gallery: canonical scenes measured against their laws",
+        formatter_class=HelpFormatter,
+        description="Run the gallery of canonical checks (restitution, Coulomb sliding, Darcy layers, "
+                    "potential flow past a cylinder, fluidisation, silo discharge against Beverloo, "
+                    "trapdoor arching, angle of repose against rolling resistance). Writes OUT/verify.csv "
+                    "and OUT/verify.md (scene, quantity, measured, reference, tolerance, unit, pass/fail, "
+                    "where the reference and band come from) and one plot per scene. The full setting "
+                    "takes minutes on two cores; --quick well under two minutes.")
+    v.add_argument("--quick", action="store_true", help="the short setting of every scene")
+    v.add_argument("--out", type=Path, default=Path("results/verify"), help="output folder")
+    v.add_argument("--scenes", help="comma-separated scene names (default all, in the registry's order)")
+    v.add_argument("--seed", type=int, default=1, help="seed of every random packing and pour")
+    v.add_argument("--strict", action="store_true", help="exit with status 1 when a check fails")
+    v.set_defaults(func=cmd_verify)
 
     from ..report.convergence import add_convergence_parser
     from .report import add_report_parsers, add_sweep_parser
