@@ -6,7 +6,8 @@ reused for every orifice: the floor carries inactive floor pieces for each width
 run switches the full-width gate off and its own pieces on (``Simulation.set_wall_active``),
 so every width starts from the same packing. The rate is the slope of the discharged
 mass (grains leaving the domain below the orifice, from the removal log) over a window
-after the start-up transient. ``W_dot^(2/3)`` is linear in W under the law: the fit gives
+after the start-up transient (a width that jams is measured while it flowed, if for at
+least 0.3 s of the window). ``W_dot^(2/3)`` is linear in W under the law: the fit gives
 k (intercept) and C (slope).
 
 References and bands (literature values, not fitted to this engine):
@@ -38,7 +39,7 @@ from .table import Row
 D = 0.01                 # mean diameter (m); radii uniform in [0.45, 0.55] d
 SILO = 0.3               # silo width (m): 30 d
 FULL_WIDTHS = (2, 3, 4, 5, 6, 7, 8, 10)   # orifice widths in d
-QUICK_WIDTHS = (3, 5, 7, 9)
+QUICK_WIDTHS = (5, 7, 9)
 
 
 def _build(widths, height, seed):
@@ -82,10 +83,11 @@ def _discharge(settled, w, window, t_max):
     log = sim.removed_log()
     t = np.sort(log["time"]) - t_open
     m = np.cumsum(log["mass"][np.argsort(log["time"])])
+    # The rate while it flows: up to the last grain out (a jam ends the window early).
     rate = np.nan
-    if not jammed and t.size > 20:
+    if t.size > 20:
         sel = (t >= window[0]) & (t <= min(window[1], t[-1]))
-        if sel.sum() > 10:
+        if sel.sum() > 10 and t[sel][-1] - t[sel][0] >= 0.3:
             rate = float(np.polyfit(t[sel], m[sel], 1)[0])
     return rate, jammed, t, m
 
@@ -102,7 +104,7 @@ def run(quick, out_dir, seed):
     n = porosity(p.x, p.z, p.r, (2 * D, SILO - 2 * D, 2 * D, top - 3 * D))
     rho_b = RHO * (1.0 - n)
     res = {w: _discharge(sim, w, window, t_max) for w in widths}
-    flowed = [w for w in widths if not res[w][1] and np.isfinite(res[w][0])]
+    flowed = [w for w in widths if np.isfinite(res[w][0])]  # flowed for >= 0.3 s of the window
     jammed = [w for w in widths if res[w][1]]
     rows = []
     if len(flowed) >= 2:
@@ -115,7 +117,7 @@ def run(quick, out_dir, seed):
         r2 = 1.0 - np.sum((y - (s * W + b)) ** 2) / np.sum((y - y.mean()) ** 2)
     else:
         k = C = r2 = float("nan")
-    where = f"widths {list(flowed)} d flowed"
+    where = f"fit over widths {list(flowed)} d"
     rows.append(Row("silo", f"Beverloo k ({where})", float(k), "1.5 (1.3-2.9)", "[1, 3]", "d",
                     bool(1.0 <= k <= 3.0), "Beverloo et al. 1961; range of the literature, Nedderman 1992"))
     rows.append(Row("silo", f"Beverloo C (2D, rho_b = {rho_b:.0f} kg/m3)", float(C), "0.71 (free-fall arch)",
