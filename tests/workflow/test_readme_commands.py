@@ -23,7 +23,7 @@ What is run, in a throw-away copy of the workflow (so nothing is written in the 
 - the cluster table's per-rule requests, checked against the dry runs' resources.
 
 Not run (listed in ``NOT_RUN``): simulations and installs (``leakdem bed/shear/calibrate/case/
-bench/export/sweep``, ``make`` without ``-n``, ``pip``, ``git clone``, ``rm``).
+bench/export/sweep/verify``; ``tests/verify`` runs ``leakdem verify --quick``), ``make`` without ``-n``, ``pip``, ``git clone``, ``rm``).
 
 The commands covered by the README of this revision (``test_docstring_lists_the_commands``
 keeps this list equal to what is parsed):
@@ -81,7 +81,7 @@ RUN_PREFIXES = ("snakemake", "leakdem", "make", "python -m leakdem", "cp ", "tim
 NOT_RUN = ("leakdem bed", "leakdem shear", "leakdem calibrate", "leakdem case  --config", "leakdem case --config", "leakdem case  ...",
            "leakdem bench", "leakdem export", "leakdem sweep", "leakdem figures", "leakdem claims",
            "leakdem report", "leakdem convergence --config", "pip ", ".venv/bin/pip", "git clone", "rm ",
-           "cffconvert", "python benchmarks/", "leakdem case ...")
+           "cffconvert", "python benchmarks/", "leakdem case ...", "leakdem verify")
 
 
 def _blocks(lang):

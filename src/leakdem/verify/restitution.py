@@ -6,7 +6,9 @@ restitution is the same whatever the radius (and mass) ratio; the check is that 
 engine keeps it so. Bands: 2 % at 0.1 x the critical step, the band of the suite's own
 restitution test (``tests/dem/test_contact_laws.py``, at 0.1 and 0.2 x critical): the
 centred-difference integration loses energy in a contact resolved by some tens of steps.
-At a quarter of that step the same collision must come within 0.5 %, since the
+Where the first contact step falls within a step (the arrival phase) moves e by up to
+about 1/N for N steps in contact (2.2 % for equal disks at 0.1 x critical): the row is
+the mean over four phases, its label gives their range. At a quarter of that step the same collision must come within 0.5 %, since the
 integration error falls with the step (a law error would not).
 """
 from __future__ import annotations
@@ -24,10 +26,14 @@ SAFETY = 0.1    # fraction of the critical step
 FINE = 0.025    # the convergence check's step
 
 
-def collide(ratio, model, safety=SAFETY):
-    """Return (e, steps in contact) of a head-on impact of disks R0 and ratio * R0."""
+def collide(ratio, model, safety=SAFETY, phase=0.0):
+    """Return (e, steps in contact) of a head-on impact of disks R0 and ratio * R0;
+    ``phase`` (0-1) shifts the initial gap by that fraction of one step's travel."""
     r1, r2 = R0, ratio * R0
-    p = Particles.create([0.0, r1 + r2 + 1e-4], [0.0, 0.0], [r1, r2], RHO,
+    probe = Simulation(Particles.create([0.0, 1.0], [0.0, 0.0], [r1, r2], RHO), Walls(), model,
+                       gravity=(0.0, 0.0), timestep_safety=safety, domain=(-2.0, 2.0, -1.0, 1.0))
+    gap = 1e-4 + phase * V0 * probe.dt
+    p = Particles.create([0.0, r1 + r2 + gap], [0.0, 0.0], [r1, r2], RHO,
                          vx=[V0, 0.0], vz=[0.0, 0.0])
     sim = Simulation(p, Walls(), model, gravity=(0.0, 0.0), timestep_safety=safety,
                      domain=(-1.0, 1.0, -1.0, 1.0))
@@ -56,9 +62,13 @@ def run(quick, out_dir, seed):
     src = ("linear spring-dashpot, beta 0.2: e = exp(-pi b/sqrt(1-b^2)); band: the suite's restitution "
            "test (integration error at 0.1 x critical step)")
     for ratio in RATIOS:
-        e, n_c = collide(ratio, model)
+        # Where the first contact step falls within a step shifts e by up to ~1/N: the
+        # mean over four arrival phases is the integration's systematic error.
+        es, ns = zip(*(collide(ratio, model, phase=k / 4) for k in range(4)))
+        e = float(np.mean(es))
         got.append(e)
-        rows.append(Row("restitution", f"e, R2/R1 = {ratio:g}, dt 0.1 crit ({n_c} steps in contact)", e,
+        rows.append(Row("restitution", f"e, R2/R1 = {ratio:g}, dt 0.1 crit (mean of 4 arrival phases, "
+                        f"{min(es):.4f}-{max(es):.4f}; {min(ns)}-{max(ns)} steps in contact)", e,
                         f"{e_ref:.4f}", "2 %", "-", within(e, e_ref, 0.02), src))
     fine = []
     for ratio in RATIOS:

@@ -32,6 +32,8 @@ from ._common import RHO, figure, save
 from .table import Row
 
 D = 0.01
+# The quick door (10 d) travels 0.06 B only: its end-of-travel load is still recovering.
+QUICK_INDICATIVE = ("load ratio F/F0 over the last tenth",)
 SPEED = 0.002  # m/s: grains follow the door quasi-statically (v / sqrt(g d) < 0.01)
 
 
