@@ -276,7 +276,7 @@ def test_every_subcommand_help_shows_defaults_and_units():
 
 
 def test_python_example_reads_a_case_artefact(tmp_path):
-    (code,) = _blocks("python")
+    code = next(b for b in _blocks("python") if "h5py" in b)  # the artefact-reading example
     path = re.search(r'h5py\.File\("([^"]+)"\)', code).group(1)
     _fabricate_case(tmp_path / path)
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120)
