@@ -4,9 +4,11 @@ steps), and with extra switched-off walls in the scene.
 
     python benchmarks/bench_scene_api.py --steps 4000 --repeats 5
 
-Prints one JSON line per variant (name, particles, steps, every, median and all wall
-seconds, particle_steps_per_s, ratio to plain) and a table. Variants alternate within
-each repeat, so a load change on a shared machine hits them alike.
+Prints one JSON line per variant (name, particles, steps, every, the best and all wall
+and CPU seconds, particle_steps_per_s at the best CPU time, its ratio to plain) and a
+table. Variants alternate within each repeat, so a load change on a shared machine hits
+them alike; the best of the repeats and the CPU time (one thread) are what a busy machine
+leaves least disturbed.
 """
 from __future__ import annotations
 
@@ -64,24 +66,29 @@ def main():
     for sim, fn in variants.values():  # compile and warm up
         fn(copy.deepcopy(sim))
     times = {k: [] for k in variants}
+    cpu = {k: [] for k in variants}
     for _ in range(args.repeats):
         for name, (sim, fn) in variants.items():
             s = copy.deepcopy(sim)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fn(s)
             times[name].append(time.perf_counter() - t0)
-    ref = float(np.median(times["plain"]))
+            cpu[name].append(time.process_time() - c0)
+    ref = min(cpu["plain"])
     rows = []
     for name, (sim, _) in variants.items():
-        med = float(np.median(times[name]))
+        best = min(cpu[name])
         rec = {"name": name, "particles": len(sim.p), "steps": args.steps, "every": args.every,
-               "threads": args.threads, "median_s": round(med, 4), "all_s": [round(t, 4) for t in times[name]],
-               "particle_steps_per_s": round(len(sim.p) * args.steps / med), "ratio_to_plain": round(med / ref, 4)}
+               "threads": args.threads, "best_wall_s": round(min(times[name]), 4),
+               "all_wall_s": [round(t, 4) for t in times[name]], "best_cpu_s": round(best, 4),
+               "all_cpu_s": [round(t, 4) for t in cpu[name]],
+               "particle_steps_per_s": round(len(sim.p) * args.steps / best), "ratio_to_plain": round(best / ref, 4)}
         print(json.dumps(rec))
         rows.append(rec)
-    print(f"{'variant':<20}{'particles':>10}{'M p-steps/s':>13}{'time / plain':>14}")
+    print(f"{'variant':<20}{'particles':>10}{'M p-steps/s (CPU)':>19}{'CPU / plain':>13}{'best wall s':>13}")
     for r in rows:
-        print(f"{r['name']:<20}{r['particles']:>10}{r['particle_steps_per_s'] / 1e6:>13.2f}{r['ratio_to_plain']:>14.3f}")
+        print(f"{r['name']:<20}{r['particles']:>10}{r['particle_steps_per_s'] / 1e6:>19.2f}"
+              f"{r['ratio_to_plain']:>13.3f}{r['best_wall_s']:>13.3f}")
 
 
 if __name__ == "__main__":
