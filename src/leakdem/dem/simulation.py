@@ -442,15 +442,16 @@ class Simulation:
         self.wforce[iw] = 0.0
         self.rebuild()
 
-    def add_particles(self, x, z, r, density, vx=None, vz=None, w=None, layer=None) -> np.ndarray:
+    def add_particles(self, x, z, r, density, vx=None, vz=None, w=None, layer=None, fixed=None) -> np.ndarray:
         """Insert disks into the running scene; return their new persistent ids.
 
         Every per-particle array (``Particles.FIELDS``) grows by the new disks' values
         from ``Particles.create``; the lists are rebuilt and every existing contact
         history is kept. The new disks must lie inside the domain and not be smaller or
         lighter than the running timestep allows (their own critical estimate >= dt);
-        placing them without overlap is the caller's task (see ``scene.Pourer``)."""
-        new = Particles.create(x, z, r, density, vx=vx, vz=vz, w=w, layer=layer)
+        placing them without overlap is the caller's task (see ``scene.Pourer``). ``fixed``
+        marks disks that are never integrated (``Particles.create``)."""
+        new = Particles.create(x, z, r, density, vx=vx, vz=vz, w=w, layer=layer, fixed=fixed)
         n_new = len(new)
         if n_new == 0:
             return np.zeros(0, np.int64)
