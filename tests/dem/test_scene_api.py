@@ -164,6 +164,14 @@ def test_add_particles_grows_every_field_and_keeps_histories(settled):
     assert more[0] == n0 + 2
 
 
+def test_an_added_fixed_disk_stays_put(settled):
+    sim = _copy(settled)
+    (pid,) = sim.add_particles([0.1], [0.45], [0.005], RHO, fixed=[True])
+    sim.run(100)
+    k = int(np.nonzero(sim.p.ids == pid)[0][0])
+    assert (sim.p.x[k], sim.p.z[k]) == (0.1, 0.45)
+
+
 def test_add_particles_bad_input(settled):
     sim = _copy(settled)
     lo, hi = sim.domain[2], sim.domain[3]
