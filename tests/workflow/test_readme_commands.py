@@ -23,7 +23,7 @@ What is run, in a throw-away copy of the workflow (so nothing is written in the 
 - the cluster table's per-rule requests, checked against the dry runs' resources.
 
 Not run (listed in ``NOT_RUN``): simulations and installs (``leakdem bed/shear/calibrate/case/
-bench/export/sweep``, ``make`` without ``-n``, ``pip``, ``git clone``, ``rm``).
+bench/export/sweep/verify``; ``tests/verify`` runs ``leakdem verify --quick``), ``make`` without ``-n``, ``pip``, ``git clone``, ``rm``).
 
 The commands covered by the README of this revision (``test_docstring_lists_the_commands``
 keeps this list equal to what is parsed):
@@ -81,7 +81,7 @@ RUN_PREFIXES = ("snakemake", "leakdem", "make", "python -m leakdem", "cp ", "tim
 NOT_RUN = ("leakdem bed", "leakdem shear", "leakdem calibrate", "leakdem case  --config", "leakdem case --config", "leakdem case  ...",
            "leakdem bench", "leakdem export", "leakdem sweep", "leakdem figures", "leakdem claims",
            "leakdem report", "leakdem convergence --config", "pip ", ".venv/bin/pip", "git clone", "rm ",
-           "cffconvert", "python benchmarks/", "leakdem case ...")
+           "cffconvert", "python benchmarks/", "leakdem case ...", "leakdem verify")
 
 
 def _blocks(lang):
@@ -276,7 +276,7 @@ def test_every_subcommand_help_shows_defaults_and_units():
 
 
 def test_python_example_reads_a_case_artefact(tmp_path):
-    (code,) = _blocks("python")
+    code = next(b for b in _blocks("python") if "h5py" in b)  # the artefact-reading example
     path = re.search(r'h5py\.File\("([^"]+)"\)', code).group(1)
     _fabricate_case(tmp_path / path)
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120)
