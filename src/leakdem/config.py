@@ -158,6 +158,11 @@ LIMITS = {
     "seepage.porosity_check_interval": _ge(1, "an integer >= 1 step"),
     "seepage.tolerance": Limit(0.0, 1e-4, low_strict=True, text="a relative residual in (0, 1e-4]"),
     "sweep.replicates": _ge(1, _INT1),
+    # A case's own keys (schema: cases.<name>.<key>); +-180 deg are both the invert.
+    "cases.defect_width": _gt(0, "an opening width > 0 m"),
+    "cases.gwl": _ge(0, "a groundwater level >= 0 m (0 = no water)"),
+    "cases.defect_angle": Limit(-180.0, 180.0, text="an angle in [-180, 180] deg from the crown "
+                                                    "(positive towards +x)"),
     # Checked by the study's own section (leakdem.report.convergence.ConvergenceConfig).
     "convergence.replicates": _ge(2, "an integer >= 2"),
     "convergence.tolerance": Limit(0.0, 1.0, True, True, "a fraction in (0, 1)"),
@@ -397,16 +402,62 @@ PAPER_CASES = {
 @dataclass(frozen=True)
 class CaseSpec:
     """One leakage case: opening width at the paper's scale (m), groundwater level (m
-    above the model bottom; 0 = no water)."""
+    above the model bottom; 0 = no water).
+
+    defect_angle : where the opening is on the pipe (deg from the crown, positive towards
+    +x: 0 crown, 45 right shoulder, 90 springline, 180 invert; ``leakdem.defects``);
+    extra_defects : further openings ``[{width, angle}, ...]`` (m at the paper's scale,
+    scaled like defect_width; deg), stored as ``((width, angle), ...)``."""
 
     defect_width: float = 0.15
     gwl: float = 4.0
+    defect_angle: float = 0.0
+    extra_defects: tuple = ()
 
     def __post_init__(self):
         if not self.defect_width > 0:
             raise ConfigError("case.defect_width", self.defect_width, "an opening width > 0 m")
         if self.gwl < 0:
             raise ConfigError("case.gwl", self.gwl, "a groundwater level >= 0 m (0 = no water)")
+        check_limits("cases", self)
+        # +180 and -180 are the same point (the invert): one spelling, one artefact.
+        object.__setattr__(self, "defect_angle", 180.0 if self.defect_angle == -180.0 else float(self.defect_angle))
+        extra = []
+        if not isinstance(self.extra_defects, (list, tuple)):
+            raise ConfigError("case.extra_defects", self.extra_defects, "a list of {width: m > 0, angle: deg}")
+        for d in self.extra_defects:
+            pair = _defect_pair(d)
+            if pair is None:
+                raise ConfigError("case.extra_defects", d, "a list of {width: m > 0, angle: deg in [-180, 180]}")
+            extra.append(pair)
+        object.__setattr__(self, "extra_defects", tuple(extra))
+
+    def defects(self) -> list:
+        """``[(width at the paper's scale m, angle deg), ...]``: the main opening first."""
+        return [(self.defect_width, self.defect_angle), *self.extra_defects]
+
+    @property
+    def crown_only(self) -> bool:
+        """One opening, at the crown: the paper's scene (every claim applies)."""
+        return self.defect_angle == 0.0 and not self.extra_defects
+
+
+def _defect_pair(d):
+    """``(width, angle)`` of one ``{width, angle}`` mapping (or pair), None when malformed."""
+    if isinstance(d, dict):
+        if set(d) - {"width", "angle"} or "width" not in d:
+            return None
+        w, a = d["width"], d.get("angle", 0.0)
+    elif isinstance(d, (list, tuple)) and len(d) == 2:
+        w, a = d
+    else:
+        return None
+    for v in (w, a):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            return None
+    if not w > 0 or not LIMITS["cases.defect_angle"].ok(a):
+        return None
+    return float(w), (180.0 if a == -180.0 else float(a))
 
 
 # The contact micro-parameters the direct-shear calibration may move (config
@@ -479,8 +530,23 @@ class SweepConfig:
     defect_widths: tuple = ()
     gwls: tuple = ()
     replicates: int = 1
+    # deg from the crown (cases.*.defect_angle); empty: every point at the crown
+    defect_angles: tuple = ()
 
     def __post_init__(self):
+        if not isinstance(self.defect_angles, (list, tuple)):
+            raise ConfigError("sweep.defect_angles", self.defect_angles, "a list of angles (deg)")
+        for a in self.defect_angles:
+            if not LIMITS["cases.defect_angle"].ok(a):
+                raise ConfigError("sweep.defect_angles", a,
+                                  "angles in [-180, 180] deg from the crown (positive towards +x)")
+        angles = tuple(180.0 if float(a) == -180.0 else float(a) for a in self.defect_angles)
+        if len(set(angles)) != len(angles):
+            raise ConfigError("sweep.defect_angles", list(self.defect_angles), "distinct angles (-180 = 180)")
+        if angles and not (self.defect_widths and self.gwls):
+            raise ConfigError("sweep.defect_angles", list(angles),
+                              "angles only with sweep.defect_widths and sweep.gwls given")
+        object.__setattr__(self, "defect_angles", angles)
         for k in ("defect_widths", "gwls"):
             for v in getattr(self, k):
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
@@ -508,10 +574,11 @@ class SweepConfig:
         return bool(self.defect_widths or self.gwls)
 
     def cases(self) -> dict:
-        """``{name: CaseSpec}``, openings outer, water levels inner, in the given order."""
+        """``{name: CaseSpec}``, openings outer, water levels, then angles inner, in the
+        given order."""
         from .naming import sweep_case_name
-        return {sweep_case_name(w, g): CaseSpec(defect_width=w, gwl=g)
-                for w in self.defect_widths for g in self.gwls}
+        return {sweep_case_name(w, g, a): CaseSpec(defect_width=w, gwl=g, defect_angle=a)
+                for w in self.defect_widths for g in self.gwls for a in (self.defect_angles or (0.0,))}
 
 
 @dataclass(frozen=True)
@@ -662,9 +729,16 @@ class RunConfig:
                 if isinstance(n, bool) or not isinstance(n, int) or n < 1:
                     raise ConfigError(f"cases.{k}.replicates", n, "an integer >= 1 (realisations, each on its own bed)")
                 case_reps[str(k)] = n
-        cases = {str(k): section_from_dict(CaseSpec, {a: b for a, b in v.items() if a != "replicates"}
-                                           if isinstance(v, dict) else v, f"cases.{k}")
-                 for k, v in cases_raw.items()}
+        cases = {}
+        for k, v in cases_raw.items():
+            try:
+                cases[str(k)] = section_from_dict(CaseSpec, {a: b for a, b in v.items() if a != "replicates"}
+                                                  if isinstance(v, dict) else v, f"cases.{k}")
+            except ConfigError as exc:
+                if exc.key not in ("cases.defect_angle", "case.extra_defects"):
+                    raise
+                # name the case: cases.<name>.defect_angle, cases.<name>.extra_defects
+                raise ConfigError(f"cases.{k}.{exc.key.split('.')[-1]}", exc.value, exc.allowed) from None
         sweep = section_from_dict(SweepConfig, data.get("sweep"), "sweep")
         # A profile may name a sweep case itself (the workflow's effective config does
         # not, but a hand-written one might); only with the sweep's own settings.
@@ -690,6 +764,7 @@ class RunConfig:
                                   f"by particle_scale ({w:.3g} m here)")
             if c.gwl > g.height:
                 raise ConfigError(f"cases.{name}.gwl", c.gwl, f"a level within the box (<= {g.height} m)")
+            run._check_openings(name, c)
             if name not in sweep_names:  # the sweep's openings were checked by their sweep key
                 floor = run.min_opening()
                 if w < floor:
@@ -705,6 +780,28 @@ class RunConfig:
             # profile loads, before the first job.
             run.case_seepage_params(name)
         return run
+
+    def openings(self, case: CaseSpec) -> list:
+        """``[(model width m, angle deg), ...]`` of a case's openings, the main one first."""
+        scale = self.opening_width(CaseSpec(defect_width=1.0))
+        return [(w * scale, a) for w, a in case.defects()]
+
+    def _check_openings(self, name: str, c: CaseSpec) -> None:
+        """The extra openings against the pipe and the grains (the main one's checks name
+        defect_width), and no two openings overlapping."""
+        from .defects import solid_arcs
+        g = self.scene.geometry
+        for k, (w, _) in enumerate(self.openings(c)[1:]):
+            if not self.min_opening() <= w < g.pipe_diameter:
+                raise ConfigError(f"cases.{name}.extra_defects", list(c.extra_defects),
+                                  f"openings of at least {self.min_opening():.3g} m and narrower than the pipe "
+                                  f"({g.pipe_diameter} m) after scaling; opening {k + 1} is {w:.3g} m")
+        if c.extra_defects:
+            try:
+                solid_arcs(self.openings(c), g.pipe_radius)
+            except ValueError as exc:
+                raise ConfigError(f"cases.{name}.extra_defects", list(c.extra_defects),
+                                  f"openings that do not overlap each other or the main one ({exc})") from None
 
     def min_opening(self) -> float:
         """The narrowest model opening accepted (m): the smallest disk's diameter, or
@@ -817,10 +914,17 @@ def seepage_params(run: RunConfig, case: CaseSpec, width: float):
     names = {f.name for f in dataclasses.fields(SeepageParams)}
     shared = {f.name: getattr(sp, f.name) for f in dataclasses.fields(sp) if f.name in names}
     shared["porosity_tol"] = sp.porosity_tol or None  # 0 in the config means off
+    # Openings away from the crown, or several, go to the mesh by position; one crown
+    # opening keeps the mesh it always had.
+    openings = run.openings(case) if not case.crown_only else []
+    if openings:
+        openings[0] = (width, openings[0][1])
+    narrowest = min([width] + [w for w, _ in openings])
     return SeepageParams(
         **shared, width=g.width, height=g.height, gwl=case.gwl, xc=g.pipe_x, zc=g.pipe_z,
         rp=g.pipe_radius, defect_width=width, h_far=sp.cell_far_diameters * d,
-        h_defect=min(sp.cell_defect_diameters * d, 0.5 * width), d_p=d)
+        h_defect=min(sp.cell_defect_diameters * d, 0.5 * narrowest), d_p=d,
+        **({"defects": tuple(openings)} if openings else {}))
 
 
 def load_profile(source=None) -> tuple[dict, RunConfig]:

@@ -101,11 +101,26 @@ def schema_mismatches(schema: dict) -> list[str]:
         enum = node.get("enum")
         if key in CHOICES and sorted(enum or ()) != sorted(CHOICES[key]):
             out.append(f"{key}: schema enum {enum}, package {list(CHOICES[key])}")
+    # A case's own keys (cases.<name>.<key>) against LIMITS' cases.<key>.
+    case_props = _case_properties(schema)
+    for k, node in case_props.items():
+        if node.get("type") not in ("number", "integer") or k == "replicates":
+            continue
+        have = {kw: float(node[kw]) for kw in RANGE_KEYWORDS if kw in node}
+        lim = LIMITS.get(f"cases.{k}")
+        want = {kw: float(v) for kw, v in lim.schema().items()} if lim else {}
+        if have != want:
+            out.append(f"cases.<name>.{k}: schema range {have or 'none'}, package {want or 'none'}")
     for key in LIMITS.keys() | CHOICES.keys():
         section, name = key.split(".")
-        if name not in schema["properties"].get(section, {}).get("properties", {}):
+        props = case_props if section == "cases" else schema["properties"].get(section, {}).get("properties", {})
+        if name not in props:
             out.append(f"{key}: in the package, not in the schema")
     return out
+
+
+def _case_properties(schema: dict) -> dict:
+    return schema["properties"].get("cases", {}).get("additionalProperties", {}).get("properties", {})
 
 
 def _get(cfg: dict, key: str):

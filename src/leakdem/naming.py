@@ -14,7 +14,10 @@ import re
 __all__ = ["case_key", "parse_case_key", "sigma_label", "case_keys", "sweep_case_name", "KEY_PATTERN",
            "SIGMA_PATTERN"]
 
-KEY_PATTERN = r"W[0-9.]+_gwl[0-9.]+_r[0-9]+"
+# One opening part per defect: W<width>, then a<angle> (deg) when it is not at the crown;
+# several openings are joined by '+'. A crown case's key is what it always was.
+_OPENING = r"W[0-9.]+(?:a-?[0-9.]+)?"
+KEY_PATTERN = rf"{_OPENING}(?:\+{_OPENING})*_gwl[0-9.]+_r[0-9]+"
 SIGMA_PATTERN = r"[0-9]+(\.[0-9]+)?"
 
 
@@ -44,15 +47,43 @@ def case_key(case_spec, replicate: int = 0) -> str:
     replicate = int(replicate)
     if replicate < 0:
         raise ValueError(f"replicate must be >= 0; got {replicate}")
-    return f"W{_num(get('defect_width'))}_gwl{_num(get('gwl'))}_r{replicate}"
+    return f"{_openings(case_spec)}_gwl{_num(get('gwl'))}_r{replicate}"
+
+
+def _angle(a: float) -> str:
+    a = float(a)
+    return ("-" if a < 0 else "") + _num(abs(a))
+
+
+def _field(spec, key, default):
+    v = spec.get(key, default) if isinstance(spec, dict) else getattr(spec, key, default)
+    return default if v is None else v
+
+
+def _openings(case_spec) -> str:
+    """``W0.15`` (crown), ``W0.15a45`` (45 deg), ``W0.15a45+W0.15a-45`` (two openings)."""
+    parts = [(_field(case_spec, "defect_width", None), _field(case_spec, "defect_angle", 0.0))]
+    for d in _field(case_spec, "extra_defects", ()):
+        parts.append((d["width"], d.get("angle", 0.0)) if isinstance(d, dict) else tuple(d))
+    out = []
+    for k, (w, a) in enumerate(parts):
+        # the main opening at the crown has no angle part; an extra one always has one
+        out.append(f"W{_num(w)}" + (f"a{_angle(a)}" if (float(a) != 0.0 or k > 0) else ""))
+    return "+".join(out)
 
 
 def parse_case_key(key: str) -> dict:
     """Inverse of :func:`case_key`: ``{'defect_width': m, 'gwl': m, 'replicate': int}``."""
-    m = re.fullmatch(r"W([0-9.]+)_gwl([0-9.]+)_r([0-9]+)", key)
+    m = re.fullmatch(rf"({_OPENING}(?:\+{_OPENING})*)_gwl([0-9.]+)_r([0-9]+)", key)
     if not m:
         raise ValueError(f"not a case key (expected like 'W0.15_gwl4_r0'): {key!r}")
-    return {"defect_width": float(m.group(1)), "gwl": float(m.group(2)), "replicate": int(m.group(3))}
+    ops = [re.fullmatch(r"W([0-9.]+)(?:a(-?[0-9.]+))?", part) for part in m.group(1).split("+")]
+    out = {"defect_width": float(ops[0].group(1)), "gwl": float(m.group(2)), "replicate": int(m.group(3))}
+    if ops[0].group(2) is not None:
+        out["defect_angle"] = float(ops[0].group(2))
+    if len(ops) > 1:
+        out["extra_defects"] = [{"width": float(o.group(1)), "angle": float(o.group(2))} for o in ops[1:]]
+    return out
 
 
 def case_keys(cases: dict, replicates: int = 1) -> dict:
@@ -61,12 +92,14 @@ def case_keys(cases: dict, replicates: int = 1) -> dict:
             for name, spec in cases.items()}
 
 
-def sweep_case_name(defect_width: float, gwl: float) -> str:
-    """The name of one point of a parameter sweep, e.g. ``sweep_W0.2_gwl3``.
+def sweep_case_name(defect_width: float, gwl: float, defect_angle: float = 0.0) -> str:
+    """The name of one point of a parameter sweep, e.g. ``sweep_W0.2_gwl3``, or
+    ``sweep_W0.2a45_gwl3`` for an opening 45 deg from the crown.
 
     Unlike a case key it carries no replicate: a sweep case has ``sweep.replicates``
     artefacts, one key each."""
-    return f"sweep_W{_num(defect_width)}_gwl{_num(gwl)}"
+    angle = f"a{_angle(defect_angle)}" if float(defect_angle) != 0.0 else ""
+    return f"sweep_W{_num(defect_width)}{angle}_gwl{_num(gwl)}"
 
 
 def sigma_label(sigma_n: float) -> str:

@@ -55,7 +55,11 @@ def schema_defaults(schema_path=None) -> dict:
     if not path.exists():
         return {}
     schema = yaml.safe_load(path.read_text()) or {}
-    return {key: node["default"] for key, node in _leaves(schema) if "default" in node}
+    out = {key: node["default"] for key, node in _leaves(schema) if "default" in node}
+    # A case's own keys, as cases.*.<key> (a record made before a key existed lacks it).
+    from .docs import _case_properties
+    out.update({f"cases.*.{k}": node["default"] for k, node in _case_properties(schema).items() if "default" in node})
+    return out
 
 
 def settings_differences(old: dict, new: dict, ignore=IGNORED_KEYS,
@@ -71,7 +75,9 @@ def settings_differences(old: dict, new: dict, ignore=IGNORED_KEYS,
         if any(k == i or k.startswith(i + ".") for i in ignore):
             continue
         va, vb = a.get(k, "<absent>"), b.get(k, "<absent>")
-        if k not in a and k in defaults and json.dumps(vb, default=str) == json.dumps(defaults[k], default=str):
+        dk = k if k in defaults else ("cases.*." + k.split(".", 2)[2] if k.startswith("cases.") and k.count(".") == 2
+                                      else k)
+        if k not in a and dk in defaults and json.dumps(vb, default=str) == json.dumps(defaults[dk], default=str):
             continue
         if json.dumps(va, sort_keys=True, default=str) != json.dumps(vb, sort_keys=True, default=str):
             out.append((k, va, vb))

@@ -116,7 +116,8 @@ CASE_KEYS = {name: [case_key(spec, r) for r in range(RUN.replicates_of(name))]
 SWEEP_KEYS = {name: [case_key(spec, r) for r in range(RUN.replicates_of(name))]
               for name, spec in RUN.sweep_cases().items()}
 CASE_SPECS = {**config["cases"],
-              **{name: {"defect_width": s.defect_width, "gwl": s.gwl} for name, s in RUN.sweep_cases().items()}}
+              **{name: {"defect_width": s.defect_width, "gwl": s.gwl, "defect_angle": s.defect_angle}
+                 for name, s in RUN.sweep_cases().items()}}
 KEY_CASE = {}
 for _name, _keys in (*CASE_KEYS.items(), *SWEEP_KEYS.items()):
     for _k in _keys:
@@ -135,6 +136,9 @@ def case_settings(key):
     base = json.loads(settings(*sections, drop=SCENE_DROP + ("leakage.replicates",)))
     base["case"] = {"defect_width": spec["defect_width"], "gwl": spec["gwl"],
                     "replicate": case["replicate"], "bed_seed": RUN.bed_seed(case["replicate"])}
+    spec_ = RUN.cases[KEY_CASE[key]]
+    if not spec_.crown_only:  # a crown case's trigger is what it always was
+        base["case"]["defects"] = [list(d) for d in spec_.defects()]
     return json.dumps(base, sort_keys=True)
 
 

@@ -573,8 +573,8 @@ properties:
       description: one leakage case (paper Table 3)
       properties:
         defect_width:
-          description: opening width at the pipe crown at the paper's scale (m); the model's opening is
-            this x particle_scale when leakage.scale_opening_with_particles
+          description: opening width at the paper's scale (m), at the crown unless defect_angle says
+            otherwise; the model's opening is this x particle_scale when leakage.scale_opening_with_particles
           type: number
           exclusiveMinimum: 0
           default: 0.15
@@ -588,6 +588,26 @@ properties:
             leave out for leakage.replicates
           type: integer
           minimum: 1
+        defect_angle:
+          description: where the defect_width opening is on the pipe (deg from the crown, positive towards
+            +x, clockwise as drawn; 0 crown, 45 shoulder, 90 springline, 180 invert; README, Defects away
+            from the crown)
+          type: number
+          minimum: -180
+          maximum: 180
+          default: 0.0
+        extra_defects:
+          description: further openings of this case, [{width, angle}, ...] (width in m at the paper's scale,
+            scaled like defect_width; angle in deg as defect_angle); they must not overlap; default none
+          type: array
+          items:
+            type: object
+            additionalProperties: false
+            required: [width]
+            properties:
+              width: {type: number, exclusiveMinimum: 0}
+              angle: {type: number, minimum: -180, maximum: 180, default: 0.0}
+          default: []
     default:
       '1':
         defect_width: 0.13
@@ -639,6 +659,14 @@ properties:
         type: integer
         minimum: 1
         default: 1
+      defect_angles:
+        description: positions of the sweep's opening (deg from the crown, like cases.*.defect_angle); every
+          width x level x angle becomes a case sweep_W<w>a<angle>_gwl<g> (no a<angle> at 0); empty keeps every
+          point at the crown
+        type: array
+        items: {type: number, minimum: -180, maximum: 180}
+        uniqueItems: true
+        default: []
   convergence:
     description: the speed/accuracy study (target `convergence`); one knob varied at a time on one case
     type: object

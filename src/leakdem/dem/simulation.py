@@ -16,6 +16,7 @@ import h5py
 import numba as nb
 import numpy as np
 
+from .. import defects
 from ..errors import ConfigError, InstabilityError
 from ..io import atomic_h5
 from . import geometry, kernels, law, partition
@@ -305,50 +306,82 @@ class Simulation:
         self.rmax = float(p.r.max()) if len(p) else self.rmax
         self.rebuild()
 
-    def set_pipe_opening(self, name, width: float, wall_thickness: float = 0.0) -> None:
-        """Open (or close, width 0) an opening of chord ``width`` (m) at the crown of arc
-        wall ``name``; from now on a particle whose centre enters the circle is removed.
+    def set_pipe_opening(self, name, width: float, wall_thickness: float = 0.0, angle: float = 0.0) -> None:
+        """Open (or close, width 0) an opening of chord ``width`` (m) on arc wall ``name``,
+        centred ``angle`` deg from the crown (positive towards +x; ``leakdem.defects``);
+        from now on a particle whose centre enters the circle is removed.
 
         ``wall_thickness`` 0 keeps the pipe a zero-thickness arc whose opening edges are
         sharp corners. A thickness t > 0 (m) gives the pipe a wall: two radial faces
         ``<name>_edge_left/right`` from the outer radius R to R - t at the opening's edges
-        and the bore ``<name>_bore`` (the arc at R - t with the same opening angle), so a
-        grain passes a slot of depth t before it is removed, at the bore."""
+        (left: the counter-clockwise one) and the bore ``<name>_bore`` (the arc at R - t
+        with the same opening angle), so a grain passes a slot of depth t before it is
+        removed, at the bore."""
+        self.set_pipe_openings(name, [(width, angle)], wall_thickness)
+
+    def set_pipe_openings(self, name, openings, wall_thickness: float = 0.0) -> None:
+        """Open several openings ``[(width m, angle deg), ...]`` on arc wall ``name`` (see
+        ``set_pipe_opening``, which is the one-opening case). The solid wall between them
+        is one arc per gap: ``name`` after the first opening, ``<name>_arc<k>`` after the
+        k-th (counter-clockwise); with a wall thickness each opening k > 0 has faces
+        ``<name>_edge<k>_left/right`` and each arc its bore ``<name>_bore<k>``. Walls
+        already there keep their index and contact history; those left over from an
+        earlier call with more openings become inert."""
         iw = self.walls.index(name)
         xc, zc, rad = self.wgeom[iw, :3]
-        if not 0.0 <= width < 2.0 * rad:
-            raise ConfigError(f"walls.{name}.opening_width", width,
-                              f"a width in [0, {2.0 * rad}) m (the pipe's outer diameter)")
+        openings = [(float(w), float(a)) for w, a in openings]
+        for w, a in openings:
+            if not 0.0 <= w < 2.0 * rad:
+                raise ConfigError(f"walls.{name}.opening_width", w,
+                                  f"a width in [0, {2.0 * rad}) m (the pipe's outer diameter)")
+            if not -defects.ANGLE_LIMIT <= a <= defects.ANGLE_LIMIT:
+                raise ConfigError(f"walls.{name}.opening_angle", a, "an angle in [-180, 180] deg from the crown")
         if not 0.0 <= wall_thickness < rad:
             raise ConfigError("geometry.pipe_wall_thickness", wall_thickness,
                               f"a thickness in [0, {rad}) m (below the pipe's outer radius)")
-        half = math.asin(width / (2.0 * rad))
-        self.wgeom[iw, 3] = 0.5 * math.pi + half
-        self.wgeom[iw, 4] = 2.0 * math.pi - 2.0 * half
-        # An arc with geometry flag 5 set leaves its end points to the walls meeting there.
-        self.wgeom[iw, 5] = 1.0 if wall_thickness > 0.0 else 0.0
-        self.walls.geom[iw] = self.wgeom[iw].tolist()
-        removal = rad
+        try:
+            arcs = defects.solid_arcs(openings, rad)
+        except ValueError as exc:
+            raise ConfigError(f"walls.{name}.openings", openings, f"openings that do not overlap ({exc})") from None
+        flag = 1.0 if wall_thickness > 0.0 else 0.0  # geometry flag 5: the arc leaves its ends to the faces
+        inner = rad - wall_thickness
+        rows = {}  # wall name -> (kind, geometry)
+        # In this order (faces, then bores), so one opening appends its walls as before.
+        for k, (theta0, span) in enumerate(arcs):
+            rows[name if k == 0 else f"{name}_arc{k}"] = (geometry.ARC, (xc, zc, rad, theta0, span, flag))
         if wall_thickness > 0.0:
-            inner = rad - wall_thickness
-            removal = inner
-            faces = {}
-            for side, theta in (("left", 0.5 * math.pi + half), ("right", 0.5 * math.pi - half)):
-                c, s_ = math.cos(theta), math.sin(theta)
-                faces[f"{name}_edge_{side}"] = (geometry.SEGMENT,
-                                                (xc + rad * c, zc + rad * s_, xc + inner * c, zc + inner * s_))
-            faces[f"{name}_bore"] = (geometry.ARC, (xc, zc, inner, 0.5 * math.pi + half,
-                                                    2.0 * math.pi - 2.0 * half, 1.0))
-            for wname, (kind, geom) in faces.items():
-                if wname in self.walls.names:
-                    j = self.walls.index(wname)
-                    self.wgeom[j] = list(geom) + [0.0] * (6 - len(geom))
-                    self.walls.geom[j] = self.wgeom[j].tolist()
-                else:
-                    self._append_wall(wname, kind, geom, self.wmu[iw], self.wmur[iw])
+            for k, (w, a) in enumerate(openings):
+                phi, half = defects.centre_theta(a), defects.half_angle(w, rad)
+                for side, theta in (("left", phi + half), ("right", phi - half)):
+                    c, s_ = math.cos(theta), math.sin(theta)
+                    rows[f"{name}_edge{k if k else ''}_{side}"] = (
+                        geometry.SEGMENT, (xc + rad * c, zc + rad * s_, xc + inner * c, zc + inner * s_))
+            for k, (theta0, span) in enumerate(arcs):
+                rows[f"{name}_bore" + (str(k) if k else "")] = (geometry.ARC, (xc, zc, inner, theta0, span, 1.0))
+        self.wgeom[iw] = rows.pop(name)[1]
+        self.walls.geom[iw] = self.wgeom[iw].tolist()
+        for wname, (kind, geom) in rows.items():
+            if wname in self.walls.names:
+                j = self.walls.index(wname)
+                self._set_wall_row(j, kind, geom)
+            else:
+                self._append_wall(wname, kind, geom, self.wmu[iw], self.wmur[iw])
+        # Walls of an earlier call with more openings (or a thick wall) become inert arcs:
+        # negative span, open ends, so no point is ever on them.
+        extra = [n for n in self.walls.names if n.startswith(f"{name}_") and n not in rows
+                 and (n[len(name) + 1:].startswith(("arc", "edge", "bore")))]
+        for wname in extra:
+            self._set_wall_row(self.walls.index(wname), geometry.ARC, (xc, zc, rad, 0.0, -1.0, 1.0))
+        removal = inner if wall_thickness > 0.0 else rad
         self.pipe = np.array([xc, zc, removal])
         self.walls.pipe = (float(xc), float(zc), float(removal))
         self.rebuild()
+
+    def _set_wall_row(self, j, kind, geom) -> None:
+        self.wkind[j] = kind
+        self.walls.kind[j] = kind
+        self.wgeom[j] = list(geom) + [0.0] * (6 - len(geom))
+        self.walls.geom[j] = self.wgeom[j].tolist()
 
     def _append_wall(self, name, kind, geom, mu, mu_r) -> None:
         """Add a fixed wall to a built simulation; the walls before it keep their index,

@@ -1,7 +1,8 @@
 """A leakage case (paper Table 3): open the pipe, let sand erode into it, measure.
 
 The run starts from the equilibrated bed (its complete engine state, so contact forces
-and history are those of equilibrium), opens an opening of width W at the pipe crown,
+and history are those of equilibrium), opens an opening of width W at the pipe crown
+(or where the case's defect_angle and extra_defects put its openings),
 switches local damping off (contact viscous damping stays on) and couples the seepage
 field when the water table is above the crown. A scene without water builds no mesh
 and solves nothing.
@@ -49,8 +50,12 @@ def case_fingerprint(run: RunConfig, case, bed_path) -> str:
     """Hash of everything a case's result depends on (guards resuming a foreign checkpoint)."""
     with h5py.File(bed_path, "r") as f:
         bed_id = f.attrs.get("config_json", "") + str(f.attrs.get("seed", ""))
+    spec = asdict(case)
+    if case.crown_only:  # a crown case keeps the fingerprint it had before defects had positions
+        spec.pop("defect_angle")
+        spec.pop("extra_defects")
     payload = json.dumps({"scene": run.scene.to_dict(), "leakage": asdict(run.leakage),
-                          "seepage": asdict(run.seepage), "case": asdict(case), "bed": bed_id},
+                          "seepage": asdict(run.seepage), "case": spec, "bed": bed_id},
                          sort_keys=True, default=str)
     return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
@@ -123,7 +128,9 @@ class CaseRun:
         sim.set_local_damping(0.0)
         sim.timestep_safety = sc.dem.timestep_safety
         sim.set_timestep(None)
-        sim.set_pipe_opening("pipe", self.width, wall_thickness=sc.geometry.pipe_wall_thickness)
+        # The openings where the case puts them (one at the crown: the paper's scene).
+        openings = [(self.width, self.case.defect_angle)] + self.run.openings(self.case)[1:]
+        sim.set_pipe_openings("pipe", openings, wall_thickness=sc.geometry.pipe_wall_thickness)
         sim.reset_clock()
         sim.removed = {k: [] for k in sim.removed}
         coupling = None
@@ -312,6 +319,9 @@ class CaseRun:
         summary = {
             "case": self.case_name, "defect_width": self.width,
             "defect_width_paper": self.case.defect_width, "gwl": self.case.gwl,
+            "defect_angle": self.case.defect_angle,
+            # every opening, the main one first: [[model width m, angle deg], ...]
+            "defects_json": json.dumps([[w, a] for w, a in self.run.openings(self.case)]),
             "steps": int(sim.step), "dt": sim.dt, "paper_dt": self.paper_dt,
             "paper_steps": sim.time / self.paper_dt, "duration": sim.time,
             "removed_count": int(eroded.sum()), "removed_mass": float(removed["mass"][eroded].sum()),

@@ -158,6 +158,9 @@ class SeepageParams:
     porosity_check_interval: int = 20
     solver: str = "lu"
     tolerance: float = 1e-10
+    # ((width m, angle deg from the crown), ...): openings anywhere on the pipe
+    # (``leakdem.defects``); empty: one opening of ``defect_width`` at the crown.
+    defects: tuple = ()
 
     def __post_init__(self):
         for f in fields(self):
@@ -224,6 +227,12 @@ class SeepageParams:
                 f"{_num('porosity_tol', self.porosity_tol)} must be None or in (0, 1)")
         if self.tolerance > 1e-4:
             raise SeepageParamError(f"{_num('tolerance', self.tolerance)} must be <= 1e-4")
+        if self.defects:
+            from ..defects import solid_arcs
+            try:
+                solid_arcs(self.defects, self.rp)
+            except (ValueError, TypeError) as exc:
+                raise SeepageParamError(f"{_num('defects', self.defects)}: {exc}") from None
 
     @property
     def active(self) -> bool:
@@ -246,7 +255,8 @@ class SeepageParams:
                             xc=float(self.xc), zc=float(self.zc), rp=float(self.rp),
                             defect_width=float(self.defect_width), h_far=float(self.h_far),
                             h_defect=float(self.h_defect),
-                            refine_radius=float(self.refine_radius))
+                            refine_radius=float(self.refine_radius),
+                            defects=tuple((float(w), float(a)) for w, a in self.defects))
 
 
 class SeepageCoupling:
@@ -300,9 +310,15 @@ class SeepageCoupling:
         self.mesh_path = build_mesh_file(geom, self.cache_dir)
         self.fluid = load_fluid_mesh(self.mesh_path)
         self.defect_elevation = geom.defect_elevation
+        defect_head = float(geom.defect_elevation)
+        if p.defects:
+            # Openings away from the crown span a range of elevation: zero pressure on each
+            # face (h = z there), its mean over the openings' faces as the one elevation.
+            defect_head = self.fluid.face_centres[:, 1].copy()
+            self.defect_elevation = float(defect_head[self.fluid.boundary["defect"]].mean())
         self.z_top = geom.z_top
         self.solver = DarcySolver(
-            self.fluid, {"top": float(p.gwl), "defect": float(geom.defect_elevation)},
+            self.fluid, {"top": float(p.gwl), "defect": defect_head},
             solver=p.solver, tolerance=p.tolerance, layers=p.k_layers or None)
         if p.porosity_method == "kernel":
             from .kernel import KernelSolidFraction
