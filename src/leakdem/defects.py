@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 __all__ = ["ANGLE_LIMIT", "centre_theta", "half_angle", "direction", "mouth", "solid_arcs", "chord_ends",
-           "is_crown", "above_defect_mask"]
+           "is_crown", "above_defect_mask", "defect_axis", "above_opening_applies", "figure11_window"]
 
 ANGLE_LIMIT = 180.0  # |angle| <= 180 deg; +180 and -180 are both the invert
 TWO_PI = 2.0 * math.pi
@@ -92,13 +92,36 @@ def solid_arcs(openings, radius: float) -> list[tuple[float, float]]:
 
 
 def above_defect_mask(x, z, xc, zc, radius, angle_deg, half_width):
-    """Where a point is "above the defect": within ``half_width`` (m) of the ray from the
-    pipe centre through the defect's centre and beyond the pipe (farther along the ray
-    than ``radius``). At the crown this is the column ``|x - xc| <= half_width`` above
-    the crown; at a shoulder the band along the 45 deg ray. ``x``, ``z`` broadcast (numpy)."""
+    """Where a point is "above the defect": the column ``|x - x_axis| <= half_width`` (m)
+    above ``z_axis`` (``defect_axis``: the mouth of an opening on the upper half of the
+    pipe), outside the pipe. At the crown the column over the crown; at a 45 deg shoulder
+    the column over the shoulder's mouth. ``x``, ``z`` broadcast (numpy)."""
     import numpy as np
-    ux, uz = direction(angle_deg)
-    dx, dz = np.asarray(x, float) - xc, np.asarray(z, float) - zc
-    along = dx * ux + dz * uz
-    across = np.abs(dx * uz - dz * ux)
-    return (along >= radius) & (across <= half_width)
+    xa, za = defect_axis(xc, zc, radius, angle_deg)
+    x, z = np.asarray(x, float), np.asarray(z, float)
+    outside = (x - xc) ** 2 + (z - zc) ** 2 > radius ** 2
+    return (np.abs(x - xa) <= half_width) & (z >= za) & outside
+
+def defect_axis(xc: float, zc: float, radius: float, angle_deg: float) -> tuple[float, float]:
+    """``(x, z)`` where the ground above a defect is measured from: the defect's mouth
+    when it is on the upper half of the pipe (|angle| <= 90 deg: the sand above it runs
+    down into it, so the pit and its shoulders form about the vertical through the
+    mouth), else the crown (an opening facing down drains the ground round the pipe; what
+    lies above it is the pipe). At the crown both are ``(xc, zc + radius)`` exactly."""
+    if abs(float(angle_deg)) <= 90.0:
+        return mouth(xc, zc, radius, angle_deg)
+    return xc, zc + radius
+
+
+def above_opening_applies(angle_deg: float) -> bool:
+    """Whether soil lies straight above the opening (|angle| < 90 deg): the claims about
+    the stress above the defect (paper C4) need it."""
+    return abs(float(angle_deg)) < 90.0
+
+
+def figure11_window(width, height, xc, zc, diameter) -> tuple[float, float, float, float]:
+    """``(x0, x1, z0, z1)`` (m) of the paper's Figure 11 window about the pipe: 2.5 pipe
+    diameters either side of its axis, from its invert up 3 diameters, clipped to the box
+    (the paper's x 1.5-6.5 m, z 0.5-3.5 m for its 1 m pipe at (4, 1) in an 8 x 4 m box)."""
+    return (max(0.0, xc - 2.5 * diameter), min(width, xc + 2.5 * diameter),
+            max(0.0, zc - 0.5 * diameter), min(height, zc - 0.5 * diameter + 3.0 * diameter))

@@ -70,7 +70,8 @@ def cmd_claims(args) -> int:
             # Still written, so the workflow's output exists: a figure that says why.
             from ..report.figures import placeholder
             placeholder(args.plot, "claims against the evaluation horizon", str(exc))
-    summary = {v: sum(c.verdict == v for c in claims) for v in ("reproduced", "not reproduced", "not measurable")}
+    summary = {v: sum(c.verdict == v for c in claims) for v in ("reproduced", "not reproduced", "not measurable",
+                                                           "not applicable")}
     for c in claims:
         log.info("%s %s: %s", c.id, c.verdict, c.ours)
     print(json.dumps({"csv": str(args.csv), **summary}))

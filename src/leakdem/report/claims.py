@@ -28,15 +28,16 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import defects
 from .. import measure as ms
 from .horizon import SMOOTH_S, Horizon, horizons, smooth, smoothing_window
-from .study import Missing, Run, Study
+from .study import Missing, NotApplicable, Run, Study
 
 __all__ = ["Claim", "Verdict", "Evaluation", "evaluate", "evaluate_at", "state_table", "write_csv",
-           "write_markdown", "jam_table", "COLUMNS", "VERDICTS", "MIN_REPLICATES"]
+           "write_markdown", "jam_table", "defect_table", "COLUMNS", "VERDICTS", "MIN_REPLICATES"]
 
 COLUMNS = ("horizon", "t_s", "id", "claim", "paper_value", "ours", "criterion", "verdict")
-VERDICTS = ("reproduced", "not reproduced", "not measurable")
+VERDICTS = ("reproduced", "not reproduced", "not measurable", "not applicable")
 
 LAB_PHI = 28.9          # deg, Table 1
 # A trend is judged only against the spread of at least this many baseline replicates.
@@ -196,7 +197,9 @@ def retention(run: Run, t: float, window: str = "domain"):
 def flanks(run: Run, t: float, study: Study):
     g = study.geometry()
     x, h, h0 = run.surface_at(t)
-    return ms.flank_angles(x, h, h_ref=float(np.nanmean(h0)), x_axis=g["pipe_x"], axis_window=0.25 * g["width"])
+    # the pit's bottom is sought about the vertical through the run's defect (the crown's
+    # for the paper's cases)
+    return ms.flank_angles(x, h, h_ref=float(np.nanmean(h0)), x_axis=run.axis(g)[0], axis_window=0.25 * g["width"])
 
 
 def _not_measurable_note(effect, spread):
@@ -256,7 +259,7 @@ def c2(ev: Evaluation):
     g, _ = _geometry(ev.study)
     half = 0.5 * b.at("pit_width", t_h) if b.has("series/pit_width") else 0.25 * g["width"]
     cone = (all(math.isfinite(a) and 10.0 <= a <= 60.0 for a in (fl.left.angle, fl.right.angle))
-            and abs(fl.x_bottom - g["pipe_x"]) <= max(half, 1e-9))
+            and abs(fl.x_bottom - b.axis(g)[0]) <= max(half, 1e-9))
     share = spans[1] / (t_h - t0) if staged else math.nan
     ours = (f"onset {t0:.3g} s, slow settlement from {t1:.3g} s, collapse from {t2:.3g} s (stage spans "
             f"{spans[0]:.3g} / {spans[1]:.3g} / {spans[2]:.3g} s; slow = {100 * share:.0f} % of the leakage); "
@@ -301,6 +304,10 @@ def _cell(x, z, xv, zv):
 def c4(ev: Evaluation):
     b, study = ev.study.baseline(), ev.study
     g, crown = _geometry(study)
+    if not defects.above_opening_applies(b.defect_angle):
+        raise NotApplicable(f"the opening is {b.defect_angle:g} deg from the crown: it faces sideways or down, so "
+                            "no soil lies straight above it (the pipe does)")
+    xa, _ = b.axis(g)  # the vertical through the opening's mouth (the crown's: pipe_x)
     x, z, szz0 = b.stress_at(0.0)
     cell = float(np.median(np.diff(x))) if x.size > 1 else 0.0
     parts, oks = [], []
@@ -312,12 +319,12 @@ def c4(ev: Evaluation):
         sl, sr = b.at("shoulder_left_szz", t), b.at("shoulder_right_szz", t)
         zrow = 0.5 * (zl + zr)
         row = int(np.argmin(np.abs(z - zrow)))
-        cols = np.abs(x - g["pipe_x"]) <= max(0.5 * b.W_model, 0.5 * cell)
+        cols = np.abs(x - xa) <= max(0.5 * b.W_model, 0.5 * cell)
         above = float(np.nanmean(szz[row, cols]))
         sx, sh, _ = b.surface_at(t)
-        soil = float(np.interp(g["pipe_x"], sx, sh)) >= z[row] + 0.5 * cell
+        soil = float(np.interp(xa, sx, sh)) >= z[row] + 0.5 * cell
         rise = sl > szz0[_cell(x, z, xl, zl)] and sr > szz0[_cell(x, z, xr, zr)]
-        sides = xl < g["pipe_x"] < xr
+        sides = xl < xa < xr
         ratio = above / (0.5 * (sl + sr))
         oks.append(bool(ratio < 0.5 and sides and soil and rise))
         parts.append(f"{lab} (t = {t:.3g} s): above the defect / shoulder mean = {ratio:.2f}"
@@ -336,7 +343,8 @@ def _shoulder_map(run: Run, study: Study, t: float, lateral: float):
     if grid.x.size != x.size or grid.z.size != z.size:
         raise Missing("the stored stress map does not match the box")
     excl = ms.wall_cell_mask(grid, box=(0.0, g["width"], 0.0), circles=[(g["pipe_x"], g["pipe_z"], 0.5 * g["pipe_diameter"])])
-    sh = ms.shoulder_peaks(x, z, szz, x_axis=g["pipe_x"], z_band=(crown, g["height"] - 2 * cell),
+    xa, za = run.axis(g)  # the crown for the paper's cases
+    sh = ms.shoulder_peaks(x, z, szz, x_axis=xa, z_band=(za, g["height"] - 2 * cell),
                            min_offset=0.25 * g["pipe_diameter"], max_offset=lateral, exclude=excl)
     return float(sh.max.value), float(sh.max.z), cell
 
@@ -669,6 +677,8 @@ def _judge(fn, template: Claim, study: Study, ev: Evaluation | None) -> Claim:
                        f"replicates' spread ({100 * res.spread:.1f} %)")
         else:
             c.verdict = "reproduced" if res.ok else "not reproduced"
+    except NotApplicable as exc:
+        c.ours, c.verdict = f"not applicable: {exc}", "not applicable"
     except Missing as exc:
         c.ours, c.verdict = f"not measurable: {exc}", "not measurable"
     return c
@@ -686,11 +696,14 @@ def evaluate(study: Study, horizon: Horizon | None = None) -> list[Claim]:
     measurable and say why."""
     if horizon is not None:
         return evaluate_at(study, horizon)
+    verdict = "not measurable"
     try:
         hs = horizons(study)
         why = "no horizon could be fixed"
     except Missing as exc:
         hs, why = [], str(exc)
+        if isinstance(exc, NotApplicable):  # e.g. no case of the paper's crown scene
+            verdict = "not applicable"
     if not hs:
         out = []
         for fn, template in CLAIMS:
@@ -699,7 +712,7 @@ def evaluate(study: Study, horizon: Horizon | None = None) -> list[Claim]:
             else:
                 c = Claim(**{k: getattr(template, k) for k in ("id", "claim", "paper_value", "criterion")})
                 c.quote = QUOTES.get(c.id, "")
-                c.ours = f"not measurable: {why}"
+                c.ours, c.verdict = f"{verdict}: {why}", verdict
                 out.append(c)
         return out
     return [c for h in hs for c in evaluate_at(study, h)]
@@ -711,7 +724,7 @@ def state_table(study: Study, horizon: Horizon) -> list[dict]:
     whether any surface bin has drained to the pipe crown."""
     g, crown = _geometry(study)
     rows = []
-    for r in study.runs:
+    for r in study.crown_runs():  # the others have a table of their own (defect_table)
         t = min(horizon.t, float(r.series("t")[-1]))
         x, h, h0 = r.surface_at(t)
         thr = _settlement_threshold(r)
@@ -721,6 +734,63 @@ def state_table(study: Study, horizon: Horizon) -> list[dict]:
                      "eroded_kg_per_m": r.at("removed_mass", t),
                      "pit_at_wall": bool(np.nan_to_num(s[0]) > thr or np.nan_to_num(s[-1]) > thr),
                      "drained_to_crown": bool(np.nanmin(h) <= crown + _mean_diameter(r))})
+    return rows
+
+
+# The claims that read one case on its own geometry; the others compare Table 3's crown
+# cases (C5: the paper's crown-baseline numbers; C7-C13: the W and GWL series).
+OWN_GEOMETRY = ("C2", "C4", "C6", "C14")
+
+
+class _OneRun(Study):
+    """A study whose baseline is one given run (a case with openings away from the crown),
+    so the single-case claims read it on its own geometry."""
+
+    def __init__(self, study: Study, run: Run):
+        self.__dict__.update(study.__dict__)
+        self._run = run
+
+    def baseline(self) -> Run:
+        return self._run
+
+
+def defect_table(study: Study, horizon: Horizon) -> list[dict]:
+    """Per case with an opening away from the crown (or several), at the horizon (or its
+    end, if sooner): its openings, eroded mass, max settlement and where, the pit's
+    centre, width and offsets from the pipe axis and the defect's vertical, and every
+    claim read on its own geometry or "not applicable" with the reason."""
+    g = study.geometry()
+    rows = []
+    for r in study.defect_runs():
+        t = min(horizon.t, float(r.series("t")[-1]))
+        x, h, h0 = r.surface_at(t)
+        s = np.nan_to_num(h0 - h, nan=0.0)
+        thr = _settlement_threshold(r)
+        pit = ms.pit_metrics(x, s, threshold=thr)
+        inside = np.flatnonzero(s > thr)
+        centre = 0.5 * (x[inside[0]] + x[inside[-1]]) if inside.size else math.nan
+        xa, _ = r.axis(g)
+        ev = Evaluation(_OneRun(study, r), Horizon(horizon.name, t, horizon.rule))
+        claims = {}
+        for fn, template in CLAIMS:
+            if template.id in TIMELESS:
+                continue
+            if template.id in OWN_GEOMETRY:
+                claims[template.id] = _judge(fn, template, ev.study, ev)
+            else:
+                c = Claim(**{k: getattr(template, k) for k in ("id", "claim", "paper_value", "criterion")})
+                c.verdict = "not applicable"
+                c.ours = ("not applicable: it compares the paper's cases of Table 3, each with one opening at the "
+                          "crown" + (", with the paper's crown-baseline stresses" if template.id == "C5" else
+                                     ", along the W or GWL series") + "; this case's openings are at "
+                          + ", ".join(f"{a:g}" for _, a in r.defects) + " deg")
+                claims[template.id] = c
+        rows.append({"case": " = ".join(r.names), "openings": r.defects, "gwl_m": r.gwl, "t_s": t,
+                     "eroded_kg_per_m": r.at("removed_mass", t), "max_settlement_m": r.at("max_settlement", t),
+                     "max_settlement_x_m": r.at("max_settlement_x", t), "pit_width_m": float(pit.width),
+                     "pit_centre_x_m": float(centre), "pit_offset_pipe_m": float(centre - g["pipe_x"]),
+                     "pit_offset_defect_m": float(centre - xa), "defect_axis_x_m": float(xa),
+                     "claims": claims})
     return rows
 
 
@@ -809,6 +879,28 @@ def write_markdown(claims, path, title="Claims C1-C14", study: Study | None = No
                       f"{r['pit_width_m']:.3g} | {r['eroded_kg_per_m']:.4g} | {'yes' if r['pit_at_wall'] else 'no'} | "
                       f"{'yes' if r['drained_to_crown'] else 'no'} |" for r in rows]
             parts.append("")
+    if study is not None and study.defect_runs() and hz:
+        h = hz.get("calibrated") or next(iter(hz.values()))
+        rows = defect_table(study, h)
+        parts += [f"## Cases with openings away from the crown (at the {h.name.replace('_', '-')} horizon, "
+                  f"t = {h.t:.3g} s, or their end)", "",
+                  "These cases are not in the tables above: the paper's claims are about its crown cases. Angles "
+                  "are from the crown, positive towards +x; the pit's centre is the middle of the surface bins "
+                  "settled beyond the threshold; offsets are from the pipe axis and from the vertical through the "
+                  "defect's mouth.", "",
+                  "| case | openings (m, deg) | GWL (m) | t (s) | eroded (kg/m) | max settlement (m) at x (m) | "
+                  "pit width (m) | pit centre x (m) | from the pipe axis (m) | from the defect's vertical (m) |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        parts += [f"| {r['case']} | {'; '.join(f'{w:.3g} at {a:g}' for w, a in r['openings'])} | {r['gwl_m']:g} | "
+                  f"{r['t_s']:.3g} | {r['eroded_kg_per_m']:.4g} | {r['max_settlement_m']:.3g} at "
+                  f"{r['max_settlement_x_m']:.3g} | {r['pit_width_m']:.3g} | {r['pit_centre_x_m']:.3g} | "
+                  f"{r['pit_offset_pipe_m']:+.3g} | {r['pit_offset_defect_m']:+.3g} |" for r in rows]
+        parts += ["", "The claims on these cases: C2, C4, C6 and C14 read each case on its own geometry (the pit "
+                  "about the defect's vertical, the stress above the defect's mouth); the others are not "
+                  "applicable.", "", "| case | id | ours | verdict |", "|---|---|---|---|"]
+        parts += [f"| {r['case']} | {cid} | {_md_cell(c.ours)} | {c.verdict} |"
+                  for r in rows for cid, c in r["claims"].items()]
+        parts.append("")
     if study is not None and study.runs:
         parts += ["## Openings that jammed", "",
                   "A realisation jams when no grain leaves through the opening in the second half of the first "

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .study import Missing, Run, Study
+from .. import defects
 from .. import measure as ms
 
 log = logging.getLogger(__name__)
@@ -110,14 +111,18 @@ def paper_step_axis(ax, paper_dt):
     return sec
 
 
-def draw_pipe(ax, geom, opening=None, box=True):
+def draw_pipe(ax, geom, opening=None, box=True, openings=None):
+    """The pipe, its opening(s) in red (``openings``: ``[(width m, angle deg), ...]``, else
+    one ``opening`` wide at the crown) and the box."""
     from matplotlib.patches import Circle, Rectangle
     rp = 0.5 * geom["pipe_diameter"]
     ax.add_patch(Circle((geom["pipe_x"], geom["pipe_z"]), rp, fc="0.85", ec="k", lw=1.0, zorder=3))
-    if opening and math.isfinite(opening):
-        crown = geom["pipe_z"] + rp
-        ax.plot([geom["pipe_x"] - opening / 2, geom["pipe_x"] + opening / 2], [crown, crown],
-                color="red", lw=2.5, zorder=4, label=f"opening {100 * opening:.0f} cm")
+    if openings is None and opening and math.isfinite(opening):
+        openings = [(opening, 0.0)]
+    for k, (w, a) in enumerate(openings or ()):
+        (xa, za), (xb, zb) = defects.chord_ends(geom["pipe_x"], geom["pipe_z"], rp, w, a)
+        ax.plot([xa, xb], [za, zb], color="red", lw=2.5, zorder=4,
+                label=f"opening {100 * w:.0f} cm" + (f" at {a:g} deg" if a else "") if k == 0 else None)
     if box:
         ax.add_patch(Rectangle((0, 0), geom["width"], geom["height"], fill=False, ec="k", lw=1.5, zorder=3))
 
@@ -278,7 +283,7 @@ def fig_flow_field(study: Study, path):
                   cmap="autumn_r", scale=40, width=0.002)
     cq = fig.colorbar(q, ax=ax, shrink=0.8)
     cq.set_label("log10 |hydraulic gradient i| (-)")
-    draw_pipe(ax, geom, run.W_model)
+    draw_pipe(ax, geom, run.W_model, openings=run.defects)
     ax.axhline(run.gwl, color="b", ls="--", lw=1, label=f"water table {run.gwl:g} m")
     _box_axes(ax, geom)
     ax.legend(loc="upper right")
@@ -305,7 +310,7 @@ def fig_displacement_maps(study: Study, path):
     fig, axes = plt.subplots(nr, nc, figsize=(5 * nc, 2.9 * nr), squeeze=False)
     for ax, s, d in zip(axes.flat, snaps, data):
         coll = disks(ax, d["x"], d["z"], d["r"], -d["uz"], "turbo", norm)
-        draw_pipe(ax, geom, run.W_model)
+        draw_pipe(ax, geom, run.W_model, openings=run.defects)
         _box_axes(ax, geom)
         ax.set_title(_snap_title(s, run.paper_dt))
     for ax in list(axes.flat)[len(snaps):]:
@@ -329,7 +334,7 @@ def fig_stress_maps(study: Study, path):
     fig, axes = plt.subplots(nr, nc, figsize=(5 * nc, 2.9 * nr), squeeze=False)
     for ax, s, d in zip(axes.flat, snaps, data):
         m = ax.pcolormesh(d["sx"], d["sz"], d["szz"] / 1e3, cmap="jet", norm=norm, shading="nearest")
-        draw_pipe(ax, geom, run.W_model)
+        draw_pipe(ax, geom, run.W_model, openings=run.defects)
         _box_axes(ax, geom)
         ax.set_title(_snap_title(s, run.paper_dt))
     for ax in list(axes.flat)[len(snaps):]:
@@ -388,9 +393,9 @@ def fig_force_chains(study: Study, path):
     pick = [snaps[0], _four(snaps, horizon_time(study))[-1]] if len(snaps) > 1 else snaps
     data = [run.snapshot(s["name"], "ci_x", "ci_z", "cj_x", "cj_z", "fn") for s in pick]
     fmax = max(float(np.max(d["fn"])) if d["fn"].size else 0.0 for d in data) or 1.0
-    # The paper's window (x 1.5-6.5 m, z 0.5-3.5 m of the 8 m x 4 m box), scaled to the box.
-    x0, x1 = geom["pipe_x"] - 0.3125 * geom["width"], geom["pipe_x"] + 0.3125 * geom["width"]
-    z0, z1 = 0.125 * geom["height"], 0.875 * geom["height"]
+    # The paper's window (x 1.5-6.5 m, z 0.5-3.5 m about its 1 m pipe), about this pipe.
+    x0, x1, z0, z1 = defects.figure11_window(geom["width"], geom["height"], geom["pipe_x"], geom["pipe_z"],
+                                             geom["pipe_diameter"])
     fig, axes = plt.subplots(1, len(pick), figsize=(5.5 * len(pick), 3.8), squeeze=False)
     for ax, s, d, tag in zip(axes.flat, pick, data, ("before", "after")):
         seg = np.stack([np.column_stack([d["ci_x"], d["ci_z"]]), np.column_stack([d["cj_x"], d["cj_z"]])], axis=1)
@@ -398,7 +403,7 @@ def fig_force_chains(study: Study, path):
         keep = fn > 0.02 * fmax
         lc = LineCollection(seg[keep], linewidths=0.2 + 3.0 * fn[keep] / fmax, colors="k")
         ax.add_collection(lc)
-        draw_pipe(ax, geom, run.W_model, box=False)
+        draw_pipe(ax, geom, run.W_model, box=False, openings=run.defects)
         ax.set_xlim(x0, x1)
         ax.set_ylim(z0, z1)
         ax.set_aspect("equal")
@@ -531,7 +536,7 @@ def fig_pits_by_GWL(study, path):
     for ax, r, tag in zip(axes.flat, runs, "abcdefgh"):
         x, h, h0 = r.surface_at(t_ev)
         x0 = x
-        fl = ms.flank_angles(x, h, h_ref=float(np.nanmean(h0)), x_axis=geom["pipe_x"], axis_window=0.25 * geom["width"])
+        fl = ms.flank_angles(x, h, h_ref=float(np.nanmean(h0)), x_axis=r.axis(geom)[0], axis_window=0.25 * geom["width"])
         a = {"angle_left": fl.left.angle, "angle_right": fl.right.angle, "angle_mean": fl.angle_mean}
         ax.plot(x0, h0, color="0.5", ls="--", lw=1, label="initial surface")
         ax.fill_between(x, np.nanmin(h) - 0.05 * geom["height"], h, color="tan", alpha=0.6)

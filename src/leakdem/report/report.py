@@ -166,7 +166,7 @@ def write_report(study: Study, out, claims_csv=None, figures_dir=None, benchmark
         with open(claims_csv) as f:
             rows = list(csv.DictReader(f))
         verdicts = [r["verdict"] for r in rows]
-        parts += [", ".join(f"{verdicts.count(v)} {v}" for v in ("reproduced", "not reproduced", "not measurable"))
+        parts += [", ".join(f"{verdicts.count(v)} {v}" for v in ("reproduced", "not reproduced", "not measurable", "not applicable"))
                   + f" of {len(rows)}.", ""]
         parts += ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
         parts += ["| " + " | ".join(_md_cell(r.get(k, "")) for k in cols) + " |" for r in rows]

@@ -21,6 +21,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from .. import defects
 from ..artefacts import open_artefact
 from ..errors import ConfigError
 
@@ -33,6 +34,11 @@ JAM_WINDOW_S = 0.5
 
 class Missing(LookupError):
     """An input a figure or claim needs is absent; the message says which."""
+
+
+class NotApplicable(Missing):
+    """A claim or figure that does not apply to this scene (e.g. the paper's crown-opening
+    claims when no case has its one opening at the crown); the message says why."""
 
 
 def _attrs(obj) -> dict:
@@ -80,6 +86,28 @@ class Run:
     @property
     def W_model(self) -> float:
         return float(self.attrs.get("defect_width", math.nan))
+
+    @property
+    def defect_angle(self) -> float:
+        """Where the (main) opening is (deg from the crown, positive towards +x); 0 for
+        artefacts written before openings had positions."""
+        return float(self.attrs.get("defect_angle", 0.0))
+
+    @property
+    def defects(self) -> list:
+        """Every opening ``[(model width m, angle deg), ...]``, the main one first."""
+        raw = self.attrs.get("defects_json")
+        return [tuple(d) for d in json.loads(raw)] if raw else [(self.W_model, self.defect_angle)]
+
+    @property
+    def crown_only(self) -> bool:
+        """One opening, at the crown: the paper's scene, which its claims are about."""
+        return len(self.defects) == 1 and self.defect_angle == 0.0
+
+    def axis(self, g: dict) -> tuple[float, float]:
+        """``(x, z)`` of the vertical the pit and its shoulders are measured about
+        (``leakdem.defects.defect_axis``: the crown for the paper's cases)."""
+        return defects.defect_axis(g["pipe_x"], g["pipe_z"], 0.5 * g["pipe_diameter"], self.defect_angle)
 
     @property
     def gwl(self) -> float:
@@ -249,17 +277,33 @@ class Study:
     def baseline(self) -> Run:
         if not self.runs:
             raise Missing("no case artefacts")
+        crown = self.crown_runs()
+        if not crown:
+            raise NotApplicable("no case has the paper's one opening at the crown (the claims compare "
+                                "Table 3's crown cases); " + ", ".join(
+                                    f"{r.label}: openings at {', '.join(f'{a:g}' for _, a in r.defects)} deg"
+                                    for r in self.runs))
         w = Counter(round(r.W, 9) for r in self._all_names())
         g = Counter(round(r.gwl, 9) for r in self._all_names())
         w0 = max(w, key=lambda k: (w[k], -abs(k - 0.15)))
         g0 = max(g, key=lambda k: (g[k], k))
-        for r in self.runs:
+        for r in crown:
             if round(r.W, 9) == w0 and round(r.gwl, 9) == g0:
                 return r
-        return self.runs[0]
+        return crown[0]
+
+    def crown_runs(self) -> list[Run]:
+        """The runs of the paper's scene (one opening, at the crown): the ones the claims,
+        the W series and the GWL series compare."""
+        return [r for r in self.runs if r.crown_only]
+
+    def defect_runs(self) -> list[Run]:
+        """The runs with an opening away from the crown, or several (README, Defects away
+        from the crown): reported beside the claims, never in the paper's series."""
+        return [r for r in self.runs if not r.crown_only]
 
     def _all_names(self):
-        for r in self.runs:
+        for r in self.crown_runs():
             for _ in r.names:
                 yield r
 
@@ -277,12 +321,12 @@ class Study:
     def w_series(self) -> list[Run]:
         """Runs at the baseline water level, by increasing opening."""
         b = self.baseline()
-        return sorted((r for r in self.runs if math.isclose(r.gwl, b.gwl)), key=lambda r: r.W)
+        return sorted((r for r in self.crown_runs() if math.isclose(r.gwl, b.gwl)), key=lambda r: r.W)
 
     def gwl_series(self) -> list[Run]:
         """Runs at the baseline opening, by increasing water level."""
         b = self.baseline()
-        return sorted((r for r in self.runs if math.isclose(r.W, b.W)), key=lambda r: r.gwl)
+        return sorted((r for r in self.crown_runs() if math.isclose(r.W, b.W)), key=lambda r: r.gwl)
 
     # ---- other artefacts -----------------------------------------------------------
     def bed_data(self, *datasets: str) -> dict:

@@ -208,7 +208,7 @@ class CaseRun:
                 p = sim.p
                 p.ext_fx[:], p.ext_fz[:] = coupling.update(p.x, p.z, p.r, p.alive, step=0)
                 timings["seepage"] += time.perf_counter() - t0
-            recorder = Recorder(self.run, sim, coupling, self.paper_dt, snap_steps)
+            recorder = Recorder(self.run, sim, coupling, self.paper_dt, snap_steps, case=self.case)
             recorder(sim)
         self.sim = sim
 
@@ -289,7 +289,7 @@ class CaseRun:
             timings = json.loads(f.attrs["timings_json"])
             read_coupling_state(f["coupling"], coupling)
             recorder = Recorder.__new__(Recorder)
-            rec_new = Recorder(self.run, self.sim0, coupling, self.paper_dt, snap_steps)
+            rec_new = Recorder(self.run, self.sim0, coupling, self.paper_dt, snap_steps, case=self.case)
             recorder.__dict__.update(rec_new.__dict__)
             recorder.surface_x = f["recorder/surface/x"][()]
             recorder.h0 = f["recorder/surface/h0"][()]

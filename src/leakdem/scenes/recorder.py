@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import defects
 from .. import measure as ms
 from ..config import RunConfig
 from ..dem import Simulation
@@ -70,9 +71,13 @@ def snapshot_unit(name: str) -> str:
 class Recorder:
     """Time series, surface profiles, fabric histograms and snapshots of a case."""
 
-    def __init__(self, run: RunConfig, sim: Simulation, coupling, paper_dt, snapshot_steps):
+    def __init__(self, run: RunConfig, sim: Simulation, coupling, paper_dt, snapshot_steps, case=None):
         self.run = run
         self.g = run.scene.geometry
+        # The shoulders are sought either side of the vertical through the (main) defect's
+        # mouth, above it (leakdem.defects.defect_axis; the crown for the paper's cases).
+        angle = case.defect_angle if case is not None else 0.0
+        self.axis_x, self.axis_z = defects.defect_axis(self.g.pipe_x, self.g.pipe_z, self.g.pipe_radius, angle)
         self.lk = run.leakage
         self.d = run.scene.particles.mean_diameter
         self.paper_dt = paper_dt
@@ -102,11 +107,13 @@ class Recorder:
         self.fabric_edges = None
         self.counts0 = self._fabric(c)[0]
         # The paper counts contacts over its soil domain (Sec. 3.3.1) and draws force chains
-        # in the window of its Figure 11 (x 1.5-6.5 m, z 0.5-3.5 m of the 8 x 4 m box, here
-        # as fractions of the box): both are recorded beside leakage.fabric_region.
-        W, H = self.g.width, self.g.height
-        self.fabric_windows = {"domain": (0.0, W, 0.0, H),
-                               "figure11": (1.5 / 8.0 * W, 6.5 / 8.0 * W, 0.5 / 4.0 * H, 3.5 / 4.0 * H)}
+        # in the window of its Figure 11 (x 1.5-6.5 m, z 0.5-3.5 m of the 8 x 4 m box with
+        # a 1 m pipe at (4, 1): here 2.5 pipe diameters either side of the pipe, from its
+        # invert up 3 diameters, clipped to the box, so it moves with the pipe): both are
+        # recorded beside leakage.fabric_region.
+        self.fabric_windows = {"domain": (0.0, self.g.width, 0.0, self.g.height),
+                               "figure11": defects.figure11_window(self.g.width, self.g.height, self.g.pipe_x,
+                                                                   self.g.pipe_z, self.g.pipe_diameter)}
         self.window_counts0 = {k: self._fabric(c, w)[0] for k, w in self.fabric_windows.items()}
         self.window_counts = {k: [] for k in self.fabric_windows}
         self.mass0 = float(p.m[a].sum())
@@ -161,8 +168,8 @@ class Recorder:
         s["peak_szz"].append(float(peak.value))
         s["peak_szz_x"].append(float(peak.x))
         s["peak_szz_z"].append(float(peak.z))
-        sh = ms.shoulder_peaks(field.x, field.z, field.szz, x_axis=g.pipe_x,
-                               z_band=(g.crown, g.height - 2 * self.lk.stress_cell),
+        sh = ms.shoulder_peaks(field.x, field.z, field.szz, x_axis=self.axis_x,
+                               z_band=(self.axis_z, g.height - 2 * self.lk.stress_cell),
                                min_offset=0.5 * g.pipe_radius, exclude=exclude)
         for side, pk_ in (("left", sh.left), ("right", sh.right)):
             s[f"shoulder_{side}_szz"].append(float(pk_.value))
