@@ -81,12 +81,13 @@ def test_every_entry_point_refuses_the_file_as_the_workflow_does(tmp_path, caplo
 
 
 def _section_class(section):
-    from leakdem.config import (BedConfig, CalibrationConfig, DemConfig, GeometryConfig, LeakageConfig,
+    from leakdem.config import (BedConfig, CalibrationConfig, CaseSpec, DemConfig, GeometryConfig, LeakageConfig,
                                 ParticleConfig, SeepageConfig, ShearConfig, SweepConfig)
     from leakdem.report.convergence import ConvergenceConfig
     return {"geometry": GeometryConfig, "particles": ParticleConfig, "dem": DemConfig, "bed": BedConfig,
             "shear": ShearConfig, "calibration": CalibrationConfig, "leakage": LeakageConfig,
-            "seepage": SeepageConfig, "sweep": SweepConfig, "convergence": ConvergenceConfig}[section]
+            "seepage": SeepageConfig, "sweep": SweepConfig, "convergence": ConvergenceConfig,
+            "cases": CaseSpec}[section]
 
 
 def _outside(lim):
@@ -115,7 +116,8 @@ def test_each_declared_range_is_what_the_package_checks(key):
         with pytest.raises(ConfigError) as exc:
             cls(**{name: v})
         assert exc.value.key == key, (key, v, exc.value.key)
-    node = SCHEMA["properties"][section]["properties"][name]
+    sec = SCHEMA["properties"][section]
+    node = (sec.get("properties") or sec["additionalProperties"]["properties"])[name]  # cases: per case
     have = {k: float(node[k]) for k in ("minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum") if k in node}
     assert have == {k: float(v) for k, v in lim.schema().items()}, key
 

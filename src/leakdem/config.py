@@ -158,9 +158,7 @@ LIMITS = {
     "seepage.porosity_check_interval": _ge(1, "an integer >= 1 step"),
     "seepage.tolerance": Limit(0.0, 1e-4, low_strict=True, text="a relative residual in (0, 1e-4]"),
     "sweep.replicates": _ge(1, _INT1),
-    # A case's own keys (schema: cases.<name>.<key>); +-180 deg are both the invert.
-    "cases.defect_width": _gt(0, "an opening width > 0 m"),
-    "cases.gwl": _ge(0, "a groundwater level >= 0 m (0 = no water)"),
+    # A case's own key (schema: cases.<name>.defect_angle); +-180 deg are both the invert.
     "cases.defect_angle": Limit(-180.0, 180.0, text="an angle in [-180, 180] deg from the crown "
                                                     "(positive towards +x)"),
     # Checked by the study's own section (leakdem.report.convergence.ConvergenceConfig).

@@ -101,10 +101,10 @@ def schema_mismatches(schema: dict) -> list[str]:
         enum = node.get("enum")
         if key in CHOICES and sorted(enum or ()) != sorted(CHOICES[key]):
             out.append(f"{key}: schema enum {enum}, package {list(CHOICES[key])}")
-    # A case's own keys (cases.<name>.<key>) against LIMITS' cases.<key>.
+    # A case's own keys with a range in LIMITS (cases.<key>) against the schema's.
     case_props = _case_properties(schema)
     for k, node in case_props.items():
-        if node.get("type") not in ("number", "integer") or k == "replicates":
+        if f"cases.{k}" not in LIMITS:
             continue
         have = {kw: float(node[kw]) for kw in RANGE_KEYWORDS if kw in node}
         lim = LIMITS.get(f"cases.{k}")

@@ -60,14 +60,15 @@ def test_every_key_has_a_description_and_default():
     case = SCHEMA["properties"]["cases"]["additionalProperties"]["properties"]
     # A case's own replicate count has no default: left out, leakage.replicates holds.
     assert "default" not in case["replicates"] and "leakage.replicates" in case["replicates"]["description"]
-    assert {k: v["default"] for k, v in case.items() if k != "replicates"} == dataclasses.asdict(CaseSpec())
+    assert {k: v["default"] for k, v in case.items() if k != "replicates"} == \
+        {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(CaseSpec()).items()}
     assert SCHEMA["properties"]["cases"]["default"] == PAPER_CASES
 
 
 def test_empty_config_gets_every_default():
     cfg = _validate({})
     assert cfg["geometry"]["width"] == 8.0 and cfg["leakage"]["paper_steps"] == 3.0e6
-    assert cfg["cases"]["6"] == {"defect_width": 0.15, "gwl": 4.0}
+    assert cfg["cases"]["6"] == {"defect_width": 0.15, "gwl": 4.0, "defect_angle": 0.0, "extra_defects": []}
     RunConfig.from_dict(cfg)  # the package accepts what the schema fills in
 
 

@@ -120,7 +120,8 @@ def draw_pipe(ax, geom, opening=None, box=True, openings=None):
     if openings is None and opening and math.isfinite(opening):
         openings = [(opening, 0.0)]
     for k, (w, a) in enumerate(openings or ()):
-        (xa, za), (xb, zb) = defects.chord_ends(geom["pipe_x"], geom["pipe_z"], rp, w, a)
+        # (a width the pipe cannot hold, from a foreign artefact, is drawn as the diameter)
+        (xa, za), (xb, zb) = defects.chord_ends(geom["pipe_x"], geom["pipe_z"], rp, min(w, 2.0 * rp), a)
         ax.plot([xa, xb], [za, zb], color="red", lw=2.5, zorder=4,
                 label=f"opening {100 * w:.0f} cm" + (f" at {a:g} deg" if a else "") if k == 0 else None)
     if box:
