@@ -27,6 +27,7 @@ COLUMNS = (
     ("defect_width", "m", "opening at the paper's scale"),
     ("defect_width_model", "m", "opening in the model (after particle scaling)"),
     ("gwl", "m", "groundwater level above the model bottom"),
+    ("defect_angle", "deg", "where the opening is, from the crown, positive towards +x (0: crown)"),
     ("replicate", "1", "replicate index (0: unperturbed)"),
     ("removed_mass", "kg/m", "mass eroded into the pipe"),
     ("removed_count", "1", "particles eroded into the pipe"),
@@ -95,7 +96,7 @@ def row(name: str, path) -> dict:
     count = final("removed_count")
     return {
         "case": name, "key": Path(path).stem,
-        "defect_width": run.W, "defect_width_model": run.W_model, "gwl": run.gwl,
+        "defect_width": run.W, "defect_width_model": run.W_model, "gwl": run.gwl, "defect_angle": run.defect_angle,
         "replicate": int(a["replicate"]) if "replicate" in a else _key_replicate(path),
         "removed_mass": final("removed_mass"),
         "removed_count": int(count) if math.isfinite(count) else count,
@@ -131,14 +132,14 @@ def write_csv(rows: list[dict], path) -> Path:
 
 def plot_sweep(rows: list[dict], path) -> Path:
     """Final maximum settlement and eroded mass against the opening, one line per water
-    level (replicates: mean, with their range as error bars)."""
+    level and opening position (replicates: mean, with their range as error bars)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     groups = defaultdict(lambda: defaultdict(list))
     for r in rows:
-        groups[r["gwl"]][r["defect_width"]].append(r)
+        groups[(r["gwl"], r.get("defect_angle", 0.0))][r["defect_width"]].append(r)
     fig, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True)
     for ax, col, label in ((axes[0], "max_settlement", "max surface settlement (m)"),
                            (axes[1], "removed_mass", "eroded mass (kg/m)")):
@@ -149,7 +150,7 @@ def plot_sweep(rows: list[dict], path) -> Path:
             lo = mean - np.array([np.nanmin(v) if np.isfinite(v).any() else np.nan for v in vals])
             hi = np.array([np.nanmax(v) if np.isfinite(v).any() else np.nan for v in vals]) - mean
             ax.errorbar(np.array(ws) * 100.0, mean, yerr=[lo, hi], marker="o", capsize=3,
-                        label=f"GWL {gwl:g} m")
+                        label=f"GWL {gwl[0]:g} m" + (f", at {gwl[1]:g} deg" if gwl[1] else ""))
         ax.set_xlabel("defect width W at the paper's scale (cm)")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)

@@ -311,7 +311,7 @@ class CaseRun:
                             rise=run.leakage.surge_rise)
         final_h = recorder.h0 - recorder.surface_s[-1]
         flanks = ms.flank_angles(recorder.surface_x, final_h, h_ref=float(np.nanmean(recorder.h0)),
-                                 x_axis=g.pipe_x, axis_window=0.25 * g.width)
+                                 x_axis=recorder.axis_x, axis_window=0.25 * g.width)  # the defect's vertical
         removed = sim.removed_log()
         eroded = removed["kind"] == 1
         p = sim.p
