@@ -1,7 +1,8 @@
 """A leakage case (paper Table 3): open the pipe, let sand erode into it, measure.
 
 The run starts from the equilibrated bed (its complete engine state, so contact forces
-and history are those of equilibrium), opens an opening of width W at the pipe crown,
+and history are those of equilibrium), opens an opening of width W at the pipe crown
+(or where the case's defect_angle and extra_defects put its openings),
 switches local damping off (contact viscous damping stays on) and couples the seepage
 field when the water table is above the crown. A scene without water builds no mesh
 and solves nothing.
@@ -49,8 +50,12 @@ def case_fingerprint(run: RunConfig, case, bed_path) -> str:
     """Hash of everything a case's result depends on (guards resuming a foreign checkpoint)."""
     with h5py.File(bed_path, "r") as f:
         bed_id = f.attrs.get("config_json", "") + str(f.attrs.get("seed", ""))
+    spec = asdict(case)
+    if case.crown_only:  # a crown case keeps the fingerprint it had before defects had positions
+        spec.pop("defect_angle")
+        spec.pop("extra_defects")
     payload = json.dumps({"scene": run.scene.to_dict(), "leakage": asdict(run.leakage),
-                          "seepage": asdict(run.seepage), "case": asdict(case), "bed": bed_id},
+                          "seepage": asdict(run.seepage), "case": spec, "bed": bed_id},
                          sort_keys=True, default=str)
     return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
@@ -123,7 +128,9 @@ class CaseRun:
         sim.set_local_damping(0.0)
         sim.timestep_safety = sc.dem.timestep_safety
         sim.set_timestep(None)
-        sim.set_pipe_opening("pipe", self.width, wall_thickness=sc.geometry.pipe_wall_thickness)
+        # The openings where the case puts them (one at the crown: the paper's scene).
+        openings = [(self.width, self.case.defect_angle)] + self.run.openings(self.case)[1:]
+        sim.set_pipe_openings("pipe", openings, wall_thickness=sc.geometry.pipe_wall_thickness)
         sim.set_sleep(sc.dem.sleep_policy())
         sim.reset_clock()
         sim.removed = {k: [] for k in sim.removed}
@@ -202,7 +209,7 @@ class CaseRun:
                 p = sim.p
                 p.ext_fx[:], p.ext_fz[:] = coupling.update(p.x, p.z, p.r, p.alive, step=0)
                 timings["seepage"] += time.perf_counter() - t0
-            recorder = Recorder(self.run, sim, coupling, self.paper_dt, snap_steps)
+            recorder = Recorder(self.run, sim, coupling, self.paper_dt, snap_steps, case=self.case)
             recorder(sim)
         self.sim = sim
 
@@ -283,7 +290,7 @@ class CaseRun:
             timings = json.loads(f.attrs["timings_json"])
             read_coupling_state(f["coupling"], coupling)
             recorder = Recorder.__new__(Recorder)
-            rec_new = Recorder(self.run, self.sim0, coupling, self.paper_dt, snap_steps)
+            rec_new = Recorder(self.run, self.sim0, coupling, self.paper_dt, snap_steps, case=self.case)
             recorder.__dict__.update(rec_new.__dict__)
             recorder.surface_x = f["recorder/surface/x"][()]
             recorder.h0 = f["recorder/surface/h0"][()]
@@ -305,7 +312,7 @@ class CaseRun:
                             rise=run.leakage.surge_rise)
         final_h = recorder.h0 - recorder.surface_s[-1]
         flanks = ms.flank_angles(recorder.surface_x, final_h, h_ref=float(np.nanmean(recorder.h0)),
-                                 x_axis=g.pipe_x, axis_window=0.25 * g.width)
+                                 x_axis=recorder.axis_x, axis_window=0.25 * g.width)  # the defect's vertical
         removed = sim.removed_log()
         eroded = removed["kind"] == 1
         p = sim.p
@@ -313,6 +320,9 @@ class CaseRun:
         summary = {
             "case": self.case_name, "defect_width": self.width,
             "defect_width_paper": self.case.defect_width, "gwl": self.case.gwl,
+            "defect_angle": self.case.defect_angle,
+            # every opening, the main one first: [[model width m, angle deg], ...]
+            "defects_json": json.dumps([[w, a] for w, a in self.run.openings(self.case)]),
             "steps": int(sim.step), "dt": sim.dt, "paper_dt": self.paper_dt,
             "paper_steps": sim.time / self.paper_dt, "duration": sim.time,
             "removed_count": int(eroded.sum()), "removed_mass": float(removed["mass"][eroded].sum()),
