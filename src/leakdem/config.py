@@ -20,6 +20,7 @@ from .errors import ConfigError
 from .seepage.coupling import FORCE_MODELS as _SEEPAGE_FORCE_MODELS
 from .seepage.coupling import POROSITY_METHODS as _SEEPAGE_POROSITY_METHODS
 from .seepage.coupling import SOLVERS as _SEEPAGE_SOLVERS
+from .seepage.coupling import TOP_BOUNDARIES as _SEEPAGE_TOP_BOUNDARIES
 
 
 def _type_ok(value, tp) -> bool:
@@ -157,6 +158,8 @@ LIMITS = {
     "seepage.porosity_tol": Limit(0.0, 1.0, high_strict=True, text="a porosity change in [0, 1) (0: off)"),
     "seepage.porosity_check_interval": _ge(1, "an integer >= 1 step"),
     "seepage.tolerance": Limit(0.0, 1e-4, low_strict=True, text="a relative residual in (0, 1e-4]"),
+    "seepage.top_flux": _ge(0, "a Darcy flux >= 0 m/s into the domain (> 0 with top_boundary flux or "
+                               "recharge, 0 with head)"),
     "sweep.replicates": _ge(1, _INT1),
     # Checked by the study's own section (leakdem.report.convergence.ConvergenceConfig).
     "convergence.replicates": _ge(2, "an integer >= 2"),
@@ -172,6 +175,7 @@ CHOICES = {
     "seepage.porosity_method": _SEEPAGE_POROSITY_METHODS,
     "seepage.force_model": _SEEPAGE_FORCE_MODELS,
     "seepage.solver": _SEEPAGE_SOLVERS,
+    "seepage.top_boundary": _SEEPAGE_TOP_BOUNDARIES,
 }
 
 
@@ -575,8 +579,10 @@ class SeepageConfig:
     cell_far_diameters, cell_defect_diameters : fluid element size far from and at the
     defect, in mean particle diameters; coupling_interval : DEM steps between solves;
     porosity_tol : also re-solve when a cell's porosity changed by more than this since
-    the last solve (0: off; checked every porosity_check_interval steps); the remaining
-    keys are those of ``leakdem.seepage.SeepageParams``.
+    the last solve (0: off; checked every porosity_check_interval steps); top_boundary :
+    head (h = gwl on the water table), flux (the paper's velocity inlet: top_flux m/s into
+    the top of the saturated zone) or recharge (top_flux m/s entering at the ground
+    surface); the remaining keys are those of ``leakdem.seepage.SeepageParams``.
     """
 
     cell_far_diameters: float = 6.67
@@ -596,9 +602,15 @@ class SeepageConfig:
     porosity_check_interval: int = 20
     solver: str = "lu"
     tolerance: float = 1e-10
+    top_boundary: str = "head"
+    top_flux: float = 0.0
 
     def __post_init__(self):
         check_limits("seepage", self)
+        if (self.top_boundary == "head") != (self.top_flux == 0):
+            raise ConfigError("seepage.top_flux", self.top_flux,
+                              f"a flux > 0 m/s with seepage.top_boundary flux or recharge, 0 with head "
+                              f"(seepage.top_boundary is {self.top_boundary})")
         if not self.n_min < self.n_max:
             raise ConfigError("seepage.n_min", self.n_min,
                               f"a porosity bound below seepage.n_max = {self.n_max} (0 < n_min < n_max < 1)")

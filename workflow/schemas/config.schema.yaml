@@ -560,6 +560,23 @@ properties:
         exclusiveMinimum: 0
         maximum: 0.0001
         default: 1.0e-10
+      top_boundary:
+        description: 'top of the seepage domain: head (h = gwl on the water table, the default),
+          flux (the paper''s velocity inlet: a Darcy flux top_flux into the top of the saturated
+          zone) or recharge (rain on a dry surface: top_flux enters at the ground surface, the
+          whole box is the fluid domain and the case''s gwl is not used by the seepage model)'
+        type: string
+        enum:
+        - head
+        - flux
+        - recharge
+        default: head
+      top_flux:
+        description: Darcy flux into the domain through its top (m/s), read by top_boundary flux and
+          recharge (> 0 there, 0 with head)
+        type: number
+        minimum: 0
+        default: 0.0
   cases:
     description: leakage cases by name (paper Table 3); cases with equal settings share one artefact and
       one job

@@ -28,6 +28,19 @@ Force models
     plus the Darcy-consistent drag, the bulk seepage force ``gamma_w i`` per
     unit volume carried by the solid fraction ``1 - n`` of the host cell.
 
+Top boundary (``top_boundary``)
+------------------------------
+``"head"`` (default): ``h = gwl`` on the water table, the top of the saturated
+zone ``[0, gwl]``.  ``"flux"``: the paper's velocity inlet, a Darcy flux
+``top_flux`` (m/s) into the top of the saturated zone; the head there follows
+from the solve.  ``"recharge"``: rain on a dry surface, ``top_flux`` entering at
+the ground surface; the fluid domain is then the whole box up to the surface,
+treated as saturated with the Kozeny-Carman K (the steady infiltration reaches
+the pipe through the ground above the water table at the saturated
+conductivity), so the case's ``gwl`` does not enter the seepage problem.  With
+a flux at the top the only fixed head is the defect's, and in steady state all
+of the inflow ``top_flux * width`` leaves through the opening.
+
 Particles whose centre is outside the fluid mesh (above the water table, in
 the pipe, or not alive) get zero force in both models.
 """
@@ -69,6 +82,7 @@ class SeepageParamError(ValueError):
 # The names the seepage model takes (the config's CHOICES are these: leakdem.config).
 FORCE_MODELS = ("paper", "buoyancy_drag")
 SOLVERS = ("lu", "cg-amg")
+TOP_BOUNDARIES = ("head", "flux", "recharge")
 POROSITY_METHODS = METHODS
 
 
@@ -130,6 +144,14 @@ class SeepageParams:
             about as much as a few DEM steps).
     Solver
         solver : "lu" or "cg-amg"; tolerance : relative residual.
+    Top boundary and grain size by layer
+        top_boundary : "head" (h = gwl), "flux" or "recharge" (see module doc);
+            top_flux : Darcy flux into the domain (m/s), read by "flux" and
+            "recharge" only (must then be > 0; 0 otherwise).
+        grain_layers : horizontal bands ``(z_bottom, z_top, d)`` (m) of a layered
+            ground; a band's Kozeny-Carman K takes its own grain diameter ``d``
+            instead of ``d_p``, as the multiplier ``(d / d_p)^2`` on the layers'
+            face and cell values (see ``layers``), combined with ``k_layers``.
     """
 
     width: float = 8.0
@@ -158,6 +180,9 @@ class SeepageParams:
     porosity_check_interval: int = 20
     solver: str = "lu"
     tolerance: float = 1e-10
+    top_boundary: str = "head"
+    top_flux: float = 0.0
+    grain_layers: tuple = ()
 
     def __post_init__(self):
         for f in fields(self):
@@ -224,11 +249,43 @@ class SeepageParams:
                 f"{_num('porosity_tol', self.porosity_tol)} must be None or in (0, 1)")
         if self.tolerance > 1e-4:
             raise SeepageParamError(f"{_num('tolerance', self.tolerance)} must be <= 1e-4")
+        if self.top_boundary not in TOP_BOUNDARIES:
+            raise SeepageParamError(
+                f"{_num('top_boundary', self.top_boundary)}; allowed: {_allowed(TOP_BOUNDARIES)}")
+        if self.top_boundary == "head":
+            if self.top_flux != 0:
+                raise SeepageParamError(
+                    f"{_num('top_flux', self.top_flux, 'm/s')} is read only by top_boundary 'flux' "
+                    "or 'recharge'; with 'head' it must be 0")
+        elif not self.top_flux > 0:
+            raise SeepageParamError(
+                f"{_num('top_flux', self.top_flux, 'm/s')} must be a Darcy flux > 0 into the "
+                f"domain with top_boundary {self.top_boundary!r}")
+        for band in self.grain_layers:
+            if len(band) != 3 or not (band[1] > band[0] and band[2] > 0):
+                raise SeepageParamError(
+                    f"{_num('grain_layers', self.grain_layers)}: need (z_bottom, z_top, d) with "
+                    "z_bottom < z_top and d > 0")
 
     @property
     def active(self) -> bool:
-        """True when water stands above the pipe crown (a flow to solve)."""
-        return self.gwl > self.zc + self.rp
+        """True when water stands above the pipe crown (a flow to solve), or rain
+        recharges the ground from its surface."""
+        return self.top_boundary == "recharge" or self.gwl > self.zc + self.rp
+
+    @property
+    def z_top(self) -> float:
+        """Top of the fluid domain (m): the water table, or the surface under recharge."""
+        return float(self.height if self.top_boundary == "recharge" else min(self.gwl, self.height))
+
+    def conductivity_layers(self) -> tuple:
+        """``k_layers`` times the grain-size multipliers ``(d / d_p)^2`` of
+        ``grain_layers``: one list of disjoint ``(z_bottom, z_top, multiplier)``."""
+        if not self.grain_layers:
+            return tuple(self.k_layers)
+        from .layers import combine_layers
+        grain = [(a, b, (d / self.d_p) ** 2) for a, b, d in self.grain_layers]
+        return tuple(combine_layers(self.k_layers, grain))
 
     @property
     def kernel_width(self) -> float:
@@ -242,7 +299,7 @@ class SeepageParams:
 
     def mesh_geometry(self):
         from .mesh import MeshGeometry
-        return MeshGeometry(width=float(self.width), z_top=float(min(self.gwl, self.height)),
+        return MeshGeometry(width=float(self.width), z_top=self.z_top,
                             xc=float(self.xc), zc=float(self.zc), rp=float(self.rp),
                             defect_width=float(self.defect_width), h_far=float(self.h_far),
                             h_defect=float(self.h_defect),
@@ -301,9 +358,15 @@ class SeepageCoupling:
         self.fluid = load_fluid_mesh(self.mesh_path)
         self.defect_elevation = geom.defect_elevation
         self.z_top = geom.z_top
+        heads = {"defect": float(geom.defect_elevation)}
+        fluxes = None
+        if p.top_boundary == "head":
+            heads["top"] = float(p.gwl)
+        else:  # flux or recharge: a velocity inlet on the top of the domain
+            fluxes = {"top": float(p.top_flux)}
         self.solver = DarcySolver(
-            self.fluid, {"top": float(p.gwl), "defect": float(geom.defect_elevation)},
-            solver=p.solver, tolerance=p.tolerance, layers=p.k_layers or None)
+            self.fluid, heads, solver=p.solver, tolerance=p.tolerance,
+            layers=p.conductivity_layers() or None, fixed_fluxes=fluxes)
         if p.porosity_method == "kernel":
             from .kernel import KernelSolidFraction
             self.kernel = KernelSolidFraction(self.fluid.vertices, self.fluid.triangles,

@@ -185,6 +185,8 @@ class FluidMesh:
         boundary), lengths (m) and midpoints (m) of the faces.
     boundary : dict of str -> bool ndarray
         Face masks of the physical boundaries.
+    regions : dict of str -> bool ndarray
+        Cell masks of the physical surfaces (``fluid``; ``layer0``, ... of a box).
     locator : TriangleLocator
     """
 
@@ -203,6 +205,9 @@ class FluidMesh:
         self.exterior = np.asarray(mesh.exteriorFaces).copy()
         self.boundary = {name: np.asarray(mask).copy()
                          for name, mask in mesh.physicalFaces.items()}
+        # Cell masks of the physical surfaces (a BoxGeometry's layers).
+        self.regions = {name: np.asarray(mask).copy()
+                        for name, mask in getattr(mesh, "physicalCells", {}).items()}
         self.n_centroid_cells = getattr(mesh, "_n_centroid_cells", 0)
         self.locator = TriangleLocator(self.vertices, self.triangles)
         self._gradient_operator = self._build_gradient_operator()
@@ -267,10 +272,15 @@ class DarcySolver:
         A prescribed layered conductivity multiplying ``K``: the face conductivity is
         the harmonic mean of the cell values times the layers' face multiplier, and
         :attr:`cell_multiplier` their area-weighted cell mean (see :mod:`.layers`).
+    fixed_fluxes : dict of str -> float, optional
+        Darcy flux (m/s) *into* the domain imposed on each named boundary (a
+        velocity inlet: ``-K n . grad h = -q`` with ``n`` the outward normal),
+        added to the right-hand side face by face, so the inflow is exactly
+        ``q`` times the boundary length whatever the conductivity.
     """
 
     def __init__(self, fluid, fixed_heads, solver="lu", tolerance=1e-10,
-                 max_iterations=2000, layers=None):
+                 max_iterations=2000, layers=None, fixed_fluxes=None):
         import fipy as fp
 
         self.fluid = fluid
@@ -303,6 +313,20 @@ class DarcySolver:
             self._Mf = fp.FaceVariable(mesh=mesh, value=layered_face_multiplier(fluid, layers))
             self._Kf = self._Kf * self._Mf
         self._eq = fp.DiffusionTerm(coeff=self._Kf)
+        # Flux faces: q_f (m/s, inward) per face; the source term is div(q_f n) over the
+        # boundary cells, rescaled with K at each solve (see ``solve``).
+        self._q_in = np.zeros(fc.shape[0])
+        self._flux_faces = np.zeros(fc.shape[0], dtype=bool)
+        for key, value in (fixed_fluxes or {}).items():
+            mask = fluid.boundary[key]
+            if (mask & self._fixed).any():
+                raise ValueError(f"boundary {key!r} has both a fixed head and a fixed flux")
+            self._flux_faces |= mask
+            self._q_in[mask] = float(value)
+        self._q_face = None
+        if self._flux_faces.any():
+            self._q_face = fp.FaceVariable(mesh=mesh, rank=1, value=0.0)
+            self._eq = self._eq + self._q_face.divergence
         # Keep the assembled system so the residual can be checked.
         self._eq.cacheMatrix()
         self._eq.cacheRHSvector()
@@ -339,6 +363,8 @@ class DarcySolver:
             raise ValueError("K must be finite, positive and one value per cell")
         self.k_scale = float(np.exp(np.mean(np.log(K))))
         self.K.setValue(K / self.k_scale)
+        if self._q_face is not None:  # the flux scales with K: K h' = q / k_scale
+            self._q_face.setValue(np.asarray(self.fluid.mesh.faceNormals) * self._q_in / self.k_scale)
         # Start every solve from the same guess: FiPy's solvers refine from the current
         # value, and a restarted run must reproduce the uninterrupted one bit for bit.
         self.h.setValue(0.0)
@@ -373,6 +399,9 @@ class DarcySolver:
         g = np.asarray(self.h.faceGrad.value)            # (2, nf)
         gn = np.sum(g * self.fluid.face_normals.T, axis=0)
         gn[self.fluid.exterior & ~self._fixed] = 0.0
+        if self._flux_faces.any():  # the imposed flux: n . grad h = q_in / K_f
+            f = self._flux_faces
+            gn[f] = self._q_in[f] / self.face_conductivity()[f]
         return gn
 
     def face_conductivity(self):

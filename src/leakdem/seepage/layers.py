@@ -27,7 +27,8 @@ import numpy as np
 
 from .kernel import _clip_area
 
-__all__ = ["layer_area_fraction", "layered_multiplier", "layered_face_multiplier", "check_layers"]
+__all__ = ["layer_area_fraction", "layered_multiplier", "layered_face_multiplier", "check_layers",
+           "combine_layers"]
 
 _BIG = 1e30
 
@@ -61,6 +62,21 @@ def check_layers(layers):
         if a1 < b0:
             raise ValueError(f"layers ({a0}, {b0}) and ({a1}, {b1}) overlap")
     return layers
+
+
+def combine_layers(a, b):
+    """The product of two sets of layers (each disjoint; multiplier 1 outside them) as
+    one disjoint set: every band between consecutive breakpoints of either, where
+    either has a layer, with the product of their multipliers."""
+    a, b = check_layers(a), check_layers(b)
+    zs = sorted({v for lay in (a, b) for lo, hi, _ in lay for v in (lo, hi)})
+    out = []
+    for lo, hi in zip(zs, zs[1:]):
+        mid = 0.5 * (lo + hi)
+        inside = [m for lay in (a, b) for z0, z1, m in lay if z0 < mid < z1]
+        if inside:
+            out.append((lo, hi, float(np.prod(inside))))
+    return out
 
 
 def _profile(layers, zlo, zhi):
