@@ -35,3 +35,54 @@ def test_good_top_boundaries_load():
         assert p.z_top == (4.0 if top == "recharge" else min(run.cases["2"].gwl, 4.0))
     # Recharge feeds even the dry case (gwl 0): water enters at the surface.
     assert run.case_seepage_params("4").active
+
+
+def _layers(*layers):
+    return {"particles": {"layers": list(layers)}}
+
+
+BAD_LAYERS = [
+    (_layers({"top": 2.5}, {"top": 2.0}), "particles.layers[1].top"),            # overlapping
+    (_layers({"top": 2.5}, {"top": 3.5}), "particles.layers[1].top"),            # stops short of the surface
+    (_layers({"thickness": 2.5}, {"thickness": 2.0}), "particles.layers[1].top"),  # beyond the box
+    (_layers({"top": 5.0}), "particles.layers[0].top"),                          # above the box
+    (_layers({"name": "sand"}, {"top": 4.0}), "particles.layers[0].top"),          # only the last may omit both
+    (_layers({"top": 2.0, "thickness": 2.0}, {}), "particles.layers[0].thickness"),
+    (_layers({"thickness": -1.0}, {}), "particles.layers[0].thickness"),
+    (_layers({"top": 2.0, "r_min": -0.006}, {}), "particles.layers[0].r_min"),
+    (_layers({"top": 2.0, "r_min": 0.02, "r_max": 0.01}, {}), "particles.layers[0].r_min"),
+    (_layers({"top": 2.0, "density": 0}, {}), "particles.layers[0].density"),
+    (_layers({"top": 2.0}, {"colour": "red"}), "particles.layers[1].colour"),
+    (_layers({"top": 0.04}, {}), "particles.layers[0].top"),                     # thinner than 3 grains
+    (_layers("sand"), "particles.layers[0]"),
+    ({"particles": {"layers": {"top": 2.0}}}, "particles.layers"),
+]
+
+
+@pytest.mark.parametrize("patch, key", BAD_LAYERS, ids=[f"{k}-{i}" for i, (_, k) in enumerate(BAD_LAYERS)])
+def test_bad_layers_name_the_key(patch, key):
+    with pytest.raises(ConfigError) as err:
+        RunConfig.from_dict(copy.deepcopy(patch))
+    assert key in str(err.value) and "expected" in str(err.value)
+
+
+@pytest.mark.parametrize("key", ["friction", "rolling_friction", "e_star", "stiffness_ratio", "normal_damping"])
+def test_per_layer_contact_parameters_are_refused_not_ignored(key):
+    with pytest.raises(ConfigError) as err:
+        RunConfig.from_dict(_layers({"top": 2.0, key: 0.5}, {}))
+    msg = str(err.value)
+    assert f"particles.layers[0].{key}" in msg and "not yet supported" in msg
+
+
+def test_layers_load_and_reach_the_seepage_model():
+    run = RunConfig.from_dict({"particles": {"particle_scale": 3.0, "layers": copy.deepcopy(TWO)}})
+    bands = run.scene.particles.bands(4.0)
+    assert [(b[0], b[1]) for b in bands] == [(0.0, 2.5), (2.5, 4.0)]
+    assert bands[1][2].density == 1700.0 and bands[0][2].density == 1800.0   # inherits particles.density
+    p = run.case_seepage_params("2")
+    # each band's own mean diameter (scaled) enters Kozeny-Carman: K ~ d^2
+    assert p.grain_layers == ((0.0, 2.5, pytest.approx(0.045)), (2.5, 4.0, pytest.approx(0.09)))
+    assert p.d_p == pytest.approx(0.045)
+    assert p.conductivity_layers()[1][2] == pytest.approx(4.0)
+    # uniform ground: no grain layers, today's seepage parameters
+    assert RunConfig.from_dict({}).case_seepage_params("2").grain_layers == ()

@@ -230,19 +230,125 @@ class GeometryConfig:
         return self.pipe_z + self.pipe_radius
 
 
+# The keys of one ground layer (particles.layers); a key a layer leaves out takes the
+# particles section's value. Contact keys are refused: the compiled kernels take one
+# material for all particles, so per-layer contact parameters are not yet supported.
+LAYER_KEYS = ("name", "top", "thickness", "r_min", "r_max", "density")
+
+
+def _layer_from_dict(i, data, base) -> "GroundLayer":
+    key = f"particles.layers[{i}]"
+    if not isinstance(data, dict):
+        raise ConfigError(key, data, f"a mapping with keys from {list(LAYER_KEYS)}")
+    contact = {f.name for f in dataclasses.fields(ContactModel)}
+    for k, v in data.items():
+        if k in contact:
+            raise ConfigError(f"{key}.{k}", v,
+                              "no per-layer contact parameter: per-layer contact parameters are not yet "
+                              "supported (the kernels take one material); every layer uses the contact "
+                              "section (contact.*, as calibrated)")
+        if k not in LAYER_KEYS:
+            raise ConfigError(f"{key}.{k}", v, f"one of the layer keys {list(LAYER_KEYS)}")
+    out = {"name": data.get("name", f"layer{i}")}
+    if not isinstance(out["name"], str):
+        raise ConfigError(f"{key}.name", out["name"], "a text label")
+    for k in ("top", "thickness"):
+        v = data.get(k)
+        if v is not None and not (isinstance(v, (int, float)) and not isinstance(v, bool)
+                                  and math.isfinite(v) and v > 0):
+            raise ConfigError(f"{key}.{k}", v, "a length > 0 m (or leave it out)")
+        out[k] = None if v is None else float(v)
+    if out["top"] is not None and out["thickness"] is not None:
+        raise ConfigError(f"{key}.thickness", out["thickness"],
+                          "either top or thickness, not both (top is the layer's top elevation, m)")
+    for k in ("r_min", "r_max", "density"):
+        v = data.get(k, getattr(base, k))
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not v > 0:
+            raise ConfigError(f"{key}.{k}", v, "a value > 0 (" + ("kg/m3" if k == "density" else "m, at the "
+                              "paper's scale, times particles.particle_scale") + ")")
+        out[k] = float(v)
+    if out["r_min"] > out["r_max"]:
+        raise ConfigError(f"{key}.r_min", out["r_min"], f"a radius <= the layer's r_max = {out['r_max']}")
+    return GroundLayer(**out)
+
+
+@dataclass(frozen=True)
+class GroundLayer:
+    """One horizontal layer of the ground: its top elevation or thickness (m; the last
+    layer may give neither and reach the surface), radii at the paper's scale (m, times
+    particles.particle_scale) and solid density (kg/m3)."""
+
+    name: str = ""
+    top: float | None = None
+    thickness: float | None = None
+    r_min: float = 0.006
+    r_max: float = 0.009
+    density: float = 1800.0
+
+
 @dataclass(frozen=True)
 class ParticleConfig:
-    """Radii uniform in [r_min, r_max] x particle_scale (m); density (kg/m3)."""
+    """Radii uniform in [r_min, r_max] x particle_scale (m); density (kg/m3).
+
+    layers : a layered ground, listed from the bottom up (``GroundLayer``; empty:
+    uniform ground of the section's radii and density). The section's r_min / r_max
+    stay the reference size of the engine's lengths (mesh cells, skin, margins)."""
 
     r_min: float = 0.006
     r_max: float = 0.009
     particle_scale: float = 1.0
     density: float = 1800.0
+    layers: tuple = ()
 
     def __post_init__(self):
         check_limits("particles", self)
         if self.r_min > self.r_max:
             raise ConfigError("particles.r_min", self.r_min, f"a radius <= particles.r_max = {self.r_max}")
+        if not isinstance(self.layers, (list, tuple)):
+            raise ConfigError("particles.layers", self.layers, "a list of layers from the bottom up")
+        object.__setattr__(self, "layers", tuple(
+            layer if isinstance(layer, GroundLayer) else
+            _layer_from_dict(i, layer, self) for i, layer in enumerate(self.layers)))
+
+    def bands(self, height: float) -> tuple:
+        """``((z_bottom, z_top, layer), ...)`` of the layers from the bottom up (m),
+        checked to tile ``[0, height]``: no overlap, no gap, the last reaching the
+        surface. A uniform ground is one band of the section's own values."""
+        if not self.layers:
+            return ((0.0, float(height), GroundLayer("uniform", None, None, self.r_min, self.r_max,
+                                                     self.density)),)
+        out, z = [], 0.0
+        for i, layer in enumerate(self.layers):
+            last = i == len(self.layers) - 1
+            if layer.top is not None:
+                top = layer.top
+            elif layer.thickness is not None:
+                top = z + layer.thickness
+            elif last:
+                top = float(height)
+            else:
+                raise ConfigError(f"particles.layers[{i}].top", None,
+                                  "a top elevation or a thickness (m): only the last layer may give "
+                                  "neither and reach the surface")
+            if not top > z:
+                raise ConfigError(f"particles.layers[{i}].top", top,
+                                  f"a top above the layer below's ({z:g} m): the layers overlap")
+            if top > height + 1e-9 * height:
+                raise ConfigError(f"particles.layers[{i}].top", top,
+                                  f"a top within the box (<= geometry.height = {height:g} m)")
+            d = (layer.r_min + layer.r_max) * self.particle_scale
+            if top - z < 3.0 * d:  # a band thinner than a few grains is no layer
+                raise ConfigError(f"particles.layers[{i}].{'top' if layer.top is not None else 'thickness'}",
+                                  top if layer.top is not None else top - z,
+                                  f"a layer at least 3 of its mean diameters ({3.0 * d:.3g} m) thick")
+            out.append((z, float(top), layer))
+            z = float(top)
+        if abs(z - height) > 1e-9 * height:
+            raise ConfigError(f"particles.layers[{len(self.layers) - 1}].top", z,
+                              f"layers covering the box up to its surface, geometry.height = {height:g} m "
+                              f"(or leave the last layer's top and thickness out)")
+        out[-1] = (out[-1][0], float(height), out[-1][2])
+        return tuple(out)
 
     @property
     def radius_range(self) -> tuple[float, float]:
@@ -370,6 +476,9 @@ class SceneConfig:
     contact: ContactModel = field(default_factory=ContactModel)
     dem: DemConfig = field(default_factory=DemConfig)
     bed: BedConfig = field(default_factory=BedConfig)
+
+    def __post_init__(self):
+        self.particles.bands(self.geometry.height)  # the layers tile the box
 
     @classmethod
     def from_dict(cls, data: dict) -> "SceneConfig":
@@ -829,10 +938,14 @@ def seepage_params(run: RunConfig, case: CaseSpec, width: float):
     names = {f.name for f in dataclasses.fields(SeepageParams)}
     shared = {f.name: getattr(sp, f.name) for f in dataclasses.fields(sp) if f.name in names}
     shared["porosity_tol"] = sp.porosity_tol or None  # 0 in the config means off
+    pc = run.scene.particles
+    # A layered ground: each band's own mean grain diameter enters Kozeny-Carman.
+    grain = tuple((z0, z1, (layer.r_min + layer.r_max) * pc.particle_scale)
+                  for z0, z1, layer in pc.bands(g.height)) if pc.layers else ()
     return SeepageParams(
         **shared, width=g.width, height=g.height, gwl=case.gwl, xc=g.pipe_x, zc=g.pipe_z,
         rp=g.pipe_radius, defect_width=width, h_far=sp.cell_far_diameters * d,
-        h_defect=min(sp.cell_defect_diameters * d, 0.5 * width), d_p=d)
+        h_defect=min(sp.cell_defect_diameters * d, 0.5 * width), d_p=d, grain_layers=grain)
 
 
 def load_profile(source=None) -> tuple[dict, RunConfig]:

@@ -99,3 +99,45 @@ def test_bad_layers_refused():
                 [(0.0, 1.0)]):
         with pytest.raises(ValueError):
             check_layers(bad)
+
+
+def test_kozeny_carman_of_a_layered_packing_series_and_parallel(mesh_cache):
+    """K from a packing of two grain sizes: fine disks (d1 = 1 cm) below z = 0.5, coarse
+    (d2 = 2.5 cm) above, each on a square lattice (porosity 1 - pi/4), binned by the
+    kernel method; each band's own d enters Kozeny-Carman through ``grain_layers``.
+    Flow along the layers must carry the arithmetic mean of the two Kozeny-Carman
+    values, across them the harmonic mean. Measured: -0.4 % and +0.4 %; 1.5 % allowed."""
+    from leakdem.seepage.coupling import SeepageParams
+    from leakdem.seepage.kernel import KernelSolidFraction
+    from leakdem.seepage.mesh import BoxGeometry, build_mesh_file
+    from leakdem.seepage.permeability import kozeny_carman
+    from leakdem.seepage.porosity import cell_porosity
+
+    z_i, r1, r2 = 0.5, 0.005, 0.0125
+    fl = load_fluid_mesh(build_mesh_file(BoxGeometry(1.0, 1.0, 0.1), mesh_cache))
+
+    def lattice(r, z0, z1):
+        xs, zs = np.arange(r, 1.0, 2 * r), np.arange(z0 + r, z1, 2 * r)
+        X, Z = np.meshgrid(xs, zs)
+        return X.ravel(), Z.ravel(), np.full(X.size, r)
+
+    x, z, r = (np.concatenate(v) for v in zip(lattice(r1, 0.0, z_i), lattice(r2, z_i, 1.0)))
+    kernel = KernelSolidFraction(fl.vertices, fl.triangles, 0.1, pipe=None)
+    n, _ = cell_porosity(fl.locator, fl.cell_areas, x, z, r, method="kernel", kernel=kernel)
+    p = SeepageParams(d_p=2 * r1, grain_layers=((0.0, z_i, 2 * r1), (z_i, 1.0, 2 * r2)))
+    assert p.conductivity_layers() == ((0.0, z_i, 1.0), (z_i, 1.0, (r2 / r1) ** 2))
+    K = kozeny_carman(np.clip(n, 0.1, 0.9), p.d_p)
+    n_lat = 1.0 - np.pi / 4.0
+    K1, K2 = kozeny_carman(n_lat, 2 * r1), kozeny_carman(n_lat, 2 * r2)
+    for inlet, outlet, want in (("left", "right", z_i * K1 + (1 - z_i) * K2),
+                                ("bottom", "top", 1.0 / (z_i / K1 + (1 - z_i) / K2))):
+        s = DarcySolver(fl, {inlet: 1.0, outlet: 0.0}, tolerance=1e-12, layers=p.conductivity_layers())
+        s.solve(K)
+        assert abs(s.boundary_flux(outlet) / want - 1) < 0.015, (inlet, s.boundary_flux(outlet) / want - 1)
+
+
+def test_combine_layers_multiplies_overlapping_bands():
+    from leakdem.seepage.layers import combine_layers
+    out = combine_layers([(0.0, 2.0, 3.0)], [(1.0, 4.0, 0.5)])
+    assert out == [(0.0, 1.0, 3.0), (1.0, 2.0, 1.5), (2.0, 4.0, 0.5)]
+    assert combine_layers([], [(1.0, 2.0, 4.0)]) == [(1.0, 2.0, 4.0)]

@@ -73,6 +73,41 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 1800.0
+      layers:
+        description: 'layered ground, listed from the bottom up (default: none, uniform ground of the
+          keys above); each layer has top (its top elevation, m) or thickness (m), the last may give
+          neither and reach the surface; r_min, r_max (m, at the paper''s scale, times particle_scale)
+          and density (kg/m3), each defaulting to the keys above; name (text). The layers must tile
+          the box from 0 to geometry.height. Every layer uses the one contact section (per-layer
+          contact parameters are not yet supported and are refused)'
+        type: array
+        items:
+          type: object
+          properties:
+            name:
+              description: label of the layer (text; default layer<k>)
+              type: string
+            top:
+              description: top elevation of the layer above the model bottom (m)
+              type: number
+              exclusiveMinimum: 0
+            thickness:
+              description: thickness of the layer (m)
+              type: number
+              exclusiveMinimum: 0
+            r_min:
+              description: smallest radius at the paper's scale (m); default particles.r_min
+              type: number
+              exclusiveMinimum: 0
+            r_max:
+              description: largest radius at the paper's scale (m); default particles.r_max
+              type: number
+              exclusiveMinimum: 0
+            density:
+              description: solid density (kg/m3); default particles.density
+              type: number
+              exclusiveMinimum: 0
+        default: []
   contact:
     description: The contact law and its coefficients; the default is the paper's (Table 2), PFC linear with rrlinear rolling resistance.
     type: object

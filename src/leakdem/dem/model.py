@@ -239,7 +239,8 @@ class Particles:
     r : radius (m); m : mass (kg); inertia : moment of inertia m R^2 / 2 (kg m^2);
     ids : persistent identity (int64); alive : bool; ext_fx, ext_fz : external force
     (N, e.g. seepage); x0, z0 : reference position for displacements (m);
-    layer : colour index for pictures. The remaining arrays are engine work space:
+    layer : the ground layer of a layered bed (particles.layers, 0 = bottom), else a
+    colour band for pictures. The remaining arrays are engine work space:
     fx, fz, tq : last unbalanced force (N) and torque (N m); xref, zref : positions at the last rebuild; removed_step : step of
     removal (>0 eroded into the pipe, <0 left the domain); status : instability code.
     """

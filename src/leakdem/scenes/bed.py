@@ -19,6 +19,15 @@ Method: radius expansion, then deposition.
 Expansion is preferred to pure deposition because deposition with friction locks in a
 looser packing (porosity well above 0.16 for these disks), and the paper's porosity is
 close to the frictionless random close packing of this size range.
+
+Layered ground (``particles.layers``): step 1 is done band by band, each layer's radii
+and density filling ``(1 - porosity)`` of its own band (the top layer's band reaching the
+fill height) on a lattice of its own, all shrunk by one factor so that the common
+expansion brings every layer to full size at once. The disks stay in their bands through
+compaction, and deposition moves them by the bed's small settlement; the interfaces after
+levelling are measured (``layer_interfaces``) and recorded beside the configured ones.
+``Particles.layer`` then holds each disk's ground layer (0 = bottom) instead of the
+picture colour bands. Every layer has the one contact model of the bed.
 """
 from __future__ import annotations
 
@@ -77,6 +86,98 @@ def _lattice_sites(n, width, height, xc, zc, rp, rng):
             return x[idx], z[idx], step
         pitch *= 0.99
     raise GenerationError(f"could not place {n} particles in the fill region")
+
+
+def _disk_area_below(z, xc_zc_rp):
+    """Area of the pipe disk below height ``z`` (m^2)."""
+    _, zc, rp = xc_zc_rp
+    t = min(max((z - zc) / rp, -1.0), 1.0)
+    return rp * rp * (t * math.sqrt(1.0 - t * t) + math.asin(t) + 0.5 * math.pi)
+
+
+def _band_sites(n, width, z0, z1, pipe, rng):
+    """``n`` lattice sites in the band ``z0 < z < z1`` outside the pipe, and the step."""
+    xc, zc, rp = pipe
+    height = z1 - z0
+    area = width * height - (_disk_area_below(z1, pipe) - _disk_area_below(z0, pipe))
+    pitch = math.sqrt(area / n)
+    for _ in range(200):
+        nx = max(1, int(width // pitch))
+        nz = max(1, int(height // pitch))
+        gx, gz = np.meshgrid((np.arange(nx) + 0.5) * width / nx, z0 + (np.arange(nz) + 0.5) * height / nz)
+        x, z = gx.ravel(), gz.ravel()
+        step = min(width / nx, height / nz)
+        keep = np.hypot(x - xc, z - zc) > rp + 0.5 * step
+        if keep.sum() >= n:
+            idx = np.sort(rng.choice(np.nonzero(keep)[0], n, replace=False))
+            return x[idx], z[idx], step, area
+        pitch *= 0.99
+    raise GenerationError(f"could not place {n} particles in the band {z0:g} < z < {z1:g} m")
+
+
+def ground_layers(cfg: SceneConfig):
+    """The configured layers as records: name, band (m), radii (m, scaled), density,
+    mean diameter, and the contact parameters every layer uses (the bed's one model)."""
+    pc, c = cfg.particles, cfg.contact
+    out = []
+    for z0, z1, layer in pc.bands(cfg.geometry.height):
+        rmin, rmax = layer.r_min * pc.particle_scale, layer.r_max * pc.particle_scale
+        out.append({"name": layer.name, "z_bottom": z0, "z_top": z1, "r_min": rmin, "r_max": rmax,
+                    "density": layer.density, "mean_diameter": rmin + rmax,
+                    "contact": {"law": c.law, "source": c.source, "friction": c.friction,
+                                "rolling_friction": c.rolling_friction, "stiffness_ratio": c.stiffness_ratio,
+                                "per_layer": False}})
+    return out
+
+
+def _layered_fill(cfg: SceneConfig, rng, fill_h):
+    """Radii, lattice sites, densities and layer indices of a layered fill, and the one
+    shrink factor that keeps every layer's disks apart on its own lattice."""
+    g, bc = cfg.geometry, cfg.bed
+    pipe = (g.pipe_x, g.pipe_z, g.pipe_radius)
+    xs, zs, rs, rho, lay = [], [], [], [], []
+    shrink = math.inf
+    layers = ground_layers(cfg)
+    for k, L in enumerate(layers):
+        z1 = fill_h if k == len(layers) - 1 else L["z_top"]
+        area = g.width * (z1 - L["z_bottom"]) - (_disk_area_below(z1, pipe) - _disk_area_below(L["z_bottom"], pipe))
+        r = _draw_radii(rng, (1.0 - bc.porosity) * area, L["r_min"], L["r_max"])
+        x, z, step, _ = _band_sites(r.size, g.width, L["z_bottom"], z1, pipe, rng)
+        shrink = min(shrink, 0.98 * step / (2.0 * L["r_max"]))
+        xs.append(x), zs.append(z), rs.append(r)
+        rho.append(np.full(r.size, L["density"])), lay.append(np.full(r.size, k))
+    return (np.concatenate(xs), np.concatenate(zs), np.concatenate(rs), np.concatenate(rho),
+            np.concatenate(lay), shrink)
+
+
+def layer_interfaces(x, z, r, layer, cfg: SceneConfig):
+    """Measured height of each interface between layers ``k`` and ``k + 1`` (m): where the
+    share of the solid area (by centre) that belongs to layers ``<= k`` crosses one half,
+    in horizontal slabs one coarser-layer diameter thick, away from the side walls and
+    from the pipe's column (``interior_margin`` mean diameters of their layers)."""
+    g = cfg.geometry
+    layers = ground_layers(cfg)
+    area = np.pi * r * r
+    out = []
+    for k in range(len(layers) - 1):
+        d = max(layers[k]["mean_diameter"], layers[k + 1]["mean_diameter"])
+        margin = cfg.bed.interior_margin * d
+        sel = ((x > margin) & (x < g.width - margin)
+               & (np.abs(x - g.pipe_x) > g.pipe_radius + margin))
+        zi = layers[k]["z_top"]
+        edges = np.arange(zi - 10 * d, zi + 10 * d + 1e-12, d)
+        low, _ = np.histogram(z[sel & (layer <= k)], edges, weights=area[sel & (layer <= k)])
+        tot, _ = np.histogram(z[sel], edges, weights=area[sel])
+        frac = np.where(tot > 0, low / np.maximum(tot, 1e-300), np.nan)
+        mid = 0.5 * (edges[1:] + edges[:-1])
+        cross = [j for j in range(frac.size - 1) if frac[j] >= 0.5 > frac[j + 1]]
+        if not cross:
+            out.append(float("nan"))
+            continue
+        j = min(cross, key=lambda j: abs(mid[j] - zi))
+        t = (frac[j] - 0.5) / (frac[j] - frac[j + 1])
+        out.append(float(mid[j] + t * (mid[j + 1] - mid[j])))
+    return out
 
 
 def _interior_mask(cfg: SceneConfig, margin):
@@ -195,16 +296,30 @@ def generate_bed(cfg: SceneConfig, progress=None):
         raise ConfigError("particles.particle_scale", pc.particle_scale,
                           f"a scale whose mean diameter ({d_mean:.3g} m) fits the box at least 10 times")
     rng = np.random.default_rng(bc.seed)
-    fill_h = g.height + bc.fill_margin * d_mean
-    fill_area = g.width * fill_h - math.pi * g.pipe_radius ** 2
-    r = _draw_radii(rng, (1.0 - bc.porosity) * fill_area, rmin, rmax)
-    x, z, pitch = _lattice_sites(r.size, g.width, fill_h, g.pipe_x, g.pipe_z, g.pipe_radius, rng)
-    shrink = 0.98 * pitch / (2.0 * rmax)
+    if pc.layers:
+        layers = ground_layers(cfg)
+        d_max = max(L["mean_diameter"] for L in layers)
+        if d_max * 10 > min(g.width, g.height):
+            raise ConfigError("particles.layers", [L["name"] for L in layers],
+                              f"layers whose mean diameters (largest {d_max:.3g} m) fit the box at least 10 times")
+        fill_h = g.height + bc.fill_margin * layers[-1]["mean_diameter"]
+        x, z, r, rho, lay, shrink = _layered_fill(cfg, rng, fill_h)
+    else:
+        fill_h = g.height + bc.fill_margin * d_mean
+        fill_area = g.width * fill_h - math.pi * g.pipe_radius ** 2
+        r = _draw_radii(rng, (1.0 - bc.porosity) * fill_area, rmin, rmax)
+        x, z, pitch = _lattice_sites(r.size, g.width, fill_h, g.pipe_x, g.pipe_z, g.pipe_radius, rng)
+        shrink = 0.98 * pitch / (2.0 * rmax)
     t0 = time.perf_counter()
     report = {"n_initial": int(r.size), "method": "frictionless radius expansion, then deposition"}
 
     # 1-2: frictionless compaction under a lid.
-    particles = Particles.create(x, z, r * shrink, pc.density)
+    if pc.layers:  # per-disk density and ground layer
+        particles = Particles.create(x, z, r * shrink, 1.0, layer=lay)
+        particles.m *= rho
+        particles.inertia *= rho
+    else:
+        particles = Particles.create(x, z, r * shrink, pc.density)
     smooth = dataclasses.replace(cfg.contact, friction=0.0, rolling_friction=0.0)
     sim = Simulation(particles, _walls(cfg, lid_height=fill_h), smooth,
                      timestep_safety=cfg.dem.timestep_safety, gravity=(0.0, 0.0),
@@ -231,6 +346,8 @@ def _deposit(sim: Simulation, cfg: SceneConfig, bar):
     p = sim.p
     a = p.alive
     particles = Particles.create(p.x[a], p.z[a], p.r[a], pc.density, ids=np.arange(int(a.sum())))
+    if pc.layers:  # keep each disk's own density and ground layer
+        particles.m[:], particles.inertia[:], particles.layer[:] = p.m[a], p.inertia[a], p.layer[a]
     sim = Simulation(particles, _walls(cfg), cfg.contact, timestep_safety=cfg.dem.timestep_safety,
                      local_damping=bc.local_damping, skin=cfg.dem.skin_factor * 0.5 * (rmin + rmax),
                      domain=_domain(cfg))
@@ -258,8 +375,14 @@ def _finish(sim: Simulation, cfg: SceneConfig, report: dict, t0: float, n_cut: i
         raise GenerationError(
             f"bed porosity {n_final:.4f} in the interior misses the target {bc.porosity} +- "
             f"{bc.porosity_tolerance} (bed.porosity); nothing written")
-    # Colour layers by height, for pictures only.
-    sim.p.layer[:] = np.clip((sim.p.z / g.height * bc.n_layers).astype(int), 0, bc.n_layers - 1)
+    if cfg.particles.layers:
+        # The ground layers stay in Particles.layer; where their interfaces ended up.
+        report["layer_interfaces_config"] = [L["z_top"] for L in ground_layers(cfg)[:-1]]
+        report["layer_interfaces_measured"] = layer_interfaces(sim.p.x[a], sim.p.z[a], sim.p.r[a],
+                                                               sim.p.layer[a], cfg)
+    else:
+        # Colour layers by height, for pictures only.
+        sim.p.layer[:] = np.clip((sim.p.z / g.height * bc.n_layers).astype(int), 0, bc.n_layers - 1)
     sim.p.x0[:] = sim.p.x
     sim.p.z0[:] = sim.p.z
     return sim, report
@@ -320,10 +443,11 @@ def stress_rows(field, cfg: SceneConfig, x_exclusion=None):
 
 
 def overburden(z, z_por, porosity, density, top, g=9.81):
-    """Vertical stress from the weight above height ``z``: integral of rho_s (1 - n) g."""
+    """Vertical stress from the weight above height ``z``: integral of rho_s (1 - n) g
+    (``density`` a number, or a function of height for a layered ground)."""
     zz = np.linspace(0.0, top, 2001)
     n = np.interp(zz, z_por, np.nan_to_num(porosity, nan=float(np.nanmean(porosity))))
-    w = density * (1.0 - n) * g
+    w = (density(zz) if callable(density) else density) * (1.0 - n) * g
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(zz))])
     above = cum[-1] - cum
     return np.interp(z, zz, above)
@@ -349,7 +473,12 @@ def write_bed(path, sim: Simulation, cfg: SceneConfig, report: dict, raw_config:
     prof = bed_profiles(sim, cfg)
     z_rows, szz_rows = stress_rows(prof["stress_field"], cfg)
     top = surface_height(sim, cfg)
-    ov = overburden(z_rows, prof["z"], prof["porosity"], cfg.particles.density, top)
+    density = cfg.particles.density
+    if cfg.particles.layers:  # the density of the layer at each height
+        bands = ground_layers(cfg)
+        density = lambda zz: np.select([zz <= L["z_top"] for L in bands],  # noqa: E731
+                                       [L["density"] for L in bands], bands[-1]["density"])
+    ov = overburden(z_rows, prof["z"], prof["porosity"], density, top)
     p = sim.p
     a = p.alive
     with atomic_h5(path) as f:
@@ -361,6 +490,8 @@ def write_bed(path, sim: Simulation, cfg: SceneConfig, report: dict, raw_config:
                                              {"source": cfg.contact.source, "friction": cfg.contact.friction,
                                               "rolling_friction": cfg.contact.rolling_friction,
                                               "stiffness_ratio": cfg.contact.stiffness_ratio}, sort_keys=True)
+        if cfg.particles.layers:  # each layer's grains, band and the contact model it uses
+            f.attrs["layers_json"] = json.dumps(ground_layers(cfg), sort_keys=True)
         f.attrs["dt"] = sim.dt
         f.attrs["dt_critical"] = sim.dt_critical
         rep = f.create_group("report")
@@ -374,7 +505,10 @@ def write_bed(path, sim: Simulation, cfg: SceneConfig, report: dict, raw_config:
         write_dataset(g, "r", p.r[a], "m", "radius")
         write_dataset(g, "mass", p.m[a], "kg", "mass per metre of thickness")
         write_dataset(g, "id", p.ids[a], "1", "persistent particle id")
-        write_dataset(g, "layer", p.layer[a], "1", "colour layer for pictures")
+        if cfg.particles.layers:
+            write_dataset(g, "layer", p.layer[a], "1", "ground layer (index into layers_json, 0 = bottom)")
+        else:
+            write_dataset(g, "layer", p.layer[a], "1", "colour layer for pictures")
         pr = f.create_group("profiles")
         write_dataset(pr, "z", prof["z"], "m", "slab centre height")
         write_dataset(pr, "porosity", prof["porosity"], "1", "2D porosity, interior")
@@ -402,4 +536,4 @@ def load_bed_state(path, expect_scale: float | None = None) -> Simulation:
 
 
 __all__ = ["generate_bed", "write_bed", "load_bed_state", "interior_porosity", "GenerationError",
-           "ContactModel"]
+           "ContactModel", "ground_layers", "layer_interfaces"]
