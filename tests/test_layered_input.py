@@ -86,3 +86,18 @@ def test_layers_load_and_reach_the_seepage_model():
     assert p.conductivity_layers()[1][2] == pytest.approx(4.0)
     # uniform ground: no grain layers, today's seepage parameters
     assert RunConfig.from_dict({}).case_seepage_params("2").grain_layers == ()
+
+
+def test_two_layer_example_profile_is_valid_for_schema_and_package():
+    from pathlib import Path
+
+    import yaml
+    from snakemake.utils import validate
+
+    repo = Path(__file__).resolve().parents[1]
+    cfg = yaml.safe_load((repo / "config/examples/two_layer.yaml").read_text())
+    validate(cfg, str(repo / "workflow/schemas/config.schema.yaml"))  # fills in the defaults
+    run = RunConfig.from_dict(cfg)
+    assert cfg["profile"] == "two_layer"
+    bands = run.scene.particles.bands(run.scene.geometry.height)
+    assert [b[2].name for b in bands] == ["sand", "fill"] and bands[0][1] == 2.5

@@ -131,7 +131,9 @@ def case_settings(key):
     case's own opening, water level and replicate."""
     case = parse_case_key(key)
     spec = CASE_SPECS[KEY_CASE[key]]
-    sections = SCENE + ("leakage",) + (("seepage",) if spec["gwl"] > 0 else ())
+    # Recharge feeds water at the surface whatever the water table.
+    wet = spec["gwl"] > 0 or config["seepage"]["top_boundary"] == "recharge"
+    sections = SCENE + ("leakage",) + (("seepage",) if wet else ())
     base = json.loads(settings(*sections, drop=SCENE_DROP + ("leakage.replicates",)))
     base["case"] = {"defect_width": spec["defect_width"], "gwl": spec["gwl"],
                     "replicate": case["replicate"], "bed_seed": RUN.bed_seed(case["replicate"])}

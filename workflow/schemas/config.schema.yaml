@@ -486,7 +486,7 @@ properties:
         exclusiveMinimum: 0
         default: 8.0
   seepage:
-    description: Seepage (paper Sec. 2.2); used only by cases with gwl > 0.
+    description: Seepage (paper Sec. 2.2); used only by cases with gwl > 0, or by every case with top_boundary recharge.
     type: object
     additionalProperties: false
     default: {}
