@@ -36,6 +36,7 @@ keeps this list equal to what is parsed):
     snakemake -j8
     snakemake -j2 --configfile config/smoke.yaml
     snakemake -j2 --configfile config/paper.yaml
+    snakemake -j2 --configfile config/examples/two_layer.yaml
     snakemake -j2 convergence
     snakemake -j2 sweep --configfile my-sweep.yaml
     snakemake -j2 --configfile my-sweep.yaml sweep   (documented as failing)
