@@ -3,9 +3,11 @@
 For each profile folder and case artefact: eroded mass (kg per m run) and, for a layered
 bed, its share by ground layer (from the removed grains' ids and the bed's layer of each
 id); maximum surface settlement, pit width and depth at the end (m); water inflow at the
-end (m^2/s); and the bed's configured vs measured layer interfaces (m).
+end (m^2/s); and the bed's configured vs measured layer interfaces (m). ``--at T`` adds
+the eroded mass, settlement and pit width at the sample nearest T seconds (e.g. the
+report's evaluation horizon).
 
-    python benchmarks/compare_layered.py results/two_layer results/two_layer_uniform
+    python benchmarks/compare_layered.py results/two_layer results/two_layer_uniform --at 2.1
 """
 import glob
 import json
@@ -30,7 +32,7 @@ def bed_summary(folder):
     return out, (dict(zip(ids.tolist(), layer.tolist())), names) if layered else None
 
 
-def case_summary(path, layer_of):
+def case_summary(path, layer_of, at=None):
     with h5py.File(path) as f:
         a = f.attrs
         ser = f["series"]
@@ -41,6 +43,12 @@ def case_summary(path, layer_of):
                "pit_depth": round(float(ser["pit_depth"][-1]), 4),
                "inflow_end": float(ser["inflow"][-1]), "outflow_end": float(ser["outflow"][-1]),
                "wall_s": round(float(a["wall_seconds"]), 1)}
+        if at is not None:
+            k = int(np.argmin(np.abs(ser["t"][()] - at)))
+            out[f"at_{ser['t'][k]:.2f}s"] = {
+                "eroded_mass": round(float(ser["removed_mass"][k]), 2),
+                "max_settlement": round(float(ser["max_settlement"][k]), 4),
+                "pit_width": round(float(ser["pit_width"][k]), 3)}
         if layer_of is not None:
             lid, names = layer_of
             rem = f["removed"]
@@ -53,8 +61,14 @@ def case_summary(path, layer_of):
     return out
 
 
-for folder in sys.argv[1:]:
+args = sys.argv[1:]
+at = None
+if "--at" in args:
+    i = args.index("--at")
+    at = float(args[i + 1])
+    del args[i:i + 2]
+for folder in args:
     bed, layer_of = bed_summary(folder)
     print(folder, json.dumps(bed))
     for path in sorted(glob.glob(f"{folder}/cases/*.h5")):
-        print("  ", Path(path).name, json.dumps(case_summary(path, layer_of)))
+        print("  ", Path(path).name, json.dumps(case_summary(path, layer_of, at)))
