@@ -37,6 +37,9 @@ from ._common import G, RHO, figure, save
 from .table import Row
 
 D = 0.01                 # mean diameter (m); radii uniform in [0.45, 0.55] d
+# Three widths over 0.9 s of discharge (100-300 grains each): the rates' counting noise
+# is several percent, too much for the R^2 band; the full setting fits four or more.
+QUICK_INDICATIVE = ("R^2 of W_dot^(2/3)",)
 SILO = 0.3               # silo width (m): 30 d
 FULL_WIDTHS = (2, 3, 4, 5, 6, 7, 8, 10)   # orifice widths in d
 QUICK_WIDTHS = (5, 7, 9)
