@@ -32,7 +32,8 @@ def test_empty_sweep_changes_nothing():
         run = _run(sweep)
         assert not run.sweep.active
         assert run.sweep_cases() == {}
-        assert {k: dataclasses.asdict(v) for k, v in run.cases.items()} == PAPER_CASES
+        assert {k: dataclasses.asdict(v) for k, v in run.cases.items()} == \
+            {k: {**v, "defect_angle": 0.0, "extra_defects": ()} for k, v in PAPER_CASES.items()}
 
 
 def test_sweep_expands_into_the_cartesian_product_after_the_explicit_cases():
@@ -98,7 +99,7 @@ def test_schema_sweep_block_mirrors_the_dataclass():
         assert prop["type"] == {tuple: "array", int: "integer"}[hints[name]], name
     cfg = {"sweep": {"defect_widths": [0.15]}}
     validate(cfg, str(SCHEMA_PATH))
-    assert cfg["sweep"] == {"defect_widths": [0.15], "gwls": [], "replicates": 1}
+    assert cfg["sweep"] == {"defect_widths": [0.15], "gwls": [], "replicates": 1, "defect_angles": []}
     for bad, word in (({"gwl": [1.0]}, "gwl"), ({"gwls": [-1.0]}, "-1.0"), ({"replicates": 0}, "0")):
         with pytest.raises(WorkflowError, match=word):
             validate({"sweep": bad}, str(SCHEMA_PATH))
