@@ -117,7 +117,8 @@ def run_benchmark(scale: float, threads=(1, 2), steps: int = 2000, cache_dir="re
 
 def _leakage_run(scale: float, sleep: bool, duration: float, bed_path: Path, out_dir: Path, threads: int,
                  sleep_settings: dict | None = None):
-    """Case 2 of the default geometry on the cached bench bed (Table 2 material, seed 1)."""
+    """Case 2 of the default geometry on the cached bench bed (Table 2 material, seed 1);
+    returns the simulation at the end and the CPU seconds."""
     from .config import RunConfig
     from .scenes.case import CaseRun
     dem = {"sleep": sleep, **(sleep_settings or {})}
@@ -131,10 +132,8 @@ def _leakage_run(scale: float, sleep: bool, duration: float, bed_path: Path, out
     c0 = time.process_time()
     case = CaseRun(run, "2", bed_path, out_dir / f"leak_scale{scale:g}_sleep_{tag}.h5",
                    work_dir=out_dir / f"leak_scale{scale:g}_sleep_{tag}.work", progress=False)
-    summary = case.execute()
-    cpu = time.process_time() - c0
-    sim = case.sim
-    return run, summary, sim, cpu
+    case.execute()
+    return case.sim, time.process_time() - c0
 
 
 def run_leakage_benchmark(scale: float = 2.0, duration: float = 1.0, threads: int = 2,
@@ -148,12 +147,12 @@ def run_leakage_benchmark(scale: float = 2.0, duration: float = 1.0, threads: in
     records = []
     for sleep in (False, True):
         t0 = time.perf_counter()
-        run, summary, sim, cpu = _leakage_run(scale, sleep, duration, path, out_dir, threads, sleep_settings)
+        sim, cpu = _leakage_run(scale, sleep, duration, path, out_dir, threads, sleep_settings)
         wall = time.perf_counter() - t0
         with h5py.File(out_dir / f"leak_scale{scale:g}_sleep_{'on' if sleep else 'off'}.h5", "r") as f:
             ser = {k: f["series"][k][()] for k in ("t", "awake_fraction", "removed_mass", "max_settlement",
                                                    "pit_width", "peak_szz")}
-            dem_s = float(json.loads(f.attrs["timings_json"])["dem"]) if "timings_json" in f.attrs else float("nan")
+            dem_s = float(json.loads(f.attrs["timings_json"])["dem"])  # every case artefact has its timings
         rec = {
             "name": f"leakage_sleep_{'on' if sleep else 'off'}", "particle_scale": scale,
             "n_particles": int(sim.p.alive.size), "threads": threads, "simulated_s": duration,
@@ -161,7 +160,7 @@ def run_leakage_benchmark(scale: float = 2.0, duration: float = 1.0, threads: in
             "dem_seconds": round(dem_s, 2),
             "particle_steps": int(sim.particle_steps), "rebuilds": int(sim.n_rebuilds),
             "particle_steps_per_s": round(sim.particle_steps / wall),
-            "dem_particle_steps_per_s": round(sim.particle_steps / dem_s) if dem_s == dem_s else None,
+            "dem_particle_steps_per_s": round(sim.particle_steps / dem_s),
             "awake_fraction": {f"{t:.2f}": round(float(a), 3) for t, a in
                                zip(ser["t"][::max(1, len(ser["t"]) // 10)], ser["awake_fraction"][::max(1, len(ser["t"]) // 10)])},
             "mean_awake_fraction": round(float(np.mean(ser["awake_fraction"][1:])), 3),
@@ -176,7 +175,7 @@ def run_leakage_benchmark(scale: float = 2.0, duration: float = 1.0, threads: in
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     off, on = records
     emit(f"sleep on / off: effective throughput x{on['particle_steps_per_s'] / off['particle_steps_per_s']:.2f} "
-         f"(whole case), x{(on['dem_particle_steps_per_s'] or 0) / (off['dem_particle_steps_per_s'] or 1):.2f} (DEM only); "
+         f"(whole case), x{on['dem_particle_steps_per_s'] / off['dem_particle_steps_per_s']:.2f} (DEM only); "
          f"removed mass {on['removed_mass']:.3g} vs {off['removed_mass']:.3g} kg/m, settlement "
          f"{on['max_settlement']:.3g} vs {off['max_settlement']:.3g} m, pit {on['pit_width']:.3g} vs {off['pit_width']:.3g} m, "
          f"peak stress {on['peak_szz']:.4g} vs {off['peak_szz']:.4g} Pa")
