@@ -85,7 +85,7 @@ def run_benchmark(scale: float, threads=(1, 2), steps: int = 2000, cache_dir="re
                   opening: float = 0.4, warmup_flow: int = 3000, emit=print):
     """Time static and flowing leakage-stage steps; returns the list of records."""
     path = bed_for_scale(scale, cache_dir)
-    records = []
+    records, before = [], numba.get_num_threads()
     for nthreads in threads:
         numba.set_num_threads(nthreads)
         for name in ("static", "flowing"):
@@ -111,7 +111,7 @@ def run_benchmark(scale: float, threads=(1, 2), steps: int = 2000, cache_dir="re
             }
             records.append(rec)
             emit(json.dumps(rec))
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(before)
     return records
 
 
@@ -144,7 +144,7 @@ def run_leakage_benchmark(scale: float = 2.0, duration: float = 1.0, threads: in
     path = bed_for_scale(scale, cache_dir)
     out_dir = Path(cache_dir) / "leakage"
     out_dir.mkdir(parents=True, exist_ok=True)
-    records = []
+    records, before = [], numba.get_num_threads()
     for sleep in (False, True):
         t0 = time.perf_counter()
         sim, cpu = _leakage_run(scale, sleep, duration, path, out_dir, threads, sleep_settings)
@@ -172,7 +172,7 @@ def run_leakage_benchmark(scale: float = 2.0, duration: float = 1.0, threads: in
         }
         records.append(rec)
         emit(json.dumps(rec))
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(before)
     off, on = records
     emit(f"sleep on / off: effective throughput x{on['particle_steps_per_s'] / off['particle_steps_per_s']:.2f} "
          f"(whole case), x{on['dem_particle_steps_per_s'] / off['dem_particle_steps_per_s']:.2f} (DEM only); "

@@ -187,14 +187,14 @@ def test_checkpoint_resume_is_bit_identical(tmp_path):
 def test_identical_output_for_one_and_two_threads():
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs two threads")
-    out = []
+    out, before = [], numba.get_num_threads()
     for threads in (1, 2):
         numba.set_num_threads(threads)
         p, walls = _pile(seed=9, width=0.2, height=0.2)
         sim = Simulation(p, walls, ContactModel())
         sim.run(2000)
         out.append((sim.p.x.copy(), sim.p.vz.copy()))
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(before)
     assert np.array_equal(out[0][0], out[1][0])
     assert np.array_equal(out[0][1], out[1][1])
 

@@ -158,13 +158,18 @@ def test_hertz_checkpoint_resume_and_thread_count_are_bit_identical(tmp_path):
     assert np.array_equal(resumed.hist, whole.hist)
     if numba.config.NUMBA_NUM_THREADS < 2:
         return
-    numba.set_num_threads(1)
+    before = numba.get_num_threads()
+    runs = []
     try:
-        one = fresh()
-        one.run(2000)
+        for threads in (1, 2):
+            numba.set_num_threads(threads)
+            sim = fresh()
+            sim.run(2000)
+            runs.append(sim)
     finally:
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    assert np.array_equal(one.p.x, whole.p.x) and np.array_equal(one.p.vz, whole.p.vz)
+        numba.set_num_threads(before)
+    for sim in runs:
+        assert np.array_equal(sim.p.x, whole.p.x) and np.array_equal(sim.p.vz, whole.p.vz)
 
 
 def test_servo_stiffness_follows_the_load():

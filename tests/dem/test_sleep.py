@@ -109,13 +109,13 @@ def _draining(seed=5):
 def test_sleep_is_bit_identical_for_one_and_two_threads():
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs two threads")
-    out = []
+    out, before = [], numba.get_num_threads()
     for threads in (1, 2):
         numba.set_num_threads(threads)
         sim = _draining()
         sim.run(6000)
         out.append((sim.p.x.copy(), sim.p.vz.copy(), sim.p.motion.copy(), sim.hist.copy()))
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(before)
     assert np.count_nonzero(out[0][2] == kernels.ASLEEP) > 0  # the test exercises sleep
     for a, b in zip(*out):
         assert np.array_equal(a, b)
