@@ -36,6 +36,8 @@ def _profile(name="config.yaml"):
     ("stress_cell", "0.4", "list"),
     ("replicates", 1, "at least 2"),
     ("tolerance", 1.5, "(0, 1)"),
+    ("sleep_factor", [0.0, -1.0], ">= 0"),
+    ("sleep_factor", [0.0, float("inf")], ">= 0"),
     ("steps", 3, "one of the keys"),
 ])
 def test_bad_study_settings_are_refused_by_name(key, value, fragment):
@@ -52,8 +54,8 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
     assert set(plan) == {"base", "particle_scale-5", "particle_scale-4", "particle_scale-2.5",
                          "timestep_safety-0.5",
                          "timestep_safety-0.3", "coupling_interval-400", "coupling_interval-25",
-                         "mesh_factor-0.5", "mesh_factor-0.25", "stress_cell-0.2", "replicate-1",
-                         "replicate-2", "replicate-3"}
+                         "mesh_factor-0.5", "mesh_factor-0.25", "stress_cell-0.2", "sleep_factor-1",
+                         "sleep_factor-2", "replicate-1", "replicate-2", "replicate-3"}
     base = plan["base"].config
     assert list(base["cases"]) == ["2"]
     for name, v in plan.items():
@@ -64,7 +66,9 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
                 "timestep_safety": {("dem", "timestep_safety")},
                 "coupling_interval": {("seepage", "coupling_interval")},
                 "mesh_factor": {("seepage", "cell_far_diameters"), ("seepage", "cell_defect_diameters")},
-                "stress_cell": {("leakage", "stress_cell")}}[v.knob]
+                "stress_cell": {("leakage", "stress_cell")},
+                "sleep_factor": {("dem", "sleep")} | ({("dem", "sleep_displacement"), ("dem", "sleep_force")}
+                                                      if v.value != 1 else set())}[v.knob]
         assert diff == want, name
         # Replicates are independent packings: their own bed, of the next seeds.
         assert v.own_bed == (v.knob in ("particle_scale", "replicate"))
@@ -73,6 +77,11 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
     assert plan["replicate-2"].config["bed"]["seed"] == base["bed"]["seed"] + 2
     assert plan["replicate-2"].settings != plan["base"].settings
     assert len({v.settings for v in plan.values()}) == len(plan)
+    # Sleep off is the profile's (and the reference); factor 2 doubles both thresholds.
+    assert base["dem"]["sleep"] is False
+    s2 = plan["sleep_factor-2"].config["dem"]
+    assert s2["sleep"] is True and s2["sleep_displacement"] == 2 * base["dem"]["sleep_displacement"]
+    assert s2["sleep_force"] == 2 * base["dem"]["sleep_force"] and s2["sleep_dwell"] == base["dem"]["sleep_dwell"]
 
 
 def test_kernel_width_is_a_knob_of_the_kernel_porosity_only():
@@ -180,7 +189,7 @@ def test_read_run_refuses_a_foreign_file(tmp_path):
 def test_convergence_target_plans_every_run(workflow_copy):
     out = run_snakemake(workflow_copy, "-n", "convergence", "--quiet", "rules").stdout
     counts = job_counts(out)
-    assert counts["convergence_case"] == 14
+    assert counts["convergence_case"] == 16  # 14 + sleep_factor 1 and 2 (0, off, is the base)
     assert counts["convergence_bed"] == 6  # particle scale 5, 4 and 2.5; the three replicates' packings
     assert counts["convergence"] == 1
     # A dry run writes no config; the run itself (here the variant's summary, -S) does.

@@ -791,6 +791,13 @@ properties:
         items: {type: number, exclusiveMinimum: 0}
         minItems: 2
         default: [0.4, 0.2]
+      sleep_factor:
+        description: 'multipliers of both sleep thresholds (dem.sleep_displacement, dem.sleep_force) to run
+          (-; 0: sleep off, the reference); the leakage stage only, from the profile''s bed'
+        type: array
+        items: {type: number, minimum: 0}
+        minItems: 2
+        default: [0.0, 1.0, 2.0]
       replicates:
         description: realisations of the baseline (bed seeds bed.seed, bed.seed + 1, ...); the spread of
           those whose opening flowed is the noise floor
