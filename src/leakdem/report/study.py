@@ -385,3 +385,74 @@ class Study:
                 src = None
         g.update(src or {})
         return g
+
+    # ---- the variations beyond the paper's series ---------------------------------
+    def defect_comparison(self) -> list[Run]:
+        """The runs with an opening away from the crown (or several) and, as their
+        reference, the crown runs of the same width and water level: the crown ones
+        first, then by water level, width and angle. :class:`NotApplicable` without any."""
+        dr = self.defect_runs()
+        if not dr:
+            raise NotApplicable("no case has an opening away from the crown or more than one opening "
+                                "(cases.<name>.defect_angle, extra_defects); every case is the paper's crown scene")
+        keys = {(round(r.W, 9), round(r.gwl, 9)) for r in dr}
+        ref = [r for r in self.crown_runs() if (round(r.W, 9), round(r.gwl, 9)) in keys]
+        return (sorted(ref, key=lambda r: (r.gwl, r.W))
+                + sorted(dr, key=lambda r: (r.gwl, r.W, r.defect_angle, len(r.defects))))
+
+    def ground_layers(self) -> list[dict]:
+        """The bed's ground layers, bottom up (README, Layered ground): each with ``name``,
+        ``z_bottom``, ``z_top`` (m, as configured), ``r_min``, ``r_max`` (m), ``density``;
+        the index is ``particles/layer`` of the bed and of every case snapshot.
+        :class:`NotApplicable` for a uniform bed (its ``layer`` is a picture band)."""
+        a = self.bed_data()["attrs"]
+        raw = a.get("layers_json")
+        if not raw:
+            raise NotApplicable(f"the bed {self.bed.name} has no ground layers (particles.layers is empty: "
+                                "its particles/layer is a colour band for pictures)")
+        return json.loads(raw)
+
+    def layer_interfaces(self) -> tuple[list, list]:
+        """``(configured, measured)`` interface heights (m) between the ground layers,
+        from the bed report (where the lower layers' share of the solid area crosses one
+        half after generation)."""
+        self.ground_layers()
+        with _open(self.bed, "leakdem-bed") as f:
+            rep = _attrs(f["report"]) if "report" in f else {}
+        if "layer_interfaces_config" not in rep:
+            raise Missing(f"{self.bed.name} has no report/layer_interfaces_config")
+        conf = [float(v) for v in np.atleast_1d(rep["layer_interfaces_config"])]
+        meas = [float(v) for v in np.atleast_1d(rep.get("layer_interfaces_measured", [math.nan] * len(conf)))]
+        return conf, meas
+
+    def eroded_by_layer(self, run: Run):
+        """``(t, m)``: the mass eroded into the pipe so far (kg/m) at the run's samples
+        ``t`` (s), per ground layer (``m[k]``, layer k), from the removed grains' ids
+        (``removed/id``, ``kind`` 1) and the bed's layer of each id. The run must have
+        started from this bed (same seed, every removed id in it)."""
+        layers = self.ground_layers()
+        d = self.bed_data("particles/id", "particles/layer")
+        bed_seed = int(d["attrs"].get("seed", -1))
+        if run.seed >= 0 and bed_seed >= 0 and run.seed != bed_seed:
+            raise Missing(f"{run.path.name} ran on the bed of seed {run.seed}, not on {self.bed.name} "
+                          f"(seed {bed_seed}): its removed ids cannot be mapped to layers")
+        ids, lay = d["particles/id"].astype(np.int64), d["particles/layer"].astype(np.int64)
+        order = np.argsort(ids)
+        ids, lay = ids[order], lay[order]
+        kind, rid = run.data("removed/kind"), run.data("removed/id").astype(np.int64)
+        tr, mr = run.data("removed/t").astype(float), run.data("removed/mass").astype(float)
+        er = kind == 1
+        rid, tr, mr = rid[er], tr[er], mr[er]
+        pos = np.clip(np.searchsorted(ids, rid), 0, max(ids.size - 1, 0))
+        if rid.size and (ids.size == 0 or np.any(ids[pos] != rid)):
+            raise Missing(f"{run.path.name}: {int(np.sum(ids[pos] != rid))} removed ids are not in {self.bed.name}")
+        lr = lay[pos]
+        t = run.series("t")
+        m = np.zeros((len(layers), t.size))
+        o = np.argsort(tr, kind="stable")
+        for k in range(len(layers)):
+            sel = o[lr[o] == k]
+            cum = np.concatenate([[0.0], np.cumsum(mr[sel])])
+            # a grain counts from its removal time on (the series' own sampling: t_removed <= t)
+            m[k] = cum[np.searchsorted(tr[sel], t + 1e-9 * np.maximum(1.0, np.abs(t)), side="right")]
+        return t, m
