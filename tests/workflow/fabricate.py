@@ -57,7 +57,15 @@ def _lattice(geom, r):
     return x, z, rr
 
 
-def make_bed(path, geom=GEOM, scale=2.0, n_layers=8):
+def _ground_layer(z, interfaces):
+    """Ground layer of each height: the number of interfaces below it (0 = bottom)."""
+    return np.searchsorted(np.asarray(interfaces, float), z).astype(np.int16)
+
+
+def make_bed(path, geom=GEOM, scale=2.0, n_layers=8, interfaces=None, interface_shift=0.004):
+    """``interfaces`` (m, bottom up): a layered bed (README, Layered ground): its
+    ``layers_json``, ground layer per particle and the report's configured and measured
+    interfaces (measured = configured + ``interface_shift``)."""
     r = 0.0075 * scale
     x, z, rr = _lattice(geom, r)
     with h5py.File(path, "w") as f:
@@ -69,7 +77,16 @@ def make_bed(path, geom=GEOM, scale=2.0, n_layers=8):
         _ds(g, "x", x, "m")
         _ds(g, "z", z, "m")
         _ds(g, "r", rr, "m")
-        _ds(g, "layer", np.clip((z / geom["height"] * n_layers).astype(int), 0, n_layers - 1), "1")
+        _ds(g, "id", np.arange(x.size), "1")
+        if interfaces:
+            tops = list(interfaces) + [geom["height"]]
+            layers = [{"name": f"layer{k}", "z_bottom": ([0.0] + tops)[k], "z_top": tops[k],
+                       "r_min": 0.006 * scale * (1 + k), "r_max": 0.009 * scale * (1 + k),
+                       "density": 1800.0 + 100 * k, "mean_diameter": 0.015 * scale * (1 + k)} for k in range(len(tops))]
+            f.attrs["layers_json"] = json.dumps(layers)
+            _ds(g, "layer", _ground_layer(z, interfaces), "1")
+        else:
+            _ds(g, "layer", np.clip((z / geom["height"] * n_layers).astype(int), 0, n_layers - 1), "1")
         sf = f.create_group("stress_field")
         sx = np.arange(0.05, geom["width"], 0.1)
         sz = np.arange(0.05, geom["height"], 0.1)
@@ -82,6 +99,9 @@ def make_bed(path, geom=GEOM, scale=2.0, n_layers=8):
         rep.attrs["porosity"] = 0.16
         rep.attrs["wall_seconds"] = 12.0
         rep.attrs["n_particles"] = x.size
+        if interfaces:
+            rep.attrs["layer_interfaces_config"] = list(interfaces)
+            rep.attrs["layer_interfaces_measured"] = [v + interface_shift for v in interfaces]
     return path
 
 
@@ -150,9 +170,13 @@ def _intensity(W, gwl):
     return w * g
 
 
-def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=None, seed=1):
+def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=None, seed=1, defects=None,
+              interfaces=None):
     """A case artefact (kind leakdem-case). W: opening at the paper's scale (m);
-    gwl in paper terms (0, 3, 4) decides the intensity; ``gwl_max`` maps it to the box."""
+    gwl in paper terms (0, 3, 4) decides the intensity; ``gwl_max`` maps it to the box.
+    ``defects``: ``[(model width m, angle deg), ...]`` as a case off the crown records them
+    (the series stay the crown's shape); ``interfaces``: the snapshots' ``layer`` is the
+    ground layer of ``make_bed(..., interfaces)``."""
     rng = np.random.default_rng(seed)
     H, L, xp = geom["height"], geom["width"], geom["pipe_x"]
     crown = geom["pipe_z"] + 0.5 * geom["pipe_diameter"]
@@ -229,6 +253,9 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
         f.attrs["paper_steps"] = T / PAPER_DT
         f.attrs["duration"] = T
         f.attrs["wall_seconds"] = 30.0 + 10 * W
+        if defects:
+            f.attrs["defect_angle"] = float(defects[0][1])
+            f.attrs["defects_json"] = json.dumps([[float(w), float(a)] for w, a in defects])
         _provenance(f, _config(geom, scale, {name: {"defect_width": W, "gwl": gwl_model}}, paper_steps=T / PAPER_DT),
                     seed)
         f.attrs["timings_json"] = json.dumps({"dem": 20.0, "seepage": 5.0})
@@ -319,7 +346,8 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
             _ds(g, "uz", uz[keep], "m")
             _ds(g, "vx", np.zeros(keep.sum()), "m/s")
             _ds(g, "vz", (uz / max(ts_, 1e-6))[keep], "m/s")
-            _ds(g, "layer", np.clip((z / H * 8).astype(int), 0, 7)[keep], "1")
+            _ds(g, "layer", (_ground_layer(z, interfaces) if interfaces else np.clip((z / H * 8).astype(int), 0, 7))[keep],
+                "1")
             xs, zs = x[keep], (z + uz)[keep]
             order = np.argsort(xs)
             i = order[:-1]

@@ -83,8 +83,10 @@ def test_figures_cli_writes_every_png(study_files, tmp_path):
     import json
     status = json.loads((out / "status.json").read_text())
     # Every input is there, so no figure may be a placeholder (Figure 5 included: the
-    # fabricated shear artefact is the real writer's layout).
-    assert {k: v for k, v in status.items() if v} == {}
+    # fabricated shear artefact is the real writer's layout), except the variation figures
+    # V1-V4: Table 3's cases are crown cases on a uniform bed, which they say.
+    assert {k: v for k, v in status.items() if v and not k.startswith("figV")} == {}
+    assert all(status[k] for k in status if k.startswith("figV"))
     assert set(status) == set(FIGURES)
     # --strict turns a placeholder into a failure: a missing shear artefact makes one.
     rc = leakdem_cli.main(["-q", "figures", "--bed", str(study_files["bed"]), *_case_args(study_files),
