@@ -573,6 +573,13 @@ def defect_label(run: Run) -> str:
     return s
 
 
+def _openings_short(run: Run) -> str:
+    """'17 cm at 45 deg' (the main opening at the paper's scale) '+ 13 cm (model) at 180 deg'."""
+    (_, a0), extra = run.defects[0], run.defects[1:]
+    return f"{100 * run.W:.0f} cm at {a0:g} deg" + "".join(f" + {100 * w:.0f} cm (model) at {a:g} deg"
+                                                            for w, a in extra)
+
+
 def _when(study, t) -> str:
     """'at the calibrated horizon t = ...' or 'at the end, t = ...' for titles."""
     where = "at the calibrated horizon" if math.isfinite(horizon_time(study)) else "at the end,"
@@ -653,7 +660,8 @@ def fig_erosion_by_defect(study: Study, path):
         for k, r in enumerate(runs):
             y = r.series(series)
             at = f"{r.at(series, t_h):.4g} at {t_h:.3g} s, " if math.isfinite(t_h) else ""
-            ax.plot(r.series("t"), y, color=f"C{k}", label=f"{defect_label(r)}; {at}{y[-1]:.4g} {unit} at the end")
+            ax.plot(r.series("t"), y, color=f"C{k}",
+                    label=f"{r.label} ({_openings_short(r)}): {at}{y[-1]:.4g} {unit} at the end")
         _mark_horizon(ax, study, runs)
         ax.set_xlabel("time t (s)")
         ax.set_ylabel(ylabel)
@@ -661,7 +669,8 @@ def fig_erosion_by_defect(study: Study, path):
         ax.legend(fontsize=7, loc="upper left")
         paper_step_axis(ax, runs[0].paper_dt)
         ax.set_title(tag)
-    fig.suptitle(f"{TITLES['figV2_erosion_by_defect']} ({gwl_label(runs[0])})")
+    fig.suptitle(f"{TITLES['figV2_erosion_by_defect']} ({gwl_label(runs[0])}; openings at the paper's scale, "
+                 f"angle from the crown, + towards +x)")
     return _save(fig, path)
 
 
