@@ -563,14 +563,31 @@ def fig_pits_by_GWL(study, path):
 
 
 # ---- Figures V1-V4: the scene variations beyond the paper ----------------------------
-def defect_label(run: Run) -> str:
+def defect_label(run: Run, gwl: bool = False) -> str:
     """The case and its openings: the main one at the paper's scale, the others as the
-    model has them (``defects_json`` records model widths)."""
+    model has them (``defects_json`` records model widths); ``gwl``: its water level too."""
     (_, a0), extra = run.defects[0], run.defects[1:]
     s = f"{run.label}: {w_label(run)} at {a0:g} deg" + (" (crown)" if a0 == 0 else "")
     for w, a in extra:
         s += f" + {100 * w:.0f} cm (model) at {a:g} deg"
-    return s
+    return s + (f", {gwl_label(run)}" if gwl else "")
+
+
+def _water_title(runs) -> tuple[str, bool]:
+    """``(title part, whether each label must name its water level)``."""
+    if len({round(r.gwl, 9) for r in runs}) == 1:
+        return f" ({gwl_label(runs[0])})", False
+    return "", True
+
+
+def _common_time(study, runs) -> tuple[float, str]:
+    """The evaluation time every run reaches and how to say it: the horizon, or the end
+    of the shortest run where that comes first (or there is no horizon)."""
+    t_h = horizon_time(study)
+    t_end = min(float(r.series("t")[-1]) for r in runs)
+    if math.isfinite(t_h) and t_h <= t_end:
+        return t_h, f"at the calibrated horizon t = {t_h:.3g} s"
+    return t_end, f"at the end{' of the shortest case' if len(runs) > 1 else ''}, t = {t_end:.3g} s"
 
 
 def _openings_short(run: Run) -> str:
@@ -578,12 +595,6 @@ def _openings_short(run: Run) -> str:
     (_, a0), extra = run.defects[0], run.defects[1:]
     return f"{100 * run.W:.0f} cm at {a0:g} deg" + "".join(f" + {100 * w:.0f} cm (model) at {a:g} deg"
                                                             for w, a in extra)
-
-
-def _when(study, t) -> str:
-    """'at the calibrated horizon t = ...' or 'at the end, t = ...' for titles."""
-    where = "at the calibrated horizon" if math.isfinite(horizon_time(study)) else "at the end,"
-    return f"{where} t = {t:.3g} s"
 
 
 def _mouths(run: Run, geom) -> list:
@@ -596,7 +607,8 @@ def fig_settlement_by_defect(study: Study, path):
     plt = _plt()
     runs = study.defect_comparison()
     geom = study.geometry()
-    t_ev = min(_eval_time(study, runs[0]), min(float(r.series("t")[-1]) for r in runs))
+    t_ev, when = _common_time(study, runs)
+    wt, each_gwl = _water_title(runs)
     H, L = geom["height"], geom["width"]
     rp = 0.5 * geom["pipe_diameter"]
     z_lo = max(0.0, geom["pipe_z"] - 1.5 * rp)
@@ -608,7 +620,7 @@ def fig_settlement_by_defect(study: Study, path):
         x, h, h0 = r.surface_at(t_ev)
         s = h0 - h
         i = int(np.nanargmax(s))
-        a.plot(x, s, color=c, label=f"{defect_label(r)}; max {s[i]:.3g} m at x = {x[i]:.2f} m")
+        a.plot(x, s, color=c, label=f"{defect_label(r, each_gwl)}; max {s[i]:.3g} m at x = {x[i]:.2f} m")
         for j, (xm, _) in enumerate(_mouths(r, geom)):
             a.axvline(xm, color=c, ls=":", lw=1.0)
             a.plot([xm], [0.0], marker="v", color=c, ms=7, clip_on=False, zorder=5,
@@ -624,7 +636,7 @@ def fig_settlement_by_defect(study: Study, path):
     a.grid(alpha=0.3)
     a.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2))
     t_s = float(runs[0].series("t")[runs[0].sample_index(t_ev)])
-    a.set_title(f"(a) settlement troughs {_when(study, t_ev)} (the sample at {t_s:.3g} s); dotted: the "
+    a.set_title(f"(a) settlement troughs {when} (the sample at {t_s:.3g} s); dotted: the "
                 "vertical through each opening's centre")
     b.plot(*x0h0, color="0.4", ls="--", lw=1, label="initial surface")
     draw_pipe(b, geom, openings=[], box=False)
@@ -641,10 +653,10 @@ def fig_settlement_by_defect(study: Study, path):
     b.set_xlabel("x (m)")
     b.set_ylabel("z (m)")
     b.legend(fontsize=7, loc="center", bbox_to_anchor=(0.5, 0.55), ncols=2)
-    b.set_title(f"(b) pit outlines (shaded: the pit) {_when(study, t_ev)}, to scale, the pipe and each "
+    b.set_title(f"(b) pit outlines (shaded: the pit) {when}, to scale, the pipe and each "
                 "case's openings")
     dt = runs[0].paper_dt
-    fig.suptitle(f"{TITLES['figV1_settlement_by_defect']} ({gwl_label(runs[0])})"
+    fig.suptitle(f"{TITLES['figV1_settlement_by_defect']}{wt}"
                  + (f"; t = {t_ev / dt:.3g} paper steps" if dt and math.isfinite(dt) else ""))
     return _save(fig, path)
 
@@ -653,6 +665,7 @@ def fig_erosion_by_defect(study: Study, path):
     plt = _plt()
     runs = study.defect_comparison()
     t_h = horizon_time(study)
+    wt, each_gwl = _water_title(runs)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.4))
     for ax, (series, unit, ylabel, tag) in zip(axes, (
             ("removed_mass", "kg/m", "eroded mass (kg per m run)", "(a) eroded mass"),
@@ -661,7 +674,8 @@ def fig_erosion_by_defect(study: Study, path):
             y = r.series(series)
             at = f"{r.at(series, t_h):.4g} at {t_h:.3g} s, " if math.isfinite(t_h) else ""
             ax.plot(r.series("t"), y, color=f"C{k}",
-                    label=f"{r.label} ({_openings_short(r)}): {at}{y[-1]:.4g} {unit} at the end")
+                    label=f"{r.label} ({_openings_short(r)}{', ' + gwl_label(r) if each_gwl else ''}): "
+                          f"{at}{y[-1]:.4g} {unit} at the end")
         _mark_horizon(ax, study, runs)
         ax.set_xlabel("time t (s)")
         ax.set_ylabel(ylabel)
@@ -669,8 +683,8 @@ def fig_erosion_by_defect(study: Study, path):
         ax.legend(fontsize=7, loc="upper left")
         paper_step_axis(ax, runs[0].paper_dt)
         ax.set_title(tag)
-    fig.suptitle(f"{TITLES['figV2_erosion_by_defect']} ({gwl_label(runs[0])}; openings at the paper's scale, "
-                 f"angle from the crown, + towards +x)")
+    fig.suptitle(f"{TITLES['figV2_erosion_by_defect']}{wt}; openings at the paper's scale, angle from the "
+                 f"crown, + towards +x")
     return _save(fig, path)
 
 
@@ -742,7 +756,7 @@ def fig_eroded_by_layer(study: Study, path):
     runs = study.runs
     split = [study.eroded_by_layer(r) for r in runs]
     names = [L.get("name", f"layer{k}") for k, L in enumerate(layers)]
-    t_ev = min(_eval_time(study, runs[0]), min(float(r.series("t")[-1]) for r in runs))
+    t_ev, when = _common_time(study, runs)
     styles = ("-", "--", "-.", ":")
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.6), gridspec_kw={"width_ratios": [1.4, 1.0]})
     for i, (r, (t, m)) in enumerate(zip(runs, split)):
@@ -779,7 +793,7 @@ def fig_eroded_by_layer(study: Study, path):
     b.set_ylabel("eroded mass (kg per m run)")
     b.legend(fontsize=7, loc="upper left")
     b.grid(alpha=0.3, axis="y")
-    b.set_title(f"(b) by layer {_when(study, t_ev)} and at the end (kg/m, share of the case's total)")
+    b.set_title(f"(b) by layer {when} and at the end (kg/m, share of the case's total)")
     fig.suptitle(TITLES["figV4_eroded_by_layer"])
     return _save(fig, path)
 
