@@ -1,4 +1,4 @@
-# Figures 4-18, the claims table (C1-C14) and the report, all read from the artefacts.
+# Figures 4-18 and V1-V4, the claims table (C1-C14) and the report, all read from the artefacts.
 
 
 rule figures:

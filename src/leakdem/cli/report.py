@@ -90,9 +90,10 @@ def cmd_report(args) -> int:
 def add_report_parsers(subparsers):
     """Register ``figures``, ``claims`` and ``report`` on an argparse subparsers object."""
     f = subparsers.add_parser(
-        "figures", help="draw the paper's Figures 4-18 (PNG) from the artefacts",
+        "figures", help="draw the paper's Figures 4-18 and the variation figures V1-V4 (PNG) from the artefacts",
         description="Draw Figures 4-18 from the bed, shear and case artefacts (not Figure 8: it "
-                    "shows the paper's laboratory test, not the simulation). Axes in SI units "
+                    "shows the paper's laboratory test, not the simulation), and Figures V1-V4 of cases with "
+                    "openings away from the crown and of layered ground. Axes in SI units "
                     "(lengths m, time s with a second axis in the paper's PFC steps, stresses kPa). A "
                     "figure whose inputs are missing is written as a panel naming what is missing.")
     _common(f)

@@ -1,4 +1,6 @@
-"""The paper's figures (4-18, less the experiment's Figure 8) from the artefacts.
+"""The paper's figures (4-18, less the experiment's Figure 8) from the artefacts, and
+Figures V1-V4 of the scene variations beyond the paper (cases by defect position, layered
+ground), drawn whenever a study holds them.
 
 Every figure is a PNG with axes in SI units (stresses in kPa), a legend or colour bar,
 and, on time axes, a second axis in the paper's PFC steps (t / paper_dt, the mapping the
