@@ -28,7 +28,7 @@ import numba as nb
 import numpy as np
 
 from .geometry import closest_point
-from .law import C_DASHPOT, C_MU, C_MU_R, PAIR, WALL, compose, constants
+from .law import C_DASHPOT, C_MU, C_MU_R, PAIR, WALL, compose, constants, pair_row
 
 # Return codes of ``advance``.
 DONE = 0
@@ -47,19 +47,19 @@ BAD_NONFINITE = 2
 
 @nb.njit(parallel=True, cache=True)
 def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, nb_start, nb_j, hist, out,
-                 status, flags, law, coef, dt, max_overlap_ratio):
+                 status, flags, law, coef, n_mat, material, dt, max_overlap_ratio):
     """Ball-ball contacts: one slot per half-list pair; ``out[k]`` = (fx, fz) on the
     second body, torque on the first, torque on the second; ``hist[k]`` = (fs, mr).
-    ``law``, ``coef``: the contact law's code and coefficient row (``ContactModel``).
+    ``law``, ``coef``: the contact law's code and coefficient table (``Materials``: row
+    ``pair_row(n_mat, material[a], material[b])`` for the pair a, b).
     A pair of still bodies keeps its slot as it is; a contact that forms or breaks at
     an asleep body sets its ``wake`` flag (a benign race: every writer stores 1).
     ``any_still`` False (no body asleep or fixed, sleeping off) skips those checks."""
     n = x.shape[0]
-    mu = coef[C_MU]
-    mu_r = coef[C_MU_R]
-    dashpot_mode = int(coef[C_DASHPOT])
+    dashpot_mode = int(coef[0, C_DASHPOT])  # one per scene (Materials refuses a mix)
     for a in nb.prange(n):
         alive_a = alive[a]
+        mat_a = material[a]
         still_a = any_still and motion[a] != AWAKE
         xa = x[a]
         za = z[a]
@@ -109,9 +109,10 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, nb_start
             dvz = vz[b] - vz[a]
             vn = dvx * nx + dvz * nz
             vs = -dvx * nz + dvz * nx - (db * w[b] + da * w[a])
-            fn_el, kn, ks, kr, cn, cs, rbar = constants(law, coef, PAIR, ra, rb, m[a], m[b], ov)
+            c = coef[pair_row(n_mat, mat_a, material[b])]
+            fn_el, kn, ks, kr, cn, cs, rbar = constants(law, c, PAIR, ra, rb, m[a], m[b], ov)
             fn, fs, mr, fs_new, mr_new = compose(
-                fn_el, vn, vs, w[b] - w[a], ks, kr, cn, cs, mu, mu_r, rbar,
+                fn_el, vn, vs, w[b] - w[a], ks, kr, cn, cs, c[C_MU], c[C_MU_R], rbar,
                 hist[k, 0], hist[k, 1], dt, dashpot_mode)
             hist[k, 0] = fs_new
             hist[k, 1] = mr_new
@@ -124,11 +125,14 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, nb_start
 
 @nb.njit(parallel=True, cache=True)
 def _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_hist, ws_out,
-                 wkind, wgeom, wvel, wmoving, wmu, wmur, status, flags, law, coef, dt, max_overlap_ratio):
+                 wkind, wgeom, wvel, wmoving, wmu, wmur, status, flags, law, coef, n_mat, material, dt,
+                 max_overlap_ratio):
     """Ball-wall contacts, one slot per candidate pair; ``ws_out[k]`` = (fx, fz, torque)
-    on the particle, ``ws_hist[k]`` = (fs, mr). Friction is each wall's (``wmu``, ``wmur``).
-    A still body at a wall that does not move keeps its slot; a moving wall wakes it."""
-    dashpot_mode = int(coef[C_DASHPOT])
+    on the particle, ``ws_hist[k]`` = (fs, mr). The contact takes the table row of the
+    particle's material with itself; friction is each wall's (``wmu``, ``wmur``), NaN
+    meaning that row's. A still body at a wall that does not move keeps its slot; a
+    moving wall wakes it."""
+    dashpot_mode = int(coef[0, C_DASHPOT])
     for k in nb.prange(ws_p.shape[0]):
         p = ws_p[k]
         iw = ws_wall[k]
@@ -161,9 +165,16 @@ def _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_h
         dvz = vz[p] - wvel[iw, 1]
         vn = dvx * nx + dvz * nz
         vs = -dvx * nz + dvz * nx - dp * w[p]
-        fn_el, kn, ks, kr, cn, cs, rbar = constants(law, coef, WALL, rp, rp, m[p], m[p], ov)
+        c = coef[pair_row(n_mat, material[p], material[p])]
+        fn_el, kn, ks, kr, cn, cs, rbar = constants(law, c, WALL, rp, rp, m[p], m[p], ov)
+        mu = wmu[iw]
+        if mu != mu:  # NaN: the wall takes the particle's material friction
+            mu = c[C_MU]
+        mu_r = wmur[iw]
+        if mu_r != mu_r:
+            mu_r = c[C_MU_R]
         fn, fs, mr, fs_new, mr_new = compose(
-            fn_el, vn, vs, w[p], ks, kr, cn, cs, wmu[iw], wmur[iw], rbar,
+            fn_el, vn, vs, w[p], ks, kr, cn, cs, mu, mu_r, rbar,
             ws_hist[k, 0], ws_hist[k, 1], dt, dashpot_mode)
         ws_hist[k, 0] = fs_new
         ws_hist[k, 1] = mr_new
@@ -372,12 +383,13 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
             ws_start, ws_p, ws_wall, ws_hist, ws_out,
             wkind, wgeom, wvel, wmu, wmur, wforce, wdisp,
             servo_target, servo_dir, servo_gain, servo_vmax, pipe, domain,
-            law, coef, dt, gx, gz, alpha, half_skin, max_overlap_ratio,
+            law, coef, n_mat, material, dt, gx, gz, alpha, half_skin, max_overlap_ratio,
             motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep):
     """Advance up to ``n_steps`` steps; return ``(steps_done, code)``.
 
-    ``law`` and ``coef`` are the contact model's law code and coefficient row
-    (``ContactModel.law_code``, ``ContactModel.coefficients()``).
+    ``law`` and ``coef`` are the contact law's code and the coefficient table of the
+    ``n_mat`` materials (``Materials.law_code``, ``Materials.table()``); ``material`` is
+    each particle's material index.
 
     ``code`` is ``DONE``, ``NEEDS_REBUILD`` (after the step that moved something beyond
     half the skin) or ``UNSTABLE`` (the step that went bad is not counted, and the per
@@ -397,10 +409,10 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
         for iw in range(nw):
             wmoving[iw] = wvel[iw, 0] != 0.0 or wvel[iw, 1] != 0.0 or servo_gain[iw] > 0.0
         _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, nb_start, nb_j, hist,
-                     out, status, flags, law, coef, dt, max_overlap_ratio)
+                     out, status, flags, law, coef, n_mat, material, dt, max_overlap_ratio)
         _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_hist, ws_out,
-                     wkind, wgeom, wvel, wmoving, wmu, wmur, status, flags, law, coef, dt,
-                     max_overlap_ratio)
+                     wkind, wgeom, wvel, wmoving, wmu, wmur, status, flags, law, coef, n_mat,
+                     material, dt, max_overlap_ratio)
         if flags[0] != 0:
             return s, UNSTABLE
         _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq,

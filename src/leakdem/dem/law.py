@@ -5,6 +5,11 @@ float coefficients (``ContactModel.coefficients()``, slots ``C_*``). The kernels
 critical timestep and the shear servo all get a contact's stiffness from the same call,
 ``constants(law, coef, kind, ...)``, so they cannot drift apart.
 
+Materials: the kernels take a coefficient *table*, one row per ordered pair of
+materials (``Materials.table()``, ``n_mat * n_mat`` rows): a ball-ball contact of bodies
+of materials ``i``, ``j`` reads row ``pair_row(n_mat, i, j) = i n_mat + j``, a ball-wall
+contact row ``(i, i)``. The law code is one per scene.
+
 Each law is one function of the contact's geometry and overlap,
 ``law(coef, kind, ra, rb, ma, mb, overlap) -> (fn_el, kn, ks, kr, cn, cs, rbar)``:
 the elastic normal force, the tangent normal, shear and rolling stiffnesses, the normal
@@ -188,17 +193,26 @@ def compose(fn_el, vn, vs, dw, ks, kr, cn, cs, mu, mu_r, rbar_roll, fs_old, mr_o
     return fn_el + fn_dash, fs_lin + fs_dash, mr, fs_lin, mr
 
 
+@nb.njit(inline="always", cache=True)
+def pair_row(n_mat, mat_a, mat_b):
+    """Row of the coefficient table for a contact of materials ``mat_a``, ``mat_b``."""
+    if n_mat == 1:
+        return 0
+    return mat_a * n_mat + mat_b
+
+
 @nb.njit(cache=True)
-def stiffness(law, coef, kind, ra, rb, ma, mb, overlap):
-    """Arrays ``fn_el, kn, ks, kr`` of the law at many contacts of one kind (the
-    critical step's and the servo's view of exactly what the kernels use)."""
+def stiffness(law, table, rows, kind, ra, rb, ma, mb, overlap):
+    """Arrays ``fn_el, kn, ks, kr`` of the law at many contacts of one kind, contact
+    ``i`` with the coefficients of table row ``rows[i]`` (the critical step's and the
+    servo's view of exactly what the kernels use)."""
     n = ra.shape[0]
     fn_el = np.empty(n)
     kn = np.empty(n)
     ks = np.empty(n)
     kr = np.empty(n)
     for i in range(n):
-        f, a, b, c, _, _, _ = constants(law, coef, kind, ra[i], rb[i], ma[i], mb[i], overlap[i])
+        f, a, b, c, _, _, _ = constants(law, table[rows[i]], kind, ra[i], rb[i], ma[i], mb[i], overlap[i])
         fn_el[i] = f
         kn[i] = a
         ks[i] = b

@@ -2,7 +2,9 @@
 
 The contact model is a frozen, validated dataclass whose keywords are resolved once,
 before any run, to what the kernels use: a law code and a row of coefficients
-(``ContactModel.law_code``, ``ContactModel.coefficients()``). ``LAWS`` is the table of
+(``ContactModel.law_code``, ``ContactModel.coefficients()``). ``Materials`` holds one
+contact model per material and builds the kernels' table of rows per material pair,
+mixing different materials by a rule of ``MIXING``. ``LAWS`` is the table of
 contact laws: one row per law, naming its kernel's code, the keys it reads, the overlap
 its critical-step credit assumes and its analytic restitution. Particles and walls are
 structs of arrays (SI units, plane strain, unit thickness t = 1 m).
@@ -189,7 +191,8 @@ class ContactModel:
             overlap = self.reference_overlap * ra
         ov = np.broadcast_to(np.asarray(overlap, float), ra.shape)
         ones = np.ones(ra.shape)
-        _, kn, ks, kr = laws.stiffness(self.law_code, self.coefficients(), kind,
+        _, kn, ks, kr = laws.stiffness(self.law_code, self.coefficients()[None, :],
+                                      np.zeros(ra.shape, np.int64), kind,
                                       np.ascontiguousarray(ra), np.ascontiguousarray(rb), ones, ones,
                                       np.ascontiguousarray(ov))
         return kn, ks, kr
@@ -200,7 +203,8 @@ class ContactModel:
         rb = ra if rb is None else np.broadcast_to(np.asarray(rb, float), ra.shape)
         ov = np.broadcast_to(np.asarray(overlap, float), ra.shape)
         ones = np.ones(ra.shape)
-        fn, _, _, _ = laws.stiffness(self.law_code, self.coefficients(), kind, np.ascontiguousarray(ra),
+        fn, _, _, _ = laws.stiffness(self.law_code, self.coefficients()[None, :], np.zeros(ra.shape, np.int64),
+                                    kind, np.ascontiguousarray(ra),
                                     np.ascontiguousarray(rb), ones, ones, np.ascontiguousarray(ov))
         return fn
 
@@ -226,6 +230,126 @@ class ContactModel:
         return float(self.stiffness(laws.WALL, radius, overlap=ov)[0][0])
 
 
+def _mean(x: float, y: float) -> float:
+    """Geometric mean; exactly ``x`` for equal values (a material with itself)."""
+    return x if x == y else math.sqrt(x * y)
+
+
+def mix_lammps(a: ContactModel, b: ContactModel) -> ContactModel:
+    """The contact of two different materials, as LAMMPS ``pair_style granular`` mixes
+    the coefficients of types i and j when no ``pair_coeff i j`` is given (LAMMPS manual,
+    pair_granular, "Mixing"): the geometric mean of every coefficient (friction, rolling
+    friction, damping ratios, kn/ks, Poisson's ratio), except the modulus of a Hertz law,
+    mixed as ``hertz/material``'s ``E_eff = ((1 - nu_i^2)/E_i + (1 - nu_j^2)/E_j)^-1``,
+    i.e. with ``E*_i = E_i / (2 (1 - nu_i^2))`` the harmonic form
+    ``E*_ij = 2 / (1/E*_i + 1/E*_j)``. The linear law's E* (``kn = A E* / L``) mixes like
+    LAMMPS ``hooke``'s kn, geometrically. Law and dashpot mode are not mixed: they must
+    agree (``Materials``)."""
+    if a == b:
+        return a
+    if a.law == "hertz_mindlin" and a.e_star != b.e_star:
+        e_star = 2.0 / (1.0 / a.e_star + 1.0 / b.e_star)
+    else:
+        e_star = _mean(a.e_star, b.e_star)
+    return ContactModel(
+        e_star=e_star, stiffness_ratio=_mean(a.stiffness_ratio, b.stiffness_ratio),
+        friction=_mean(a.friction, b.friction), rolling_friction=_mean(a.rolling_friction, b.rolling_friction),
+        normal_damping=_mean(a.normal_damping, b.normal_damping),
+        shear_damping=_mean(a.shear_damping, b.shear_damping), dashpot_mode=a.dashpot_mode,
+        source=a.source, law=a.law, poisson_ratio=_mean(a.poisson_ratio, b.poisson_ratio))
+
+
+# Mixing rules: the contact model of a pair of different materials (swappable by name).
+MIXING = {"lammps": mix_lammps}
+
+
+@dataclass(frozen=True)
+class Materials:
+    """A contact model per material (``Particles.material`` indexes ``models``) and per
+    ordered pair of materials: ``interfaces`` ``{(i, j): ContactModel}`` where given (the
+    pair's own calibration, PFC's contact model assignment per group pair), else the
+    ``mixing`` rule of ``MIXING``. One law and one dashpot mode for all (the kernels take
+    one law code per scene). ``table()`` is the kernels' coefficient table."""
+
+    models: tuple
+    interfaces: dict = field(default_factory=dict)
+    mixing: str = "lammps"
+
+    def __post_init__(self):
+        models = tuple(self.models)
+        if not models or not all(isinstance(m, ContactModel) for m in models):
+            raise ConfigError("materials", self.models, "a non-empty list of ContactModel")
+        object.__setattr__(self, "models", models)
+        if self.mixing not in MIXING:
+            raise ConfigError("materials.mixing", self.mixing, f"one of {sorted(MIXING)}")
+        inter = {}
+        for key, m in dict(self.interfaces).items():
+            i, j = key
+            if not (0 <= i < len(models) and 0 <= j < len(models) and i != j) or not isinstance(m, ContactModel):
+                raise ConfigError("materials.interfaces", key, f"a pair of two different materials in [0, {len(models)}) "
+                                  "mapped to a ContactModel")
+            if inter.get((j, i), m) != m:
+                raise ConfigError("materials.interfaces", key, "one model per pair (i, j) and (j, i)")
+            inter[(i, j)] = inter[(j, i)] = m
+        object.__setattr__(self, "interfaces", inter)
+        for k, m in [(f"materials[{i}]", m) for i, m in enumerate(models)] + \
+                [(f"materials.interfaces[{i}, {j}]", m) for (i, j), m in inter.items()]:
+            for attr in ("law", "dashpot_mode"):
+                if getattr(m, attr) != getattr(models[0], attr):
+                    raise ConfigError(f"{k}.{attr}", getattr(m, attr),
+                                      f"{getattr(models[0], attr)!r}, material 0's: one {attr} for every material")
+        n = len(models)
+        table = np.empty((n * n, laws.N_COEF))
+        for i in range(n):
+            for j in range(n):
+                table[i * n + j] = self.pair(i, j).coefficients()
+        object.__setattr__(self, "_table", table)
+
+    @classmethod
+    def of(cls, model) -> "Materials":
+        """``model`` if it is a ``Materials``, else the one material ``model``."""
+        return model if isinstance(model, Materials) else cls((model,))
+
+    @property
+    def n(self) -> int:
+        return len(self.models)
+
+    def pair(self, i: int, j: int) -> ContactModel:
+        """The contact model of a contact between materials ``i`` and ``j``."""
+        if i == j:
+            return self.models[i]
+        m = self.interfaces.get((i, j))
+        return m if m is not None else MIXING[self.mixing](self.models[i], self.models[j])
+
+    @property
+    def law_code(self) -> int:
+        return self.models[0].law_code
+
+    def table(self) -> np.ndarray:
+        """The kernels' coefficient table: row ``i n + j`` is ``pair(i, j).coefficients()``."""
+        return self._table
+
+    def stiffness(self, kind: int, ra, rb=None, overlap=None, mat_a=0, mat_b=None):
+        """``ContactModel.stiffness`` of contacts between materials ``mat_a`` and ``mat_b``
+        (scalars or arrays like ``ra``; walls and equal neighbours: ``mat_b = mat_a``)."""
+        ra = np.atleast_1d(np.asarray(ra, float))
+        rb = ra if rb is None else np.broadcast_to(np.asarray(rb, float), ra.shape)
+        if overlap is None:
+            overlap = self.models[0].reference_overlap * ra
+        ov = np.broadcast_to(np.asarray(overlap, float), ra.shape)
+        ma = np.broadcast_to(np.asarray(mat_a, np.int64), ra.shape)
+        mb = ma if mat_b is None else np.broadcast_to(np.asarray(mat_b, np.int64), ra.shape)
+        rows = np.ascontiguousarray(ma * self.n + mb) if self.n > 1 else np.zeros(ra.shape, np.int64)
+        ones = np.ones(ra.shape)
+        _, kn, ks, kr = laws.stiffness(self.law_code, self._table, rows, kind, np.ascontiguousarray(ra),
+                                      np.ascontiguousarray(rb), ones, ones, np.ascontiguousarray(ov))
+        return kn, ks, kr
+
+    def wall_normal_stiffness(self, radius: float, force: float | None = None) -> float:
+        """The stiffest material's ``ContactModel.wall_normal_stiffness`` (N/m)."""
+        return max(m.wall_normal_stiffness(radius, force) for m in self.models)
+
+
 def _motion(n, fixed, vx, vz, w) -> np.ndarray:
     motion = np.zeros(n, np.int8)
     if fixed is None:
@@ -238,6 +362,16 @@ def _motion(n, fixed, vx, vz, w) -> np.ndarray:
             raise ConfigError(f"particles.{name}", "non-zero on a fixed particle", "zero: a fixed body does not move")
     motion[fixed] = 2  # kernels.FIXED
     return motion
+
+
+def _material(n, material) -> np.ndarray:
+    if material is None:
+        return np.zeros(n, np.int16)
+    mat = np.asarray(material)
+    if mat.shape != (n,) or mat.dtype.kind not in "iu" or (n and (mat.min() < 0 or mat.max() > 32767)):
+        raise ConfigError("particles.material", f"shape {mat.shape}, dtype {mat.dtype}",
+                          f"{n} material indices (integers in [0, 32767])")
+    return mat.astype(np.int16)
 
 
 def disk_mass(r: np.ndarray, density: float) -> np.ndarray:
@@ -259,7 +393,8 @@ class Particles:
     fx, fz, tq : last unbalanced force (N) and torque (N m); xref, zref : positions at the last rebuild; removed_step : step of
     removal (>0 eroded into the pipe, <0 left the domain); status : instability code;
     calm : consecutive calm steps; x_calm, z_calm : where the calm began (m); fx_sleep, fz_sleep, tq_sleep : net force (N) and torque
-    (N m) a body fell asleep with (``sleep.SleepPolicy``).
+    (N m) a body fell asleep with (``sleep.SleepPolicy``); material : index of the body's
+    contact material (``Materials``, default 0).
     """
 
     x: np.ndarray
@@ -291,20 +426,25 @@ class Particles:
     fx_sleep: np.ndarray
     fz_sleep: np.ndarray
     tq_sleep: np.ndarray
+    material: np.ndarray
 
     FIELDS = ("x", "z", "vx", "vz", "w", "r", "m", "inertia", "ids", "alive", "ext_fx",
               "ext_fz", "x0", "z0", "layer", "fx", "fz", "tq", "xref", "zref",
               "removed_step", "status", "motion", "calm", "x_calm", "z_calm", "fx_sleep", "fz_sleep",
-              "tq_sleep")
+              "tq_sleep", "material")
     # Fields a state written before still bodies existed lacks: (dtype, fill value).
     LATER_FIELDS = {"motion": (np.int8, 0), "calm": (np.int32, 0), "x_calm": (float, 0.0),
                     "z_calm": (float, 0.0), "fx_sleep": (float, 0.0),
-                    "fz_sleep": (float, 0.0), "tq_sleep": (float, 0.0)}
+                    "fz_sleep": (float, 0.0), "tq_sleep": (float, 0.0),
+                    # and before per-material contacts: every body is material 0
+                    "material": (np.int16, 0)}
 
     @classmethod
-    def create(cls, x, z, r, density, vx=None, vz=None, w=None, ids=None, layer=None, fixed=None):
+    def create(cls, x, z, r, density, vx=None, vz=None, w=None, ids=None, layer=None, fixed=None,
+               material=None):
         """Disks of radius ``r`` (m) and ``density`` (kg/m^3); ``fixed`` (bool mask) marks
-        bodies that are never integrated (their velocity is zero)."""
+        bodies that are never integrated (their velocity is zero); ``material`` (ints
+        >= 0, default 0) indexes the scene's ``Materials``."""
         x = np.ascontiguousarray(x, float)
         z = np.ascontiguousarray(z, float)
         r = np.ascontiguousarray(r, float)
@@ -330,6 +470,7 @@ class Particles:
             removed_step=np.zeros(n, np.int64), status=np.zeros(n, np.int8),
             motion=_motion(n, fixed, vx, vz, w), calm=np.zeros(n, np.int32), x_calm=x.copy(), z_calm=z.copy(),
             fx_sleep=zeros(), fz_sleep=zeros(), tq_sleep=zeros(),
+            material=_material(n, material),
         )
 
     def __len__(self):
@@ -412,13 +553,16 @@ class Walls:
         except ValueError:
             raise ConfigError("wall", name, f"one of {self.names}") from None
 
-    def arrays(self, model: ContactModel):
-        """Kernel arrays: kind, geom, vel, mu, mu_r (wall friction defaults to the model's)."""
+    def arrays(self, model: ContactModel | None = None):
+        """Kernel arrays: kind, geom, vel, mu, mu_r (wall friction defaults to the model's;
+        without a model it stays NaN, and the kernel takes the touching particle's
+        material friction)."""
         n = len(self.names)
         mu = np.array(self.mu, float) if n else np.zeros(0)
         mur = np.array(self.mu_r, float) if n else np.zeros(0)
-        mu = np.where(np.isnan(mu), model.friction, mu)
-        mur = np.where(np.isnan(mur), model.rolling_friction, mur)
+        if model is not None:
+            mu = np.where(np.isnan(mu), model.friction, mu)
+            mur = np.where(np.isnan(mur), model.rolling_friction, mur)
         return (np.array(self.kind, np.int32).reshape(n),
                 np.array(self.geom, float).reshape(n, 6),
                 np.array(self.vel, float).reshape(n, 2), mu, mur)

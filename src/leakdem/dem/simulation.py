@@ -21,7 +21,7 @@ from ..errors import ConfigError, InstabilityError
 from ..io import atomic_h5
 from . import geometry, kernels, law, partition
 from .geometry import closest_point
-from .model import ContactModel, Particles, Walls
+from .model import ContactModel, Materials, Particles, Walls
 from .sleep import SleepPolicy
 
 CHECKPOINT_FORMAT = "leakdem-dem-checkpoint-1"
@@ -37,7 +37,7 @@ STATE_UNITS = {
         "inertia": "kg m^2/m", "ids": "1", "alive": "1", "ext_fx": "N/m", "ext_fz": "N/m",
         "x0": "m", "z0": "m", "layer": "1", "fx": "N/m", "fz": "N/m", "tq": "N m/m",
         "xref": "m", "zref": "m", "removed_step": "1", "status": "1", "motion": "1", "calm": "1", "x_calm": "m", "z_calm": "m",
-        "fx_sleep": "N/m", "fz_sleep": "N/m", "tq_sleep": "N m/m",
+        "fx_sleep": "N/m", "fz_sleep": "N/m", "tq_sleep": "N m/m", "material": "1",
     },
     "engine": {
         "nb_start": "1", "nb_j": "1",
@@ -98,7 +98,7 @@ class Contacts:
         return self.i.shape[0]
 
 
-def critical_timestep(particles: Particles, model: ContactModel, contacts: Contacts | None = None,
+def critical_timestep(particles: Particles, model: ContactModel | Materials, contacts: Contacts | None = None,
                       coordination: float = 4.0) -> float:
     """PFC-style critical timestep (s): ``min over bodies of sqrt(m / k_tran), sqrt(I / k_rot)``.
 
@@ -108,31 +108,40 @@ def critical_timestep(particles: Particles, model: ContactModel, contacts: Conta
     changes, each body is credited with at least ``coordination`` contacts with an equal
     neighbour (linear: ``kn = E* t``; an overlap-dependent law: at its reference overlap,
     ``ContactModel.reference_overlap``), so the estimate is valid before contacts form
-    and stays conservative while they do.
+    and stays conservative while they do. With several materials (``Materials``) each
+    contact takes its pair's row, and a body's credit is that of its stiffest pair row
+    (its material with any material, itself included).
     """
+    mats = Materials.of(model)
+    mat = particles.material
     alive = particles.alive
     m = particles.m[alive]
     inertia = particles.inertia[alive]
     r = particles.r[alive]
     if m.size == 0:
         return math.inf
-    kn0, ks0, kr0 = model.stiffness(law.EQUAL, r)
+    kn0, ks0, kr0 = mats.stiffness(law.EQUAL, r, mat_a=mat[alive], mat_b=mat[alive])
     k_tran = coordination * (kn0 + ks0)
     k_rot = coordination * (ks0 * r * r + kr0)
+    for j in range(mats.n if mats.n > 1 else 0):  # the stiffest row of each body's material
+        knj, ksj, krj = mats.stiffness(law.EQUAL, r, mat_a=mat[alive], mat_b=j)
+        k_tran = np.maximum(k_tran, coordination * (knj + ksj))
+        k_rot = np.maximum(k_rot, coordination * (ksj * r * r + krj))
     if contacts is not None and len(contacts) + contacts.wall_p.shape[0] > 0:
         idx = np.cumsum(alive) - 1  # all-particle index -> alive index
         kt = np.zeros(m.shape)
         kr_ = np.zeros(m.shape)
         ra = particles.r[contacts.i]
         rb = particles.r[contacts.j]
-        kn, ks, kr = model.stiffness(law.PAIR, ra, rb, ra + rb - np.hypot(contacts.lx, contacts.lz))
+        kn, ks, kr = mats.stiffness(law.PAIR, ra, rb, ra + rb - np.hypot(contacts.lx, contacts.lz),
+                                    mat[contacts.i], mat[contacts.j])
         for body, rad in ((contacts.i, ra), (contacts.j, rb)):
             np.add.at(kt, idx[body], kn + ks)
             np.add.at(kr_, idx[body], ks * rad * rad + kr)
         wp = contacts.wall_p
         rw = particles.r[wp]
-        knw, ksw, krw = model.stiffness(law.WALL, rw, rw, rw - np.hypot(particles.x[wp] - contacts.wall_cx,
-                                                                         particles.z[wp] - contacts.wall_cz))
+        knw, ksw, krw = mats.stiffness(law.WALL, rw, rw, rw - np.hypot(particles.x[wp] - contacts.wall_cx,
+                                                                        particles.z[wp] - contacts.wall_cz), mat[wp])
         np.add.at(kt, idx[wp], knw + ksw)
         np.add.at(kr_, idx[wp], ksw * rw * rw + krw)
         k_tran = np.maximum(k_tran, kt)
@@ -147,7 +156,10 @@ class Simulation:
     ----------
     particles : Particles
     walls : Walls
-    model : ContactModel
+    model : ContactModel or Materials
+        One contact model for every body, or one per material (``Particles.material``
+        indexes ``Materials.models``). ``self.model`` is material 0's model,
+        ``self.materials`` the table.
     dt : float, optional
         Timestep (s). Refused if above the critical estimate; default
         ``timestep_safety * critical_timestep``.
@@ -171,7 +183,7 @@ class Simulation:
                  domain=None, max_overlap_ratio=0.5, energy_check_interval=1000):
         self.p = particles
         self.walls = walls
-        self.model = model
+        self._set_materials(model)
         if not 0.0 < timestep_safety <= 1.0:
             raise ConfigError("dem.timestep_safety", timestep_safety, "a fraction in (0, 1]")
         self.timestep_safety = float(timestep_safety)
@@ -185,7 +197,7 @@ class Simulation:
             raise ConfigError("dem.max_overlap_ratio", max_overlap_ratio, "a fraction in (0, 1]")
         self.max_overlap_ratio = float(max_overlap_ratio)
         self.energy_check_interval = int(energy_check_interval)
-        (self.wkind, self.wgeom, self.wvel, self.wmu, self.wmur) = walls.arrays(model)
+        (self.wkind, self.wgeom, self.wvel, self.wmu, self.wmur) = walls.arrays()
         nw = len(walls.names)
         self.wforce = np.zeros((nw, 2))
         self.wdisp = np.zeros(nw)
@@ -245,7 +257,7 @@ class Simulation:
     def _resolve_dt(self, dt):
         if hasattr(self, "step"):
             self.clock_step, self.clock_time = self.step, self.time
-        crit = critical_timestep(self.p, self.model, self.contacts())
+        crit = critical_timestep(self.p, self.materials, self.contacts())
         self.dt_critical = crit
         if dt is None:
             self.dt = self.timestep_safety * crit
@@ -333,12 +345,21 @@ class Simulation:
     def set_timestep(self, dt) -> None:
         self._resolve_dt(dt)
 
-    def set_model(self, model: ContactModel) -> None:
+    def set_model(self, model: ContactModel | Materials) -> None:
         """Switch the contact model (e.g. friction on after a frictionless compaction).
 
         Walls without their own friction take the new model's."""
-        self.model = model
-        _, _, _, self.wmu, self.wmur = self.walls.arrays(model)
+        self._set_materials(model)
+        _, _, _, self.wmu, self.wmur = self.walls.arrays()
+
+    def _set_materials(self, model) -> None:
+        mats = Materials.of(model)
+        mat = self.p.material
+        if len(self.p) and mat.max() >= mats.n:
+            raise ConfigError("particles.material", int(mat.max()),
+                              f"material indices in [0, {mats.n}) (the contact model has {mats.n} material(s))")
+        self.materials = mats
+        self.model = mats.models[0]
 
     def scale_radii(self, factor: float) -> None:
         """Grow (or shrink) every radius by ``factor``, keeping each particle's density;
@@ -475,7 +496,8 @@ class Simulation:
         self.wforce[iw] = 0.0
         self.rebuild()
 
-    def add_particles(self, x, z, r, density, vx=None, vz=None, w=None, layer=None, fixed=None) -> np.ndarray:
+    def add_particles(self, x, z, r, density, vx=None, vz=None, w=None, layer=None, fixed=None,
+                      material=None) -> np.ndarray:
         """Insert disks into the running scene; return their new persistent ids.
 
         Every per-particle array (``Particles.FIELDS``) grows by the new disks' values
@@ -484,7 +506,7 @@ class Simulation:
         lighter than the running timestep allows (their own critical estimate >= dt);
         placing them without overlap is the caller's task (see ``scene.Pourer``). ``fixed``
         marks disks that are never integrated (``Particles.create``)."""
-        new = Particles.create(x, z, r, density, vx=vx, vz=vz, w=w, layer=layer, fixed=fixed)
+        new = Particles.create(x, z, r, density, vx=vx, vz=vz, w=w, layer=layer, fixed=fixed, material=material)
         n_new = len(new)
         if n_new == 0:
             return np.zeros(0, np.int64)
@@ -493,7 +515,10 @@ class Simulation:
             bad = ~(np.isfinite(v) & (v > lo) & (v < hi))
             if bad.any():
                 raise ConfigError(f"add_particles.{key}", float(v[bad][0]), f"a position inside the domain ({lo:.4g}, {hi:.4g}) m")
-        crit = critical_timestep(new, self.model)
+        if len(new) and new.material.max() >= self.materials.n:
+            raise ConfigError("add_particles.material", int(new.material.max()),
+                              f"material indices in [0, {self.materials.n})")
+        crit = critical_timestep(new, self.materials)
         if self.dt > crit:
             raise ConfigError("add_particles.r", float(new.r.min()),
                               f"disks whose critical step ({crit:.4g} s) is at least the running dt {self.dt:.4g} s "
@@ -560,17 +585,18 @@ class Simulation:
         p = self.p
         status = p.status.copy()
         flags = self.flags.copy()
-        law, coef = self.model.law_code, self.model.coefficients()
+        mats = self.materials
+        law, coef = mats.law_code, mats.table()
         # Every contact is evaluated, still bodies' included (all treated as awake).
         awake = np.zeros(len(p), np.int8)
         wake = np.zeros(len(p), np.uint8)
         kernels._pair_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake, False,
                              self.nb_start, self.nb_j, self.hist.copy(), self.out, status, flags,
-                             law, coef, 0.0, 1.0)
+                             law, coef, mats.n, p.material, 0.0, 1.0)
         kernels._wall_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake, self.ws_p,
                              self.ws_wall, self.ws_hist.copy(), self.ws_out, self.wkind,
                              self.wgeom, self.wvel, np.ones(self.wkind.shape[0], np.bool_),
-                             self.wmu, self.wmur, status, flags, law, coef, 0.0, 1.0)
+                             self.wmu, self.wmur, status, flags, law, coef, mats.n, p.material, 0.0, 1.0)
 
     # ------------------------------------------------------------------ running
     def run(self, n_steps: int, observers=(), progress=None) -> None:
@@ -604,7 +630,7 @@ class Simulation:
 
     def _advance(self, n: int) -> int:
         p = self.p
-        m = self.model
+        m = self.materials
         before = self.step
         n_alive = int(p.alive.sum())
         done, code = kernels.advance(
@@ -614,7 +640,7 @@ class Simulation:
             self.ws_start, self.ws_p, self.ws_wall, self.ws_hist, self.ws_out,
             self.wkind, self.wgeom, self.wvel, self.wmu, self.wmur, self.wforce, self.wdisp,
             self.servo_target, self.servo_dir, self.servo_gain, self.servo_vmax, self.pipe,
-            self.domain, m.law_code, m.coefficients(), self.dt, self.gravity[0],
+            self.domain, m.law_code, m.table(), m.n, p.material, self.dt, self.gravity[0],
             self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio,
             p.motion, self.wake, p.calm, p.x_calm, p.z_calm, p.fx_sleep, p.fz_sleep, p.tq_sleep,
             self._sleep_row())
@@ -793,6 +819,14 @@ class Simulation:
         m = group.create_group("model")
         for k, v in self.model.__dict__.items():
             m.attrs[k] = v
+        # Every material's model and the explicit interfaces (``model`` is material 0's).
+        mg = group.create_group("materials")
+        mg.attrs["mixing"] = self.materials.mixing
+        for name, mod in [(str(i), mod) for i, mod in enumerate(self.materials.models)] + \
+                [(f"{i}-{j}", mod) for (i, j), mod in self.materials.interfaces.items() if i < j]:
+            g_ = mg.create_group(name)
+            for k, v in mod.__dict__.items():
+                g_.attrs[k] = v
         w = group.create_group("walls")
         w.attrs["names"] = np.array(self.walls.names, dtype="S")
         w.attrs["pipe"] = self.walls.pipe if self.walls.pipe is not None else ()
@@ -821,14 +855,22 @@ class Simulation:
         p = Particles(**{name: gp[name][()] if name in gp else
                          np.full(n, Particles.LATER_FIELDS[name][1], Particles.LATER_FIELDS[name][0])
                          for name in Particles.FIELDS})
-        model = ContactModel(**{k: (v.item() if hasattr(v, "item") else v)
-                                for k, v in group["model"].attrs.items()})
+        def _model(g):
+            return ContactModel(**{k: (v.item() if hasattr(v, "item") else v) for k, v in g.attrs.items()})
+        model = _model(group["model"])
+        if "materials" in group:  # older files: one material
+            mg = group["materials"]
+            names = list(mg)
+            model = Materials(tuple(_model(mg[str(i)]) for i in range(sum("-" not in k for k in names))),
+                              {tuple(int(v) for v in k.split("-")): _model(mg[k]) for k in names if "-" in k},
+                              str(mg.attrs["mixing"]))
         walls = Walls()
         walls.names = [n.decode() for n in group["walls"].attrs["names"]]
         pipe = group["walls"].attrs["pipe"]
         walls.pipe = tuple(float(v) for v in pipe) if len(pipe) else None
         sim = cls.__new__(cls)
-        sim.p, sim.walls, sim.model = p, walls, model
+        sim.p, sim.walls = p, walls
+        sim._set_materials(model)
         s = group["engine"]
         for name in cls._STATE_ARRAYS:
             setattr(sim, name, s[name][()])
