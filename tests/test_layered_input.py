@@ -67,11 +67,58 @@ def test_bad_layers_name_the_key(patch, key):
 
 
 @pytest.mark.parametrize("key", ["friction", "rolling_friction", "e_star", "stiffness_ratio", "normal_damping"])
-def test_per_layer_contact_parameters_are_refused_not_ignored(key):
+def test_a_contact_key_beside_the_layer_keys_is_refused_pointing_to_its_contact(key):
     with pytest.raises(ConfigError) as err:
         RunConfig.from_dict(_layers({"top": 2.0, key: 0.5}, {}))
     msg = str(err.value)
-    assert f"particles.layers[0].{key}" in msg and "not yet supported" in msg
+    assert f"particles.layers[0].{key}" in msg and "particles.layers[0].contact" in msg
+
+
+BAD_LAYER_CONTACT = [
+    ({"friction": -0.1}, "particles.layers[1].contact.friction", "[0.0, inf)"),
+    ({"rolling_friction": "high"}, "particles.layers[1].contact.rolling_friction", "finite number"),
+    ({"e_star": 0.0}, "particles.layers[1].contact.e_star", "(0.0, inf)"),
+    ({"stiffness_ratio": -2.0}, "particles.layers[1].contact.stiffness_ratio", "(0.0, inf)"),
+    ({"normal_damping": 1.0}, "particles.layers[1].contact.normal_damping", "[0.0, 1.0)"),
+    ({"shear_damping": -0.5}, "particles.layers[1].contact.shear_damping", "[0.0, 1.0)"),
+    ({"poisson_ratio": 0.5}, "particles.layers[1].contact.poisson_ratio", "[0.0, 0.5)"),
+    ({"source": "lab"}, "particles.layers[1].contact.source", "one of"),
+    ({"source": "calibrated"}, "particles.layers[1].contact.source", "table2"),
+    ({"friction": 0.5}, "particles.layers[1].contact.source", "table2"),   # inherits calibrated
+    ({"law": "hertz_mindlin"}, "particles.layers[1].contact.law", "one law for the whole ground"),
+    ({"dashpot_mode": "slip_off"}, "particles.layers[1].contact.dashpot_mode", "one dashpot_mode"),
+    ({"colour": "red"}, "particles.layers[1].contact.colour", "layer contact keys"),
+    ("rough", "particles.layers[1].contact", "a mapping"),
+]
+
+
+@pytest.mark.parametrize("contact, key, allowed", BAD_LAYER_CONTACT,
+                         ids=[f"{k.rsplit('.', 1)[-1]}-{i}" for i, (_, k, _) in enumerate(BAD_LAYER_CONTACT)])
+def test_bad_per_layer_contact_names_key_value_and_what_is_allowed(contact, key, allowed):
+    patch = _layers({"top": 2.0}, {"contact": contact})
+    if not (isinstance(contact, dict) and ("source" in contact or list(contact) == ["friction"])):
+        patch["contact"] = {"source": "table2"}
+    with pytest.raises(ConfigError) as err:
+        RunConfig.from_dict(patch)
+    msg = str(err.value)
+    assert msg.startswith(f"{key} = ") and allowed in msg and "expected" in msg
+
+
+def test_per_layer_contact_loads_into_one_material_per_layer():
+    from leakdem.scenes.bed import ground_layers, scene_materials
+    run = RunConfig.from_dict({**_layers({"top": 2.0}, {"contact": {"friction": 0.6, "e_star": 2e7}}),
+                               "contact": {"source": "table2", "friction": 0.3}})
+    mats = scene_materials(run.scene)
+    assert mats.n == 2 and mats.models[0] == run.scene.contact
+    assert mats.models[1].friction == 0.6 and mats.models[1].e_star == 2e7
+    assert mats.models[1].rolling_friction == run.scene.contact.rolling_friction  # not overridden
+    assert mats.pair(0, 1).friction == pytest.approx((0.3 * 0.6) ** 0.5)
+    rec = ground_layers(run.scene)
+    assert [L["contact"]["per_layer"] for L in rec] == [True, True]
+    assert rec[1]["contact"]["friction"] == 0.6 and rec[1]["contact"]["overrides"] == {"friction": 0.6, "e_star": 2e7}
+    # a layer's own contact with a calibrated contact section: used as written (table2)
+    run2 = RunConfig.from_dict(_layers({"top": 2.0}, {"contact": {"friction": 0.6, "source": "table2"}}))
+    assert scene_materials(run2.scene).models[1].source == "table2"
 
 
 def test_layers_load_and_reach_the_seepage_model():

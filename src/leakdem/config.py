@@ -235,9 +235,30 @@ class GeometryConfig:
 
 
 # The keys of one ground layer (particles.layers); a key a layer leaves out takes the
-# particles section's value. Contact keys are refused: the compiled kernels take one
-# material for all particles, so per-layer contact parameters are not yet supported.
-LAYER_KEYS = ("name", "top", "thickness", "r_min", "r_max", "density")
+# particles section's value. ``contact`` overrides contact-section keys for the layer's
+# grains (a material per layer); law and dashpot mode stay one per scene.
+LAYER_KEYS = ("name", "top", "thickness", "r_min", "r_max", "density", "contact")
+LAYER_CONTACT_KEYS = ("friction", "rolling_friction", "stiffness_ratio", "e_star", "normal_damping",
+                      "shear_damping", "poisson_ratio", "source")
+
+
+def _layer_contact(key, data) -> dict:
+    """A layer's ``contact`` mapping, each value checked as the contact section checks it."""
+    if not isinstance(data, dict):
+        raise ConfigError(key, data, f"a mapping with keys from {list(LAYER_CONTACT_KEYS)}")
+    for k, v in data.items():
+        if k in ("law", "dashpot_mode"):
+            raise ConfigError(f"{key}.{k}", v, f"no per-layer {k}: the kernels take one {k} for the whole "
+                              f"ground; set contact.{k}")
+        if k not in LAYER_CONTACT_KEYS:
+            raise ConfigError(f"{key}.{k}", v, f"one of the layer contact keys {list(LAYER_CONTACT_KEYS)}")
+        try:
+            ContactModel(**{k: v})
+        except ConfigError as exc:
+            raise ConfigError(f"{key}.{k}", v, exc.allowed) from None
+        except TypeError:
+            raise ConfigError(f"{key}.{k}", v, "a number") from None
+    return {k: (v if k == "source" else float(v)) for k, v in data.items()}
 
 
 def _layer_from_dict(i, data, base) -> "GroundLayer":
@@ -247,10 +268,8 @@ def _layer_from_dict(i, data, base) -> "GroundLayer":
     contact = {f.name for f in dataclasses.fields(ContactModel)}
     for k, v in data.items():
         if k in contact:
-            raise ConfigError(f"{key}.{k}", v,
-                              "no per-layer contact parameter: per-layer contact parameters are not yet "
-                              "supported (the kernels take one material); every layer uses the contact "
-                              "section (contact.*, as calibrated)")
+            raise ConfigError(f"{key}.{k}", v, f"a layer's contact parameter under {key}.contact "
+                              f"({{contact: {{{k}: ...}}}}), keys {list(LAYER_CONTACT_KEYS)}")
         if k not in LAYER_KEYS:
             raise ConfigError(f"{key}.{k}", v, f"one of the layer keys {list(LAYER_KEYS)}")
     out = {"name": data.get("name", f"layer{i}")}
@@ -273,6 +292,7 @@ def _layer_from_dict(i, data, base) -> "GroundLayer":
         out[k] = float(v)
     if out["r_min"] > out["r_max"]:
         raise ConfigError(f"{key}.r_min", out["r_min"], f"a radius <= the layer's r_max = {out['r_max']}")
+    out["contact"] = _layer_contact(f"{key}.contact", data.get("contact") or {})
     return GroundLayer(**out)
 
 
@@ -280,7 +300,8 @@ def _layer_from_dict(i, data, base) -> "GroundLayer":
 class GroundLayer:
     """One horizontal layer of the ground: its top elevation or thickness (m; the last
     layer may give neither and reach the surface), radii at the paper's scale (m, times
-    particles.particle_scale) and solid density (kg/m3)."""
+    particles.particle_scale) and solid density (kg/m3); contact: the contact-section keys
+    this layer's grains override (empty: the contact section's material)."""
 
     name: str = ""
     top: float | None = None
@@ -288,6 +309,7 @@ class GroundLayer:
     r_min: float = 0.006
     r_max: float = 0.009
     density: float = 1800.0
+    contact: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -494,6 +516,19 @@ class SceneConfig:
 
     def __post_init__(self):
         self.particles.bands(self.geometry.height)  # the layers tile the box
+        for i, layer in enumerate(self.particles.layers):
+            # A layer's own material: one law and dashpot mode (refused in the layer), and
+            # no calibration of its own yet, so its values are used as written.
+            if layer.contact and layer.contact.get("source", self.contact.source) != "table2":
+                raise ConfigError(f"particles.layers[{i}].contact.source", layer.contact.get("source", self.contact.source),
+                                  "table2: a layer's own contact parameters are used as written (a direct-shear "
+                                  "calibration per layer is not available; leave the layer's contact out to use "
+                                  "the contact section, calibrated with contact.source: calibrated)")
+            if layer.contact:
+                try:
+                    dataclasses.replace(self.contact, **layer.contact)
+                except ConfigError as exc:
+                    raise ConfigError(f"particles.layers[{i}].{exc.key}", exc.value, exc.allowed) from None
 
     @classmethod
     def from_dict(cls, data: dict) -> "SceneConfig":

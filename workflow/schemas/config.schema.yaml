@@ -78,8 +78,9 @@ properties:
           keys above); each layer has top (its top elevation, m) or thickness (m), the last may give
           neither and reach the surface; r_min, r_max (m, at the paper''s scale, times particle_scale)
           and density (kg/m3), each defaulting to the keys above; name (text). The layers must tile
-          the box from 0 to geometry.height. Every layer uses the one contact section (per-layer
-          contact parameters are not yet supported and are refused)'
+          the box from 0 to geometry.height. A layer may carry contact, a mapping of contact-section
+          keys overriding the contact section for its grains (a material per layer; pairs of layers
+          mixed as LAMMPS pair granular does); without any, every layer uses the contact section'
         type: array
         items:
           type: object
@@ -107,6 +108,54 @@ properties:
               description: solid density (kg/m3); default particles.density
               type: number
               exclusiveMinimum: 0
+            contact:
+              description: 'this layer''s own contact parameters, overriding the contact section''s for its
+                grains (default {}: the section''s); keys friction (-, >= 0), rolling_friction (-, >= 0),
+                stiffness_ratio (-, > 0), e_star (Pa, > 0), normal_damping, shear_damping (-, in [0, 1)),
+                poisson_ratio (-, in [0, 0.5)), source (table2 only: a layer''s own values are used as
+                written, not calibrated). law and dashpot_mode are one per ground (contact.law,
+                contact.dashpot_mode) and refused here. Two different layers touch with the mixed model:
+                geometric means, the hertz_mindlin modulus as 2 / (1/E*_i + 1/E*_j)'
+              type: object
+              additionalProperties: false
+              default: {}
+              properties:
+                friction:
+                  description: sliding friction coefficient of the layer's grains (-)
+                  type: number
+                  minimum: 0
+                rolling_friction:
+                  description: rolling resistance coefficient of the layer's grains (-)
+                  type: number
+                  minimum: 0
+                stiffness_ratio:
+                  description: kn / ks of the linear law (-)
+                  type: number
+                  exclusiveMinimum: 0
+                e_star:
+                  description: effective modulus E* (Pa)
+                  type: number
+                  exclusiveMinimum: 0
+                normal_damping:
+                  description: critical damping ratio of the normal dashpot (-)
+                  type: number
+                  minimum: 0
+                  exclusiveMaximum: 1
+                shear_damping:
+                  description: critical damping ratio of the shear dashpot (-)
+                  type: number
+                  minimum: 0
+                  exclusiveMaximum: 1
+                poisson_ratio:
+                  description: Poisson's ratio (-), read by hertz_mindlin only
+                  type: number
+                  minimum: 0
+                  exclusiveMaximum: 0.5
+                source:
+                  description: where the layer's values come from; table2 (as written) is the only choice
+                  type: string
+                  enum:
+                  - table2
         default: []
   contact:
     description: The contact law and its coefficients; the default is the paper's (Table 2), PFC linear with rrlinear rolling resistance.

@@ -41,6 +41,7 @@ import numpy as np
 
 from ..config import SceneConfig
 from ..dem import ContactModel, Particles, Simulation, Walls
+from ..dem.model import Materials
 from ..errors import ConfigError
 from ..artefacts import BED, open_artefact
 from ..errors import RunFailedError
@@ -115,18 +116,41 @@ def _band_sites(n, width, z0, z1, pipe, rng):
     raise GenerationError(f"could not place {n} particles in the band {z0:g} < z < {z1:g} m")
 
 
+def per_layer_contact(cfg: SceneConfig) -> bool:
+    """Whether some ground layer carries its own contact parameters (a material per layer)."""
+    return any(layer.contact for layer in cfg.particles.layers)
+
+
+def scene_materials(cfg: SceneConfig) -> Materials:
+    """The bed's contact materials: the contact section alone, or with per-layer contact
+    parameters one material per ground layer (material k = layer k, the section's keys
+    overridden by the layer's), mixed between layers by ``model.MIXING``'s rule."""
+    if not per_layer_contact(cfg):
+        return Materials.of(cfg.contact)
+    return Materials(tuple(dataclasses.replace(cfg.contact, **layer.contact) for layer in cfg.particles.layers))
+
+
+def _frictionless(mats: Materials) -> Materials:
+    return Materials(tuple(dataclasses.replace(m, friction=0.0, rolling_friction=0.0) for m in mats.models))
+
+
 def ground_layers(cfg: SceneConfig):
     """The configured layers as records: name, band (m), radii (m, scaled), density,
-    mean diameter, and the contact parameters every layer uses (the bed's one model)."""
-    pc, c = cfg.particles, cfg.contact
+    mean diameter, and the contact parameters the layer's grains use (its own material
+    with per-layer contact parameters, else the section's: ``per_layer``)."""
+    pc = cfg.particles
+    own = per_layer_contact(cfg)
+    mats = scene_materials(cfg)
     out = []
-    for z0, z1, layer in pc.bands(cfg.geometry.height):
+    for k, (z0, z1, layer) in enumerate(pc.bands(cfg.geometry.height)):
+        c = mats.models[k if own else 0]
         rmin, rmax = layer.r_min * pc.particle_scale, layer.r_max * pc.particle_scale
         out.append({"name": layer.name, "z_bottom": z0, "z_top": z1, "r_min": rmin, "r_max": rmax,
                     "density": layer.density, "mean_diameter": rmin + rmax,
-                    "contact": {"law": c.law, "source": c.source, "friction": c.friction,
-                                "rolling_friction": c.rolling_friction, "stiffness_ratio": c.stiffness_ratio,
-                                "per_layer": False}})
+                    "contact": {**{f: getattr(c, f) for f in ("law", "source", "friction", "rolling_friction",
+                                                           "stiffness_ratio", "e_star", "normal_damping",
+                                                           "shear_damping", "poisson_ratio", "dashpot_mode")},
+                                "per_layer": own, "overrides": dict(layer.contact)}})
     return out
 
 
@@ -314,13 +338,15 @@ def generate_bed(cfg: SceneConfig, progress=None):
     report = {"n_initial": int(r.size), "method": "frictionless radius expansion, then deposition"}
 
     # 1-2: frictionless compaction under a lid.
-    if pc.layers:  # per-disk density and ground layer
-        particles = Particles.create(x, z, r * shrink, 1.0, layer=lay)
+    mats = scene_materials(cfg)
+    if pc.layers:  # per-disk density and ground layer (and material, one per layer if they differ)
+        particles = Particles.create(x, z, r * shrink, 1.0, layer=lay,
+                                     material=lay if mats.n > 1 else None)
         particles.m *= rho
         particles.inertia *= rho
     else:
         particles = Particles.create(x, z, r * shrink, pc.density)
-    smooth = dataclasses.replace(cfg.contact, friction=0.0, rolling_friction=0.0)
+    smooth = _frictionless(mats) if mats.n > 1 else dataclasses.replace(cfg.contact, friction=0.0, rolling_friction=0.0)
     sim = Simulation(particles, _walls(cfg, lid_height=fill_h), smooth,
                      timestep_safety=cfg.dem.timestep_safety, gravity=(0.0, 0.0),
                      local_damping=bc.local_damping, skin=cfg.dem.skin_factor * 0.5 * (rmin + rmax),
@@ -348,7 +374,9 @@ def _deposit(sim: Simulation, cfg: SceneConfig, bar):
     particles = Particles.create(p.x[a], p.z[a], p.r[a], pc.density, ids=np.arange(int(a.sum())))
     if pc.layers:  # keep each disk's own density and ground layer
         particles.m[:], particles.inertia[:], particles.layer[:] = p.m[a], p.inertia[a], p.layer[a]
-    sim = Simulation(particles, _walls(cfg), cfg.contact, timestep_safety=cfg.dem.timestep_safety,
+        particles.material[:] = p.material[a]
+    mats = scene_materials(cfg)
+    sim = Simulation(particles, _walls(cfg), mats if mats.n > 1 else cfg.contact, timestep_safety=cfg.dem.timestep_safety,
                      local_damping=bc.local_damping, skin=cfg.dem.skin_factor * 0.5 * (rmin + rmax),
                      domain=_domain(cfg))
     _relax(sim, bc.ratio_tolerance, bc.max_steps, 1000, "deposition", bar)
@@ -536,4 +564,4 @@ def load_bed_state(path, expect_scale: float | None = None) -> Simulation:
 
 
 __all__ = ["generate_bed", "write_bed", "load_bed_state", "interior_porosity", "GenerationError",
-           "ContactModel", "ground_layers", "layer_interfaces"]
+           "ContactModel", "ground_layers", "layer_interfaces", "scene_materials", "per_layer_contact"]

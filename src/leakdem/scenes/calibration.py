@@ -32,6 +32,7 @@ from ..config import CALIBRATION_KNOBS, CalibrationConfig, SceneConfig, ShearCon
 from ..dem.model import ContactModel
 from ..errors import ConfigError
 from .mohr_coulomb import LAB_FRICTION_ANGLE_DEG, mohr_coulomb
+from .bed import per_layer_contact, scene_materials
 from .shear import make_sample, run_shear_test
 
 log = logging.getLogger(__name__)
@@ -238,7 +239,7 @@ def effective_config(raw: dict, calibration_path=None) -> tuple[dict, dict]:
                               "no calibration artefact with contact.source: table2 (the contact section is "
                               "used as written); set contact.source: calibrated to use one")
         c = ContactModel(**(raw.get("contact") or {}))
-        return raw, {"source": "table2", **{k: float(getattr(c, k)) for k in CALIBRATION_KNOBS}}
+        return raw, _with_layers(raw, {"source": "table2", **{k: float(getattr(c, k)) for k in CALIBRATION_KNOBS}})
     if calibration_path is None:
         raise ConfigError("contact.source", source,
                           "a calibration artefact given with --calibration (from `leakdem calibrate`) when "
@@ -267,7 +268,24 @@ def effective_config(raw: dict, calibration_path=None) -> tuple[dict, dict]:
     if not cal["converged"]:
         log.warning("calibration %s did not converge: its best trial (phi %.2f deg against %.2f +- %.2f) is used",
                     calibration_path, cal["chosen"]["phi_deg"], cal["target_deg"], cal["tol_deg"])
-    return out, record
+    return out, _with_layers(out, record)
+
+
+def _with_layers(cfg: dict, record: dict) -> dict:
+    """``record`` plus, for a ground whose layers carry their own contact parameters, each
+    layer's material as used (``layers``: name, source, the knobs and the rest of the
+    model; a layer's own contact is Table-2-style, used as written)."""
+    sc = SceneConfig.from_dict(cfg)
+    if not per_layer_contact(sc):
+        return record
+    mats = scene_materials(sc)
+    rows = []
+    for layer, m in zip(sc.particles.layers, mats.models):
+        rows.append({"name": layer.name, "own_contact": bool(layer.contact),
+                     "source": m.source if layer.contact else record["source"],
+                     **{k: float(getattr(m, k)) for k in (*CALIBRATION_KNOBS, "e_star", "normal_damping",
+                                                           "shear_damping", "poisson_ratio")}})
+    return {**record, "layers": rows, "mixing": mats.mixing}
 
 
 __all__ = ["KIND", "CALIBRATION_KNOBS", "run_calibration", "write_calibration", "read_calibration", "effective_config",

@@ -39,7 +39,7 @@ from ..config import RunConfig, paper_timestep, seepage_params
 from ..dem import Simulation
 from ..errors import ConfigError, RunFailedError
 from ..io import atomic_h5, provenance
-from .bed import load_bed_state
+from .bed import load_bed_state, scene_materials
 from .recorder import SERIES, Recorder
 
 log = logging.getLogger(__name__)
@@ -105,15 +105,27 @@ class CaseRun:
                               f"has seed {bed_seed}")
         # The case runs on the bed's contact model: it must be this run's material.
         bm = self.sim0.model
+        c0 = scene_materials(sc).models[0]  # the contact section, or the bottom layer's own material
         differ = [k for k in ("e_star", "stiffness_ratio", "friction", "rolling_friction", "poisson_ratio")
-                  if not math.isclose(getattr(bm, k), getattr(c, k), rel_tol=1e-12, abs_tol=1e-15)]
+                  if not math.isclose(getattr(bm, k), getattr(c0, k), rel_tol=1e-12, abs_tol=1e-15)]
         if bm.law != c.law:
             differ.insert(0, "law")
         if differ:
             raise ConfigError("bed artefact", str(self.bed_path),
                               "a bed of this run's contact micro-parameters (it differs in "
-                              + ", ".join(f"{k}: {getattr(bm, k)!r} there, {getattr(c, k)!r} here" for k in differ)
+                              + ", ".join(f"{k}: {getattr(bm, k)!r} there, {getattr(c0, k)!r} here" for k in differ)
                               + f"; contact.source = {c.source})")
+        # A ground with per-layer contact: the bed must carry this run's material per layer.
+        mine = scene_materials(sc)
+        theirs = self.sim0.materials
+        if mine.n > 1 and (theirs.n != mine.n or any(
+                not math.isclose(getattr(t, k), getattr(m, k), rel_tol=1e-12, abs_tol=1e-15)
+                for t, m in zip(theirs.models, mine.models)
+                for k in ("e_star", "stiffness_ratio", "friction", "rolling_friction", "poisson_ratio",
+                          "normal_damping", "shear_damping"))):
+            raise ConfigError("bed artefact", str(self.bed_path),
+                              f"a bed of this run's {mine.n} layer materials (particles.layers[*].contact); "
+                              f"it has {theirs.n} material(s) of other values")
         self.fingerprint = case_fingerprint(run, self.case, self.bed_path) + f"-r{replicate}"
         from ..io import git_revision
         self._revision = git_revision()
