@@ -83,8 +83,6 @@ BAD_LAYER_CONTACT = [
     ({"shear_damping": -0.5}, "particles.layers[1].contact.shear_damping", "[0.0, 1.0)"),
     ({"poisson_ratio": 0.5}, "particles.layers[1].contact.poisson_ratio", "[0.0, 0.5)"),
     ({"source": "lab"}, "particles.layers[1].contact.source", "one of"),
-    ({"source": "calibrated"}, "particles.layers[1].contact.source", "table2"),
-    ({"friction": 0.5}, "particles.layers[1].contact.source", "table2"),   # inherits calibrated
     ({"law": "hertz_mindlin"}, "particles.layers[1].contact.law", "one law for the whole ground"),
     ({"dashpot_mode": "slip_off"}, "particles.layers[1].contact.dashpot_mode", "one dashpot_mode"),
     ({"colour": "red"}, "particles.layers[1].contact.colour", "layer contact keys"),
@@ -96,8 +94,6 @@ BAD_LAYER_CONTACT = [
                          ids=[f"{k.rsplit('.', 1)[-1]}-{i}" for i, (_, k, _) in enumerate(BAD_LAYER_CONTACT)])
 def test_bad_per_layer_contact_names_key_value_and_what_is_allowed(contact, key, allowed):
     patch = _layers({"top": 2.0}, {"contact": contact})
-    if not (isinstance(contact, dict) and ("source" in contact or list(contact) == ["friction"])):
-        patch["contact"] = {"source": "table2"}
     with pytest.raises(ConfigError) as err:
         RunConfig.from_dict(patch)
     msg = str(err.value)
@@ -116,9 +112,9 @@ def test_per_layer_contact_loads_into_one_material_per_layer():
     rec = ground_layers(run.scene)
     assert [L["contact"]["per_layer"] for L in rec] == [True, True]
     assert rec[1]["contact"]["friction"] == 0.6 and rec[1]["contact"]["overrides"] == {"friction": 0.6, "e_star": 2e7}
-    # a layer's own contact with a calibrated contact section: used as written (table2)
-    run2 = RunConfig.from_dict(_layers({"top": 2.0}, {"contact": {"friction": 0.6, "source": "table2"}}))
-    assert scene_materials(run2.scene).models[1].source == "table2"
+    # a layer's own contact inherits contact.source (calibrated: its own calibration)
+    run2 = RunConfig.from_dict(_layers({"top": 2.0}, {"contact": {"friction": 0.6}}))
+    assert scene_materials(run2.scene).models[1].source == "calibrated"
 
 
 def test_layers_load_and_reach_the_seepage_model():

@@ -7,7 +7,8 @@
 profile: two_layer
 description: >-
   Paper box and pipe at particle_scale 4; fine sand (the paper's 6-9 mm disks, scaled)
-  up to 2.5 m under a 1.5 m coarse fill (12-18 mm, scaled; 1900 kg/m3); case 2 (W 0.15,
+  up to 2.5 m under a 1.5 m coarse fill (12-18 mm, scaled; 1900 kg/m3; its own contact
+  material, calibrated on its own grains); case 2 (W 0.15,
   GWL 4 m) and case 5 (W 0.15, GWL 3 m), 4 s of leakage; the water table as a fixed head.
 
 particles:
@@ -16,9 +17,12 @@ particles:
   r_min: 0.006
   r_max: 0.009
   density: 1800.0
-  layers:                   # from the bottom up; every layer uses the one calibrated contact model
+  layers:                   # from the bottom up
     - {name: sand, top: 2.5}                                        # m; radii and density above
-    - {name: fill, r_min: 0.012, r_max: 0.018, density: 1900.0}     # reaches the surface (4 m)
+    # reaches the surface (4 m); its own contact material: a rougher fill, calibrated on its
+    # own grains from friction 0.5 (rule calibrate_layer; source: table2 would use 0.5 as
+    # written); sand-fill contacts mix, mu = sqrt(mu_sand mu_fill)
+    - {name: fill, r_min: 0.012, r_max: 0.018, density: 1900.0, contact: {friction: 0.5}}
 
 bed:
   stress_cell: 0.4          # m

@@ -517,13 +517,7 @@ class SceneConfig:
     def __post_init__(self):
         self.particles.bands(self.geometry.height)  # the layers tile the box
         for i, layer in enumerate(self.particles.layers):
-            # A layer's own material: one law and dashpot mode (refused in the layer), and
-            # no calibration of its own yet, so its values are used as written.
-            if layer.contact and layer.contact.get("source", self.contact.source) != "table2":
-                raise ConfigError(f"particles.layers[{i}].contact.source", layer.contact.get("source", self.contact.source),
-                                  "table2: a layer's own contact parameters are used as written (a direct-shear "
-                                  "calibration per layer is not available; leave the layer's contact out to use "
-                                  "the contact section, calibrated with contact.source: calibrated)")
+            # A layer's own material (law and dashpot mode were refused in the layer).
             if layer.contact:
                 try:
                     dataclasses.replace(self.contact, **layer.contact)

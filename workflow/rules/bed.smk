@@ -5,11 +5,13 @@
 rule bed:
     input:
         **CALIBRATION_INPUT,
+        **LAYER_CALIBRATION_INPUT,
     output:
         BED,
     params:
         config=CFG,
         calibration=CALIBRATION_ARG,
+        layer_calibrations=LAYER_CALIBRATION_ARG,
         settings=settings(*SCENE, drop=SCENE_DROP),
     threads: 2
     resources:
@@ -20,7 +22,7 @@ rule bed:
     benchmark:
         f"{R}/benchmarks/bed.tsv"
     shell:
-        ENV + " leakdem bed --config {params.config} {params.calibration} --out {output} > {log} 2>&1"
+        ENV + " leakdem bed --config {params.config} {params.calibration} {params.layer_calibrations} --out {output} > {log} 2>&1"
 
 
 # The beds of further realisations (leakage.replicates, cases.<name>.replicates): the same
@@ -28,6 +30,7 @@ rule bed:
 rule bed_replicate:
     input:
         **CALIBRATION_INPUT,
+        **LAYER_CALIBRATION_INPUT,
     output:
         f"{R}/beds/bed_r{{r}}.h5",
     wildcard_constraints:
@@ -36,6 +39,7 @@ rule bed_replicate:
         config=CFG,
         seed=lambda wc: RUN.bed_seed(int(wc.r)),
         calibration=CALIBRATION_ARG,
+        layer_calibrations=LAYER_CALIBRATION_ARG,
         settings=lambda wc: settings(*SCENE, drop=SCENE_DROP) + f" seed {RUN.bed_seed(int(wc.r))}",
     threads: 2
     resources:
@@ -46,4 +50,4 @@ rule bed_replicate:
     benchmark:
         f"{R}/benchmarks/bed_r{{r}}.tsv"
     shell:
-        ENV + " leakdem bed --config {params.config} {params.calibration} --seed {params.seed} --out {output} > {log} 2>&1"
+        ENV + " leakdem bed --config {params.config} {params.calibration} {params.layer_calibrations} --seed {params.seed} --out {output} > {log} 2>&1"

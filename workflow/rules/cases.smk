@@ -10,11 +10,13 @@ rule case:
     input:
         bed=lambda wc: bed_of(parse_case_key(wc.key)["replicate"]),
         **CALIBRATION_INPUT,
+        **LAYER_CALIBRATION_INPUT,
     output:
         f"{R}/cases/{{key}}.h5",
     params:
         config=CFG,
         calibration=CALIBRATION_ARG,
+        layer_calibrations=LAYER_CALIBRATION_ARG,
         case=lambda wc: Untracked(KEY_CASE[wc.key]),
         # Replicate 0 is the case itself; replicate k runs on the bed of seed bed.seed + k.
         replicate=lambda wc: (f"--replicate {parse_case_key(wc.key)['replicate']}"
@@ -30,5 +32,5 @@ rule case:
     benchmark:
         f"{R}/benchmarks/cases/{{key}}.tsv"
     shell:
-        ENV + " leakdem case --config {params.config} --bed {input.bed} {params.calibration} --case {params.case}"
+        ENV + " leakdem case --config {params.config} --bed {input.bed} {params.calibration} {params.layer_calibrations} --case {params.case}"
         " {params.replicate} --threads {threads} --work-dir {params.work} --auto-resume --out {output} > {log} 2>&1"

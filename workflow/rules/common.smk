@@ -104,6 +104,12 @@ CALIBRATION = f"{R}/calibration.h5"
 CALIBRATED = RUN.scene.contact.source == "calibrated"
 CALIBRATION_INPUT = {"calibration": CALIBRATION} if CALIBRATED else {}
 CALIBRATION_ARG = f"--calibration {CALIBRATION}" if CALIBRATED else ""
+# A ground layer with its own contact whose source is calibrated gets its own calibration
+# (rule calibrate_layer, on its own grains), an input of the bed and every case.
+from leakdem.scenes.calibration import calibrated_layers
+LAYER_CALIBRATIONS = [f"{R}/calibration_layer{k}.h5" for k in calibrated_layers(RUN.scene)]
+LAYER_CALIBRATION_INPUT = {"layer_calibrations": LAYER_CALIBRATIONS} if LAYER_CALIBRATIONS else {}
+LAYER_CALIBRATION_ARG = " ".join(f"--layer-calibration {p}" for p in LAYER_CALIBRATIONS)
 
 # Cases: one job per distinct key (opening, water level, replicate).
 # Realisation r > 0 of a case runs on its own bed (seed bed.seed + r): replicates sample

@@ -44,11 +44,13 @@ def conv_bed(wc):
 rule convergence_bed:
     input:
         **CALIBRATION_INPUT,
+        **LAYER_CALIBRATION_INPUT,
     output:
         f"{CONV}/beds/{{variant}}.h5",
     params:
         config=conv_config,
         calibration=CALIBRATION_ARG,
+        layer_calibrations=LAYER_CALIBRATION_ARG,
         settings=lambda wc: CONV_PLAN[wc.variant].settings,
     threads: 1
     resources:
@@ -59,18 +61,20 @@ rule convergence_bed:
     benchmark:
         f"{CONV}/benchmarks/bed_{{variant}}.tsv"
     shell:
-        ENV + " leakdem bed --config {params.config} {params.calibration} --out {output} > {log} 2>&1"
+        ENV + " leakdem bed --config {params.config} {params.calibration} {params.layer_calibrations} --out {output} > {log} 2>&1"
 
 
 rule convergence_case:
     input:
         bed=conv_bed,
         **CALIBRATION_INPUT,
+        **LAYER_CALIBRATION_INPUT,
     output:
         f"{CONV}/cases/{{variant}}.h5",
     params:
         config=conv_config,
         calibration=CALIBRATION_ARG,
+        layer_calibrations=LAYER_CALIBRATION_ARG,
         case=CONV_STUDY.case,
         replicate=lambda wc: (f"--replicate {CONV_PLAN[wc.variant].replicate}"
                               if CONV_PLAN[wc.variant].replicate else ""),
@@ -86,7 +90,7 @@ rule convergence_case:
     benchmark:
         f"{CONV}/benchmarks/case_{{variant}}.tsv"
     shell:
-        ENV + " leakdem case --config {params.config} --bed {input.bed} {params.calibration} --case {params.case}"
+        ENV + " leakdem case --config {params.config} --bed {input.bed} {params.calibration} {params.layer_calibrations} --case {params.case}"
         " {params.replicate} --threads {threads} --work-dir {params.work} --out {output} > {log} 2>&1"
 
 

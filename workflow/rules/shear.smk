@@ -62,3 +62,27 @@ rule calibrate:
         f"{R}/benchmarks/calibrate.tsv"
     shell:
         ENV + " leakdem calibrate --config {params.config} --threads {threads} --out {output} > {log} 2>&1"
+
+
+# A ground layer with its own contact and source calibrated: the same search on a box of
+# that layer's grains (radii, density), from the layer's contact values; same target.
+rule calibrate_layer:
+    output:
+        f"{R}/calibration_layer{{k}}.h5",
+    wildcard_constraints:
+        k="[0-9]+",
+    params:
+        config=CFG,
+        settings=lambda wc: settings("particles", "contact", "dem", "bed", "shear", "calibration",
+                                     drop=SCENE_DROP + ("contact.source",)) + f" layer {wc.k}",
+    threads: 1
+    resources:
+        mem_mb=SMALL_MEM_MB,
+        runtime=lambda wc, attempt: calibration_minutes(attempt),
+    log:
+        f"{R}/logs/calibrate_layer{{k}}.log",
+    benchmark:
+        f"{R}/benchmarks/calibrate_layer{{k}}.tsv"
+    shell:
+        ENV + " leakdem calibrate --config {params.config} --layer {wildcards.k} --threads {threads}"
+        " --out {output} > {log} 2>&1"

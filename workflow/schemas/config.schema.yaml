@@ -112,8 +112,9 @@ properties:
               description: 'this layer''s own contact parameters, overriding the contact section''s for its
                 grains (default {}: the section''s); keys friction (-, >= 0), rolling_friction (-, >= 0),
                 stiffness_ratio (-, > 0), e_star (Pa, > 0), normal_damping, shear_damping (-, in [0, 1)),
-                poisson_ratio (-, in [0, 0.5)), source (table2 only: a layer''s own values are used as
-                written, not calibrated). law and dashpot_mode are one per ground (contact.law,
+                poisson_ratio (-, in [0, 0.5)), source (calibrated or table2; default contact.source:
+                calibrated gives the layer its own direct-shear calibration, with its radii and density,
+                from these values). law and dashpot_mode are one per ground (contact.law,
                 contact.dashpot_mode) and refused here. Two different layers touch with the mixed model:
                 geometric means, the hertz_mindlin modulus as 2 / (1/E*_i + 1/E*_j)'
               type: object
@@ -152,9 +153,12 @@ properties:
                   minimum: 0
                   exclusiveMaximum: 0.5
                 source:
-                  description: where the layer's values come from; table2 (as written) is the only choice
+                  description: 'where the layer''s friction, rolling_friction and stiffness_ratio come from:
+                    calibrated (its own direct-shear calibration, artefact calibration_layer<k>.h5) or table2
+                    (as written); default contact.source'
                   type: string
                   enum:
+                  - calibrated
                   - table2
         default: []
   contact:

@@ -26,10 +26,11 @@ TRIAL_DATASETS = (("friction", "-", "sliding friction coefficient mu of each tri
                   ("r2", "-", "R^2 of each trial's Mohr-Coulomb fit"))
 
 
-def write_calibration(path, res: dict, cfg, sc, cal, raw_config: dict | None = None):
+def write_calibration(path, res: dict, cfg, sc, cal, raw_config: dict | None = None, layer=(-1, "")):
     """The calibration artefact (kind ``leakdem-calibration``) of the search result ``res``
     (``scenes.calibration.run_calibration``); ``cfg``, ``sc``, ``cal``: the scene, shear and
-    calibration sections. Units on every dataset."""
+    calibration sections; ``layer``: (index, name) of the ground layer it calibrates
+    (``calibrate --layer``; -1: the contact section). Units on every dataset."""
     trials = res["trials"]
     sig = np.array(sc.normal_stresses, float)
     best = trials[res["best"]]
@@ -40,6 +41,7 @@ def write_calibration(path, res: dict, cfg, sc, cal, raw_config: dict | None = N
         for k, v in provenance(conf, cfg.bed.seed).items():
             f.attrs[k] = v
         f.attrs["particle_scale"] = cfg.particles.particle_scale
+        f.attrs["layer"], f.attrs["layer_name"] = int(layer[0]), str(layer[1])
         f.attrs["target_deg"] = float(res["target_deg"])
         f.attrs["tol_deg"] = float(res["tol_deg"])
         f.attrs["knobs_json"] = json.dumps(list(res["knobs"]))
@@ -96,4 +98,5 @@ def read_calibration(path) -> dict:
             "best": int(a["best"]), "n_trials": n, "chosen": chosen, "trials": trials,
             "normal_stresses": sig.tolist(), "config": json.loads(a["config_json"]),
             "git_revision": a.get("git_revision", "unknown"), "wall_seconds": float(a.get("wall_seconds", np.nan)),
-            "particle_scale": float(a["particle_scale"]), "start": json.loads(a["start_json"])}
+            "particle_scale": float(a["particle_scale"]), "start": json.loads(a["start_json"]),
+            "layer": int(a.get("layer", -1))}

@@ -73,7 +73,7 @@ def cmd_bed(args):
             raise ConfigError("--seed", args.seed, "an integer >= 0")
         raw = dict(raw, bed=dict(raw.get("bed") or {}, seed=args.seed))
     # contact.source calibrated: the calibration's micro-parameters replace the section's.
-    raw, contact_record = effective_config(raw, args.calibration)
+    raw, contact_record = effective_config(raw, args.calibration, args.layer_calibration)
     cfg = SceneConfig.from_dict({k: raw[k] for k in ("geometry", "particles", "contact", "dem", "bed") if k in raw})
     _threads(cfg.dem.threads)
     try:
@@ -91,7 +91,7 @@ def cmd_case(args):
     from ..scenes.case import run_case
     from ..scenes.calibration import effective_config
     raw, _ = load_profile(args.config)  # the config as written is refused first, naming its keys
-    raw, contact_record = effective_config(raw, args.calibration)
+    raw, contact_record = effective_config(raw, args.calibration, args.layer_calibration)
     run = RunConfig.from_dict(raw)
     _threads(args.threads if args.threads else run.scene.dem.threads)
     summary = run_case(run, str(args.case), args.bed, args.out, resume="auto" if args.auto_resume else args.resume,
@@ -180,6 +180,9 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--seed", type=int, help="bed seed, overriding bed.seed (a replicate's own packing)")
     d.add_argument("--calibration", type=Path, help="calibration artefact from 'leakdem calibrate' (.h5); required when "
                         "contact.source is calibrated (the default), refused with table2")
+    d.add_argument("--layer-calibration", type=Path, action="append", default=[],
+                   help="calibration artefact of one ground layer (from 'leakdem calibrate --layer K'); one per layer "
+                        "whose own contact source is calibrated")
     d.set_defaults(func=cmd_bed)
 
     c = sub.add_parser(
@@ -199,6 +202,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--out", required=True, type=Path, help="output artefact (.h5)")
     c.add_argument("--calibration", type=Path, help="calibration artefact from 'leakdem calibrate' (.h5); required when "
                         "contact.source is calibrated (the default), refused with table2")
+    c.add_argument("--layer-calibration", type=Path, action="append", default=[],
+                   help="calibration artefact of one ground layer (from 'leakdem calibrate --layer K'); one per layer "
+                        "whose own contact source is calibrated")
     c.add_argument("--resume", action="store_true",
                    help="continue from the newest checkpoint in the work dir (refused if it was made "
                         "with other settings)")

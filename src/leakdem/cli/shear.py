@@ -147,6 +147,9 @@ def add_calibrate_parser(subparsers):
                                     "calibration; the whole file is checked, as the workflow checks it)")
     p.add_argument("--out", required=True, type=Path, help="output artefact (.h5)")
     p.add_argument("--threads", type=int, default=0, help="numba threads (0: dem.threads, else numba's default)")
+    p.add_argument("--layer", type=int, default=None,
+                   help="calibrate ground layer K (particles.layers[K], which has its own contact with source "
+                        "calibrated) on a box of its own grains, starting from its contact values")
     p.set_defaults(func=cmd_calibrate)
     return p
 
@@ -155,12 +158,21 @@ def cmd_calibrate(args) -> int:
     from ..config import load_profile
     raw, run = load_profile(args.config)
     cfg, sc, cal = run.scene, run.shear, run.calibration
+    layer = (-1, "")
+    if args.layer is not None:
+        from ..errors import ConfigError
+        from ..scenes.calibration import calibrated_layers, layer_scene
+        if args.layer not in calibrated_layers(cfg):
+            raise ConfigError("--layer", args.layer, f"a ground layer with its own contact whose source is calibrated "
+                              f"(here {calibrated_layers(cfg)})")
+        layer = (args.layer, cfg.particles.layers[args.layer].name)
+        cfg = layer_scene(cfg, args.layer)
     n = args.threads or cfg.dem.threads
     if n:
         import numba
         numba.set_num_threads(int(n))
     res = run_calibration(cfg, sc, cal)
-    write_calibration(args.out, res, cfg, sc, cal, raw_config=raw or None)
+    write_calibration(args.out, res, cfg, sc, cal, raw_config=raw or None, layer=layer)
     b = res["trials"][res["best"]]
     print(json.dumps({"artefact": str(args.out), "converged": res["converged"], "n_trials": len(res["trials"]),
                       "chosen": b["params"], "phi_deg": b["phi_deg"], "target_deg": res["target_deg"],

@@ -223,7 +223,70 @@ def contact_source(raw: dict) -> str:
     return ContactModel(**{k: v for k, v in (raw.get("contact") or {}).items() if k == "source"}).source
 
 
-def effective_config(raw: dict, calibration_path=None) -> tuple[dict, dict]:
+def calibrated_layers(cfg: SceneConfig) -> list:
+    """Indices of the ground layers that get a direct-shear calibration of their own: those
+    with their own contact parameters (``particles.layers[k].contact``) whose source
+    (default ``contact.source``) is ``calibrated``. Layers without their own contact use
+    the contact section, calibrated once (``run_calibration`` on the section's grains)."""
+    return [k for k, layer in enumerate(cfg.particles.layers)
+            if layer.contact and layer.contact.get("source", cfg.contact.source) == "calibrated"]
+
+
+def layer_scene(cfg: SceneConfig, k: int) -> SceneConfig:
+    """The calibration scene of ground layer ``k``: a uniform ground of the layer's radii
+    and density whose contact section is the layer's material (the section's keys
+    overridden by the layer's), so the search starts from the layer's values."""
+    if not 0 <= k < len(cfg.particles.layers):
+        raise ConfigError("--layer", k, f"a layer index in [0, {len(cfg.particles.layers)}) (particles.layers)")
+    layer = cfg.particles.layers[k]
+    pc = dataclasses.replace(cfg.particles, r_min=layer.r_min, r_max=layer.r_max, density=layer.density, layers=())
+    return dataclasses.replace(cfg, particles=pc, contact=dataclasses.replace(cfg.contact, **layer.contact))
+
+
+def effective_config(raw: dict, calibration_path=None, layer_calibrations=()) -> tuple[dict, dict]:
+    """``_section_config`` (the contact section, as today), then each layer of
+    ``calibrated_layers`` takes its own calibration from ``layer_calibrations`` (artefacts
+    of ``leakdem calibrate --layer k``, one per such layer, each made from this layer's
+    grains and start values): its chosen micro-parameters replace the layer's contact
+    keys. The record gains ``layers`` (``_with_layers``)."""
+    out, record = _section_config(raw, calibration_path)
+    sc = SceneConfig.from_dict(out)
+    want = calibrated_layers(sc)
+    given = {}
+    for path in layer_calibrations or ():
+        cal = read_calibration(path)
+        k = cal["layer"]
+        if k not in want or k in given:
+            raise ConfigError("--layer-calibration", str(path),
+                              f"one calibration per ground layer whose own contact source is calibrated (layers {want}); "
+                              f"this one is of layer {k}" + (", given twice" if k in given else ""))
+        ref = layer_scene(SceneConfig.from_dict(cal["config"]), k)
+        mine = layer_scene(SceneConfig.from_dict(raw), k)
+        a, b = dataclasses.asdict(mine.contact), dataclasses.asdict(ref.contact)
+        differ = [f"contact.{f}" for f in a if f not in (*cal["knobs"], "source") and a[f] != b[f]]
+        differ += [f"particles.layers[{k}].{f}" for f in ("r_min", "r_max", "density", "particle_scale")
+                   if getattr(mine.particles, f) != getattr(ref.particles, f)]
+        if differ:
+            raise ConfigError("--layer-calibration", str(path),
+                              f"a calibration made from layer {k}'s grains and contact (it differs in {', '.join(differ)})")
+        given[k] = (str(path), cal)
+    missing = [k for k in want if k not in given]
+    if missing:
+        raise ConfigError(f"particles.layers[{missing[0]}].contact.source", "calibrated",
+                          f"a calibration artefact of layer {missing[0]} given with --layer-calibration (from "
+                          f"`leakdem calibrate --layer {missing[0]}`); or source: table2 to use the layer's contact as written")
+    if given:
+        out = copy.deepcopy(out)
+        for k, (path, cal) in given.items():
+            layer = out["particles"]["layers"][k]
+            layer["contact"] = {**layer["contact"], **{f: cal["chosen"][f] for f in CALIBRATION_KNOBS}}
+            if not cal["converged"]:
+                log.warning("layer %d's calibration %s did not converge: its best trial (phi %.2f deg) is used",
+                            k, path, cal["chosen"]["phi_deg"])
+    return out, _with_layers(out, record, given)
+
+
+def _section_config(raw: dict, calibration_path=None) -> tuple[dict, dict]:
     """The config a bed or case runs with, and a record of where its contact came from.
 
     ``contact.source: table2``: ``raw`` unchanged (no calibration may be given).
@@ -239,7 +302,7 @@ def effective_config(raw: dict, calibration_path=None) -> tuple[dict, dict]:
                               "no calibration artefact with contact.source: table2 (the contact section is "
                               "used as written); set contact.source: calibrated to use one")
         c = ContactModel(**(raw.get("contact") or {}))
-        return raw, _with_layers(raw, {"source": "table2", **{k: float(getattr(c, k)) for k in CALIBRATION_KNOBS}})
+        return raw, {"source": "table2", **{k: float(getattr(c, k)) for k in CALIBRATION_KNOBS}}
     if calibration_path is None:
         raise ConfigError("contact.source", source,
                           "a calibration artefact given with --calibration (from `leakdem calibrate`) when "
@@ -268,25 +331,33 @@ def effective_config(raw: dict, calibration_path=None) -> tuple[dict, dict]:
     if not cal["converged"]:
         log.warning("calibration %s did not converge: its best trial (phi %.2f deg against %.2f +- %.2f) is used",
                     calibration_path, cal["chosen"]["phi_deg"], cal["target_deg"], cal["tol_deg"])
-    return out, _with_layers(out, record)
+    return out, record
 
 
-def _with_layers(cfg: dict, record: dict) -> dict:
+def _with_layers(cfg: dict, record: dict, given: dict) -> dict:
     """``record`` plus, for a ground whose layers carry their own contact parameters, each
-    layer's material as used (``layers``: name, source, the knobs and the rest of the
-    model; a layer's own contact is Table-2-style, used as written)."""
+    layer's material as used (``layers``: name, whether it has its own contact, source,
+    the knobs and the rest of the model, and for a layer calibrated on its own its
+    calibration: path, angle, target, converged, every trial)."""
     sc = SceneConfig.from_dict(cfg)
     if not per_layer_contact(sc):
         return record
     mats = scene_materials(sc)
     rows = []
-    for layer, m in zip(sc.particles.layers, mats.models):
-        rows.append({"name": layer.name, "own_contact": bool(layer.contact),
-                     "source": m.source if layer.contact else record["source"],
-                     **{k: float(getattr(m, k)) for k in (*CALIBRATION_KNOBS, "e_star", "normal_damping",
-                                                           "shear_damping", "poisson_ratio")}})
+    for k, (layer, m) in enumerate(zip(sc.particles.layers, mats.models)):
+        row = {"name": layer.name, "own_contact": bool(layer.contact),
+               "source": m.source if layer.contact else record["source"],
+               **{f: float(getattr(m, f)) for f in (*CALIBRATION_KNOBS, "e_star", "normal_damping",
+                                                     "shear_damping", "poisson_ratio")}}
+        if k in given:
+            path, cal = given[k]
+            row["calibration"] = {"path": path, "git_revision": cal["git_revision"], "phi_deg": cal["chosen"]["phi_deg"],
+                                  "target_deg": cal["target_deg"], "tol_deg": cal["tol_deg"],
+                                  "converged": cal["converged"], "n_trials": cal["n_trials"],
+                                  "trials": [{f: t[f] for f in (*CALIBRATION_KNOBS, "phi_deg")} for t in cal["trials"]]}
+        rows.append(row)
     return {**record, "layers": rows, "mixing": mats.mixing}
 
 
 __all__ = ["KIND", "CALIBRATION_KNOBS", "run_calibration", "write_calibration", "read_calibration", "effective_config",
-           "contact_source", "calibrate", "search_knobs"]
+           "contact_source", "calibrate", "search_knobs", "calibrated_layers", "layer_scene"]

@@ -118,7 +118,7 @@ def _servo_gain(sim, sc, length, d, force):
     The contact dashpots answer a change of plate speed at once, so the loop goes
     unstable near alpha = 1 (measured: 1.0 oscillates, 0.5 is stable)."""
     n_contacts = max(1.0, length / d)
-    kn_wall = sim.model.wall_normal_stiffness(0.5 * d, force / n_contacts)
+    kn_wall = sim.materials.wall_normal_stiffness(0.5 * d, force / n_contacts)  # the stiffest material's
     return sc.servo_alpha / (kn_wall * n_contacts * sim.dt)
 
 
