@@ -10,8 +10,7 @@ rule bed:
         BED,
     params:
         config=CFG,
-        calibration=CALIBRATION_ARG,
-        layer_calibrations=LAYER_CALIBRATION_ARG,
+        calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
         settings=settings(*SCENE, drop=SCENE_DROP),
     threads: 2
     resources:
@@ -22,7 +21,7 @@ rule bed:
     benchmark:
         f"{R}/benchmarks/bed.tsv"
     shell:
-        ENV + " leakdem bed --config {params.config} {params.calibration} {params.layer_calibrations} --out {output} > {log} 2>&1"
+        ENV + " leakdem bed --config {params.config} {params.calibration} --out {output} > {log} 2>&1"
 
 
 # The beds of further realisations (leakage.replicates, cases.<name>.replicates): the same
@@ -38,8 +37,7 @@ rule bed_replicate:
     params:
         config=CFG,
         seed=lambda wc: RUN.bed_seed(int(wc.r)),
-        calibration=CALIBRATION_ARG,
-        layer_calibrations=LAYER_CALIBRATION_ARG,
+        calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
         settings=lambda wc: settings(*SCENE, drop=SCENE_DROP) + f" seed {RUN.bed_seed(int(wc.r))}",
     threads: 2
     resources:
@@ -50,4 +48,4 @@ rule bed_replicate:
     benchmark:
         f"{R}/benchmarks/bed_r{{r}}.tsv"
     shell:
-        ENV + " leakdem bed --config {params.config} {params.calibration} {params.layer_calibrations} --seed {params.seed} --out {output} > {log} 2>&1"
+        ENV + " leakdem bed --config {params.config} {params.calibration} --seed {params.seed} --out {output} > {log} 2>&1"

@@ -15,8 +15,7 @@ rule case:
         f"{R}/cases/{{key}}.h5",
     params:
         config=CFG,
-        calibration=CALIBRATION_ARG,
-        layer_calibrations=LAYER_CALIBRATION_ARG,
+        calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
         case=lambda wc: Untracked(KEY_CASE[wc.key]),
         # Replicate 0 is the case itself; replicate k runs on the bed of seed bed.seed + k.
         replicate=lambda wc: (f"--replicate {parse_case_key(wc.key)['replicate']}"
@@ -32,5 +31,5 @@ rule case:
     benchmark:
         f"{R}/benchmarks/cases/{{key}}.tsv"
     shell:
-        ENV + " leakdem case --config {params.config} --bed {input.bed} {params.calibration} {params.layer_calibrations} --case {params.case}"
+        ENV + " leakdem case --config {params.config} --bed {input.bed} {params.calibration} --case {params.case}"
         " {params.replicate} --threads {threads} --work-dir {params.work} --auto-resume --out {output} > {log} 2>&1"

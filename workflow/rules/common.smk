@@ -109,7 +109,9 @@ CALIBRATION_ARG = f"--calibration {CALIBRATION}" if CALIBRATED else ""
 from leakdem.scenes.calibration import calibrated_layers
 LAYER_CALIBRATIONS = [f"{R}/calibration_layer{k}.h5" for k in calibrated_layers(RUN.scene)]
 LAYER_CALIBRATION_INPUT = {"layer_calibrations": LAYER_CALIBRATIONS} if LAYER_CALIBRATIONS else {}
-LAYER_CALIBRATION_ARG = " ".join(f"--layer-calibration {p}" for p in LAYER_CALIBRATIONS)
+# Appended to CALIBRATION_ARG by the bed and case rules (empty for a uniform ground, so
+# their params and commands are as before).
+LAYER_CALIBRATION_ARG = "".join(f" --layer-calibration {p}" for p in LAYER_CALIBRATIONS)
 
 # Cases: one job per distinct key (opening, water level, replicate).
 # Realisation r > 0 of a case runs on its own bed (seed bed.seed + r): replicates sample

@@ -49,8 +49,7 @@ rule convergence_bed:
         f"{CONV}/beds/{{variant}}.h5",
     params:
         config=conv_config,
-        calibration=CALIBRATION_ARG,
-        layer_calibrations=LAYER_CALIBRATION_ARG,
+        calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
         settings=lambda wc: CONV_PLAN[wc.variant].settings,
     threads: 1
     resources:
@@ -61,7 +60,7 @@ rule convergence_bed:
     benchmark:
         f"{CONV}/benchmarks/bed_{{variant}}.tsv"
     shell:
-        ENV + " leakdem bed --config {params.config} {params.calibration} {params.layer_calibrations} --out {output} > {log} 2>&1"
+        ENV + " leakdem bed --config {params.config} {params.calibration} --out {output} > {log} 2>&1"
 
 
 rule convergence_case:
@@ -73,8 +72,7 @@ rule convergence_case:
         f"{CONV}/cases/{{variant}}.h5",
     params:
         config=conv_config,
-        calibration=CALIBRATION_ARG,
-        layer_calibrations=LAYER_CALIBRATION_ARG,
+        calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
         case=CONV_STUDY.case,
         replicate=lambda wc: (f"--replicate {CONV_PLAN[wc.variant].replicate}"
                               if CONV_PLAN[wc.variant].replicate else ""),
@@ -90,7 +88,7 @@ rule convergence_case:
     benchmark:
         f"{CONV}/benchmarks/case_{{variant}}.tsv"
     shell:
-        ENV + " leakdem case --config {params.config} --bed {input.bed} {params.calibration} {params.layer_calibrations} --case {params.case}"
+        ENV + " leakdem case --config {params.config} --bed {input.bed} {params.calibration} --case {params.case}"
         " {params.replicate} --threads {threads} --work-dir {params.work} --out {output} > {log} 2>&1"
 
 

@@ -10,6 +10,10 @@ any thread count. Contacts use a half neighbour list; each contact is evaluated 
 its slot, and each particle then gathers its slots (as first body) and its reverse slots
 (as second body): no write races and no atomics.
 
+Contact coefficients come from a table, one row per ordered pair of materials
+(``Materials.table()``; ``law.pair_row``): a ball-ball contact reads its pair's row, a
+ball-wall contact its material's own.
+
 Integration is PFC's centred finite difference: ``v(t + dt/2) = v(t - dt/2) + a(t) dt``,
 ``x(t + dt) = x(t) + v(t + dt/2) dt``. Local damping (PFC) acts per degree of freedom
 against the velocity with magnitude ``alpha |F_unbalanced|``.
@@ -109,10 +113,10 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, nb_start
             dvz = vz[b] - vz[a]
             vn = dvx * nx + dvz * nz
             vs = -dvx * nz + dvz * nx - (db * w[b] + da * w[a])
-            c = coef[pair_row(n_mat, mat_a, material[b])]
-            fn_el, kn, ks, kr, cn, cs, rbar = constants(law, c, PAIR, ra, rb, m[a], m[b], ov)
+            row = pair_row(n_mat, mat_a, material[b])
+            fn_el, kn, ks, kr, cn, cs, rbar = constants(law, coef, row, PAIR, ra, rb, m[a], m[b], ov)
             fn, fs, mr, fs_new, mr_new = compose(
-                fn_el, vn, vs, w[b] - w[a], ks, kr, cn, cs, c[C_MU], c[C_MU_R], rbar,
+                fn_el, vn, vs, w[b] - w[a], ks, kr, cn, cs, coef[row, C_MU], coef[row, C_MU_R], rbar,
                 hist[k, 0], hist[k, 1], dt, dashpot_mode)
             hist[k, 0] = fs_new
             hist[k, 1] = mr_new
@@ -165,14 +169,14 @@ def _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_h
         dvz = vz[p] - wvel[iw, 1]
         vn = dvx * nx + dvz * nz
         vs = -dvx * nz + dvz * nx - dp * w[p]
-        c = coef[pair_row(n_mat, material[p], material[p])]
-        fn_el, kn, ks, kr, cn, cs, rbar = constants(law, c, WALL, rp, rp, m[p], m[p], ov)
+        row = pair_row(n_mat, material[p], material[p])
+        fn_el, kn, ks, kr, cn, cs, rbar = constants(law, coef, row, WALL, rp, rp, m[p], m[p], ov)
         mu = wmu[iw]
         if mu != mu:  # NaN: the wall takes the particle's material friction
-            mu = c[C_MU]
+            mu = coef[row, C_MU]
         mu_r = wmur[iw]
         if mu_r != mu_r:
-            mu_r = c[C_MU_R]
+            mu_r = coef[row, C_MU_R]
         fn, fs, mr, fs_new, mr_new = compose(
             fn_el, vn, vs, w[p], ks, kr, cn, cs, mu, mu_r, rbar,
             ws_hist[k, 0], ws_hist[k, 1], dt, dashpot_mode)

@@ -3,7 +3,7 @@
 A contact law is data: an integer code (``LINEAR``, ``HERTZ_MINDLIN``) and a row of
 float coefficients (``ContactModel.coefficients()``, slots ``C_*``). The kernels, the
 critical timestep and the shear servo all get a contact's stiffness from the same call,
-``constants(law, coef, kind, ...)``, so they cannot drift apart.
+``constants(law, coef, row, kind, ...)``, so they cannot drift apart.
 
 Materials: the kernels take a coefficient *table*, one row per ordered pair of
 materials (``Materials.table()``, ``n_mat * n_mat`` rows): a ball-ball contact of bodies
@@ -11,7 +11,9 @@ of materials ``i``, ``j`` reads row ``pair_row(n_mat, i, j) = i n_mat + j``, a b
 contact row ``(i, i)``. The law code is one per scene.
 
 Each law is one function of the contact's geometry and overlap,
-``law(coef, kind, ra, rb, ma, mb, overlap) -> (fn_el, kn, ks, kr, cn, cs, rbar)``:
+``law(coef, row, kind, ra, rb, ma, mb, overlap) -> (fn_el, kn, ks, kr, cn, cs, rbar)``
+(``coef[row]`` is the contact's coefficient row; indexed in place, not sliced, so the
+kernels' inner loop makes no array view):
 the elastic normal force, the tangent normal, shear and rolling stiffnesses, the normal
 and shear dashpot coefficients and the rolling radius. ``compose`` then applies what all
 laws share (composition order of LAMMPS granular): normal spring, normal dashpot,
@@ -65,7 +67,7 @@ N_COEF = 9
 
 
 @nb.njit(inline="always", cache=True)
-def linear(coef, kind, ra, rb, ma, mb, overlap):
+def linear(coef, row, kind, ra, rb, ma, mb, overlap):
     """PFC ``linear`` (deformability method) with ``rrlinear`` rolling stiffness.
 
     ``kn = A E* / L`` with ``A = 2 min(Ra, Rb) t``, ``L = Ra + Rb`` (t = 1 m; wall:
@@ -74,8 +76,8 @@ def linear(coef, kind, ra, rb, ma, mb, overlap):
     ``c = 2 beta sqrt(m_c k)`` with the reduced mass ``m_c``. Stiffness does not depend
     on the overlap.
     """
-    e_star = coef[C_E_STAR]
-    kappa = coef[C_KAPPA]
+    e_star = coef[row, C_E_STAR]
+    kappa = coef[row, C_KAPPA]
     if kind == WALL:
         kn = 2.0 * e_star
         ks = kn / kappa
@@ -94,13 +96,13 @@ def linear(coef, kind, ra, rb, ma, mb, overlap):
         rbar = 0.5 * ra
         kr = ks * (rbar * rbar)
         mc = 0.5 * ma
-    cn = 2.0 * coef[C_BETA_N] * np.sqrt(mc * kn)
-    cs = 2.0 * coef[C_BETA_S] * np.sqrt(mc * ks)
+    cn = 2.0 * coef[row, C_BETA_N] * np.sqrt(mc * kn)
+    cs = 2.0 * coef[row, C_BETA_S] * np.sqrt(mc * ks)
     return kn * overlap, kn, ks, kr, cn, cs, rbar
 
 
 @nb.njit(inline="always", cache=True)
-def hertz_mindlin(coef, kind, ra, rb, ma, mb, overlap):
+def hertz_mindlin(coef, row, kind, ra, rb, ma, mb, overlap):
     """Hertz normal spring with Mindlin's no-slip shear stiffness, applied to the disks.
 
     The sphere (3D) Hertz law, as PFC2D's ``hertz`` model and most 2D codes use it:
@@ -120,20 +122,21 @@ def hertz_mindlin(coef, kind, ra, rb, ma, mb, overlap):
         rstar = ra * rb / (ra + rb)
         mc = ma * mb / (ma + mb)
     a = math.sqrt(rstar * overlap)
-    kn = 2.0 * coef[C_E_STAR] * a
-    ks = coef[C_MINDLIN] * kn
+    kn = 2.0 * coef[row, C_E_STAR] * a
+    ks = coef[row, C_MINDLIN] * kn
     kr = ks * rstar * rstar
-    cn = 2.0 * coef[C_BETA_N] * math.sqrt(mc * kn)
-    cs = 2.0 * coef[C_BETA_S] * math.sqrt(mc * ks)
+    cn = 2.0 * coef[row, C_BETA_N] * math.sqrt(mc * kn)
+    cs = 2.0 * coef[row, C_BETA_S] * math.sqrt(mc * ks)
     return (2.0 / 3.0) * kn * overlap, kn, ks, kr, cn, cs, rstar
 
 
 @nb.njit(inline="always", cache=True)
-def constants(law, coef, kind, ra, rb, ma, mb, overlap):
-    """The law ``law``'s ``(fn_el, kn, ks, kr, cn, cs, rbar)`` at this contact."""
+def constants(law, coef, row, kind, ra, rb, ma, mb, overlap):
+    """The law ``law``'s ``(fn_el, kn, ks, kr, cn, cs, rbar)`` at this contact, with the
+    coefficients of table row ``row``."""
     if law == HERTZ_MINDLIN:
-        return hertz_mindlin(coef, kind, ra, rb, ma, mb, overlap)
-    return linear(coef, kind, ra, rb, ma, mb, overlap)
+        return hertz_mindlin(coef, row, kind, ra, rb, ma, mb, overlap)
+    return linear(coef, row, kind, ra, rb, ma, mb, overlap)
 
 
 @nb.njit(inline="always", cache=True)
@@ -212,7 +215,7 @@ def stiffness(law, table, rows, kind, ra, rb, ma, mb, overlap):
     ks = np.empty(n)
     kr = np.empty(n)
     for i in range(n):
-        f, a, b, c, _, _, _ = constants(law, table[rows[i]], kind, ra[i], rb[i], ma[i], mb[i], overlap[i])
+        f, a, b, c, _, _, _ = constants(law, table, rows[i], kind, ra[i], rb[i], ma[i], mb[i], overlap[i])
         fn_el[i] = f
         kn[i] = a
         ks[i] = b
