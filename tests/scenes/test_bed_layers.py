@@ -72,7 +72,7 @@ def test_bed_artefact_records_layers_and_their_contact_model(layered_bed):
         assert [L["name"] for L in layers] == ["sand", "fill"]
         assert layers[0]["z_top"] == 0.45 and layers[1]["z_top"] == 0.8
         assert layers[1]["r_min"] == pytest.approx(0.024) and layers[1]["density"] == 2000.0
-        # every layer uses the bed's one contact model: per-layer contact is not supported
+        # no layer carries its own contact: every layer uses the contact section (one material)
         for L in layers:
             assert L["contact"]["per_layer"] is False
             assert L["contact"]["friction"] == cfg.contact.friction

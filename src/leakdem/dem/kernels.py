@@ -113,7 +113,9 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, nb_start
             dvz = vz[b] - vz[a]
             vn = dvx * nx + dvz * nz
             vs = -dvx * nz + dvz * nx - (db * w[b] + da * w[a])
-            row = pair_row(n_mat, mat_a, material[b])
+            row = 0  # one material: no per-contact lookup
+            if n_mat > 1:
+                row = pair_row(n_mat, mat_a, material[b])
             fn_el, kn, ks, kr, cn, cs, rbar = constants(law, coef, row, PAIR, ra, rb, m[a], m[b], ov)
             fn, fs, mr, fs_new, mr_new = compose(
                 fn_el, vn, vs, w[b] - w[a], ks, kr, cn, cs, coef[row, C_MU], coef[row, C_MU_R], rbar,
@@ -169,7 +171,9 @@ def _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_h
         dvz = vz[p] - wvel[iw, 1]
         vn = dvx * nx + dvz * nz
         vs = -dvx * nz + dvz * nx - dp * w[p]
-        row = pair_row(n_mat, material[p], material[p])
+        row = 0
+        if n_mat > 1:
+            row = pair_row(n_mat, material[p], material[p])
         fn_el, kn, ks, kr, cn, cs, rbar = constants(law, coef, row, WALL, rp, rp, m[p], m[p], ov)
         mu = wmu[iw]
         if mu != mu:  # NaN: the wall takes the particle's material friction
