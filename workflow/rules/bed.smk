@@ -5,11 +5,12 @@
 rule bed:
     input:
         **CALIBRATION_INPUT,
+        **LAYER_CALIBRATION_INPUT,
     output:
         BED,
     params:
         config=CFG,
-        calibration=CALIBRATION_ARG,
+        calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
         settings=settings(*SCENE, drop=SCENE_DROP),
     threads: 2
     resources:
@@ -28,6 +29,7 @@ rule bed:
 rule bed_replicate:
     input:
         **CALIBRATION_INPUT,
+        **LAYER_CALIBRATION_INPUT,
     output:
         f"{R}/beds/bed_r{{r}}.h5",
     wildcard_constraints:
@@ -35,7 +37,7 @@ rule bed_replicate:
     params:
         config=CFG,
         seed=lambda wc: RUN.bed_seed(int(wc.r)),
-        calibration=CALIBRATION_ARG,
+        calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
         settings=lambda wc: settings(*SCENE, drop=SCENE_DROP) + f" seed {RUN.bed_seed(int(wc.r))}",
     threads: 2
     resources:

@@ -10,11 +10,12 @@ rule case:
     input:
         bed=lambda wc: bed_of(parse_case_key(wc.key)["replicate"]),
         **CALIBRATION_INPUT,
+        **LAYER_CALIBRATION_INPUT,
     output:
         f"{R}/cases/{{key}}.h5",
     params:
         config=CFG,
-        calibration=CALIBRATION_ARG,
+        calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
         case=lambda wc: Untracked(KEY_CASE[wc.key]),
         # Replicate 0 is the case itself; replicate k runs on the bed of seed bed.seed + k.
         replicate=lambda wc: (f"--replicate {parse_case_key(wc.key)['replicate']}"

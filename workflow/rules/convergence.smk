@@ -44,11 +44,12 @@ def conv_bed(wc):
 rule convergence_bed:
     input:
         **CALIBRATION_INPUT,
+        **LAYER_CALIBRATION_INPUT,
     output:
         f"{CONV}/beds/{{variant}}.h5",
     params:
         config=conv_config,
-        calibration=CALIBRATION_ARG,
+        calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
         settings=lambda wc: CONV_PLAN[wc.variant].settings,
     threads: 1
     resources:
@@ -66,11 +67,12 @@ rule convergence_case:
     input:
         bed=conv_bed,
         **CALIBRATION_INPUT,
+        **LAYER_CALIBRATION_INPUT,
     output:
         f"{CONV}/cases/{{variant}}.h5",
     params:
         config=conv_config,
-        calibration=CALIBRATION_ARG,
+        calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
         case=CONV_STUDY.case,
         replicate=lambda wc: (f"--replicate {CONV_PLAN[wc.variant].replicate}"
                               if CONV_PLAN[wc.variant].replicate else ""),
