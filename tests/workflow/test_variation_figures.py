@@ -127,3 +127,19 @@ def test_studies_without_the_variation_get_placeholders_with_the_reason(files, t
         f["removed/id"][...] = np.arange(n) + 10 ** 6
     status = figures.make_figures(Study({"2": [foreign]}, files["layered_bed"]), tmp_path, only=["figV4_eroded_by_layer"])
     assert "removed ids are not in" in status["figV4_eroded_by_layer"]
+
+
+def test_drawing_figures_leaves_matplotlibs_settings_to_the_caller(files, tmp_path):
+    # The figures' style (constrained layout) applies while they are drawn only: a plot made
+    # afterwards in the same process (the verification gallery's tight layout with a
+    # colorbar) must not inherit it.
+    import matplotlib
+    before = {k: matplotlib.rcParams[k] for k in figures.STYLE}
+    figures.make_figures(Study({"crown": [files["crown"]]}, files["bed"]), tmp_path,
+                         only=["figV1_settlement_by_defect", "fig13_settlement_by_W"])
+    assert {k: matplotlib.rcParams[k] for k in figures.STYLE} == before
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots()
+    fig.colorbar(ax.scatter([0, 1], [0, 1], c=[0, 1]), ax=ax)
+    fig.tight_layout()  # raised RuntimeError when the figures had switched on constrained layout
+    plt.close(fig)

@@ -56,13 +56,29 @@ TITLES = {
 DPI = 130
 
 
+# The figures' style, applied only while one is drawn (``_styled``): matplotlib's global
+# settings stay the caller's, so other plots made in the same process (the verification
+# gallery's, a user's) keep their own layout.
+STYLE = {"font.size": 9, "axes.titlesize": 9, "legend.fontsize": 8, "figure.constrained_layout.use": True}
+
+
 def _plt():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    plt.rcParams.update({"font.size": 9, "axes.titlesize": 9, "legend.fontsize": 8,
-                         "figure.constrained_layout.use": True})
     return plt
+
+
+def _styled(draw):
+    """``draw`` run inside the figures' style (``STYLE``)."""
+    import functools
+
+    @functools.wraps(draw)
+    def styled(*args, **kwargs):
+        import matplotlib
+        with matplotlib.rc_context(STYLE):
+            return draw(*args, **kwargs)
+    return styled
 
 
 def _wrap_titles(fig):
@@ -88,6 +104,7 @@ def _save(fig, path):
     return path
 
 
+@_styled
 def placeholder(path, title, reason):
     """A figure that says why it could not be drawn."""
     plt = _plt()
@@ -821,6 +838,7 @@ DRAW = {
     "figV4_eroded_by_layer": fig_eroded_by_layer,
 }
 assert tuple(DRAW) == FIGURES
+DRAW = {name: _styled(draw) for name, draw in DRAW.items()}
 
 
 def make_figures(study: Study, out_dir, only=None) -> dict:
