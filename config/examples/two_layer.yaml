@@ -8,7 +8,7 @@ profile: two_layer
 description: >-
   Paper box and pipe at particle_scale 4; fine sand (the paper's 6-9 mm disks, scaled)
   up to 2.5 m under a 1.5 m coarse fill (12-18 mm, scaled; 1900 kg/m3; its own contact
-  material, calibrated on its own grains); case 2 (W 0.15,
+  material, calibrated on its own grains to 36 deg against the sand's 30.65); case 2 (W 0.15,
   GWL 4 m) and case 5 (W 0.15, GWL 3 m), 4 s of leakage; the water table as a fixed head.
 
 particles:
@@ -20,9 +20,11 @@ particles:
   layers:                   # from the bottom up
     - {name: sand, top: 2.5}                                        # m; radii and density above
     # reaches the surface (4 m); its own contact material: a rougher fill, calibrated on its
-    # own grains from friction 0.5 (rule calibrate_layer; source: table2 would use 0.5 as
-    # written); sand-fill contacts mix, mu = sqrt(mu_sand mu_fill)
-    - {name: fill, r_min: 0.012, r_max: 0.018, density: 1900.0, contact: {friction: 0.5}}
+    # own grains from friction 0.5 to a direct-shear angle of 36 deg (rule calibrate_layer;
+    # without calibration_target_deg it would aim at calibration.target_deg like the sand;
+    # source: table2 would use 0.5 as written); sand-fill contacts mix, mu = sqrt(mu_sand mu_fill)
+    - {name: fill, r_min: 0.012, r_max: 0.018, density: 1900.0, contact: {friction: 0.5},
+       calibration_target_deg: 36.0}
 
 bed:
   stress_cell: 0.4          # m

@@ -237,7 +237,7 @@ class GeometryConfig:
 # The keys of one ground layer (particles.layers); a key a layer leaves out takes the
 # particles section's value. ``contact`` overrides contact-section keys for the layer's
 # grains (a material per layer); law and dashpot mode stay one per scene.
-LAYER_KEYS = ("name", "top", "thickness", "r_min", "r_max", "density", "contact")
+LAYER_KEYS = ("name", "top", "thickness", "r_min", "r_max", "density", "contact", "calibration_target_deg")
 LAYER_CONTACT_KEYS = ("friction", "rolling_friction", "stiffness_ratio", "e_star", "normal_damping",
                       "shear_damping", "poisson_ratio", "source")
 
@@ -293,6 +293,16 @@ def _layer_from_dict(i, data, base) -> "GroundLayer":
     if out["r_min"] > out["r_max"]:
         raise ConfigError(f"{key}.r_min", out["r_min"], f"a radius <= the layer's r_max = {out['r_max']}")
     out["contact"] = _layer_contact(f"{key}.contact", data.get("contact") or {})
+    target = data.get("calibration_target_deg")
+    if target is not None:
+        if isinstance(target, bool) or not isinstance(target, (int, float)) or not 0.0 < target < 90.0:
+            raise ConfigError(f"{key}.calibration_target_deg", target,
+                              "a direct-shear friction angle in (0, 90) deg (or leave it out: calibration.target_deg)")
+        if not out["contact"] or out["contact"].get("source") == "table2":
+            raise ConfigError(f"{key}.calibration_target_deg", target,
+                              f"a target only for a layer calibrated on its own: give the layer a contact: "
+                              f"mapping whose source is calibrated ({key}.contact)")
+        out["calibration_target_deg"] = float(target)
     return GroundLayer(**out)
 
 
@@ -310,6 +320,8 @@ class GroundLayer:
     r_max: float = 0.009
     density: float = 1800.0
     contact: dict = field(default_factory=dict)
+    # The friction angle (deg) this layer's own calibration aims at; None: calibration.target_deg.
+    calibration_target_deg: float | None = None
 
 
 @dataclass(frozen=True)
@@ -523,6 +535,11 @@ class SceneConfig:
                     dataclasses.replace(self.contact, **layer.contact)
                 except ConfigError as exc:
                     raise ConfigError(f"particles.layers[{i}].{exc.key}", exc.value, exc.allowed) from None
+            if (layer.calibration_target_deg is not None
+                    and layer.contact.get("source", self.contact.source) != "calibrated"):
+                raise ConfigError(f"particles.layers[{i}].calibration_target_deg", layer.calibration_target_deg,
+                                  "a target only for a layer calibrated on its own (its contact source, "
+                                  f"here contact.source = {self.contact.source!r}, is not calibrated)")
 
     @classmethod
     def from_dict(cls, data: dict) -> "SceneConfig":

@@ -86,3 +86,51 @@ def test_a_calibrated_layer_needs_its_own_artefact_and_no_other(tmp_path):
     table2["particles"]["layers"][1]["contact"]["source"] = "table2"
     with pytest.raises(ConfigError, match="--layer-calibration.*layers \\[\\]"):
         effective_config(table2, None, [path])
+
+
+def _with_target(raw, target, k=1):
+    out = copy.deepcopy(raw)
+    out["particles"]["layers"][k]["calibration_target_deg"] = target
+    return out
+
+
+@pytest.mark.parametrize("layer,allowed", [
+    ({"calibration_target_deg": 95.0, "contact": {"friction": 0.5, "source": "calibrated"}}, "(0, 90)"),
+    ({"calibration_target_deg": "36", "contact": {"friction": 0.5, "source": "calibrated"}}, "(0, 90)"),
+    ({"calibration_target_deg": 36.0}, "calibrated on its own"),
+    ({"calibration_target_deg": 36.0, "contact": {"friction": 0.5, "source": "table2"}}, "calibrated on its own"),
+    # inherits contact.source = table2: nothing calibrates it
+    ({"calibration_target_deg": 36.0, "contact": {"friction": 0.5}}, "calibrated on its own"),
+])
+def test_a_layers_calibration_target_is_refused_where_it_means_nothing(layer, allowed):
+    raw = copy.deepcopy(RAW)
+    raw["particles"]["layers"][1] = {"name": "fill", **layer}
+    with pytest.raises(ConfigError) as exc:
+        SceneConfig.from_dict(raw)
+    assert "particles.layers[1].calibration_target_deg" in str(exc.value) and allowed in str(exc.value)
+
+
+def test_a_layer_calibrates_to_its_own_target_and_a_stale_artefact_is_refused(tmp_path, monkeypatch):
+    from leakdem.cli import shear as cli_shear
+    from leakdem.scenes.calibration import layer_target_deg
+    raw = _with_target(RAW, 36.0)
+    assert layer_target_deg(raw, 1) == 36.0 and layer_target_deg(RAW, 1) == CalibrationConfig().target_deg
+    # An artefact aimed at the section's 30.65 deg is not this layer's calibration any more.
+    path = _artefact(tmp_path, RAW)
+    with pytest.raises(ConfigError, match=r"--layer-calibration.*target angle \(30.65 deg, not 36\)"):
+        effective_config(copy.deepcopy(raw), None, [path])
+    # `leakdem calibrate --layer 1` searches towards the layer's target.
+    seen = {}
+
+    def fake_run(cfg, sc, cal):
+        seen["target"], seen["friction"] = cal.target_deg, cfg.contact.friction
+        raise RuntimeError("stop before any simulation")
+
+    monkeypatch.setattr(cli_shear, "run_calibration", fake_run)
+    import yaml
+    prof = tmp_path / "p.yaml"
+    prof.write_text(yaml.safe_dump({**raw, "profile": "t"}))
+    import argparse
+    with pytest.raises(RuntimeError, match="stop before"):
+        cli_shear.cmd_calibrate(argparse.Namespace(config=str(prof), layer=1, threads=1, out=str(tmp_path / "c.h5")))
+    assert seen == {"target": 36.0, "friction": 0.5}

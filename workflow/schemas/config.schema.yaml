@@ -108,6 +108,12 @@ properties:
               description: solid density (kg/m3); default particles.density
               type: number
               exclusiveMinimum: 0
+            calibration_target_deg:
+              description: the direct-shear friction angle (deg) this layer's own calibration aims at (a layer
+                with a contact mapping whose source is calibrated); default calibration.target_deg
+              type: number
+              exclusiveMinimum: 0
+              exclusiveMaximum: 90
             contact:
               description: 'this layer''s own contact parameters, overriding the contact section''s for its
                 grains (default {}: the section''s); keys friction (-, >= 0), rolling_friction (-, >= 0),

@@ -166,6 +166,10 @@ def cmd_calibrate(args) -> int:
             raise ConfigError("--layer", args.layer, f"a ground layer with its own contact whose source is calibrated "
                               f"(here {calibrated_layers(cfg)})")
         layer = (args.layer, cfg.particles.layers[args.layer].name)
+        target = cfg.particles.layers[args.layer].calibration_target_deg
+        if target is not None:  # the layer's own target angle
+            import dataclasses
+            cal = dataclasses.replace(cal, target_deg=target)
         cfg = layer_scene(cfg, args.layer)
     n = args.threads or cfg.dem.threads
     if n:

@@ -232,6 +232,15 @@ def calibrated_layers(cfg: SceneConfig) -> list:
             if layer.contact and layer.contact.get("source", cfg.contact.source) == "calibrated"]
 
 
+def layer_target_deg(raw: dict, k: int) -> float:
+    """The friction angle (deg) layer ``k``'s own calibration aims at: the layer's
+    ``calibration_target_deg``, else ``calibration.target_deg``."""
+    own = SceneConfig.from_dict(raw).particles.layers[k].calibration_target_deg
+    if own is not None:
+        return float(own)
+    return float(CalibrationConfig.from_dict(raw.get("calibration")).target_deg)
+
+
 def layer_scene(cfg: SceneConfig, k: int) -> SceneConfig:
     """The calibration scene of ground layer ``k``: a uniform ground of the layer's radii
     and density whose contact section is the layer's material (the section's keys
@@ -266,6 +275,9 @@ def effective_config(raw: dict, calibration_path=None, layer_calibrations=()) ->
         differ = [f"contact.{f}" for f in a if f not in (*cal["knobs"], "source") and a[f] != b[f]]
         differ += [f"particles.layers[{k}].{f}" for f in ("r_min", "r_max", "density", "particle_scale")
                    if getattr(mine.particles, f) != getattr(ref.particles, f)]
+        target = layer_target_deg(raw, k)
+        if not math.isclose(float(cal["target_deg"]), target, rel_tol=0.0, abs_tol=1e-9):
+            differ.append(f"the target angle ({cal['target_deg']:g} deg, not {target:g})")
         if differ:
             raise ConfigError("--layer-calibration", str(path),
                               f"a calibration made from layer {k}'s grains and contact (it differs in {', '.join(differ)})")
