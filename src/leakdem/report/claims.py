@@ -21,6 +21,7 @@ baseline's replicates (independent bed seeds) give the noise floor of the trend 
 from __future__ import annotations
 
 import csv
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -207,6 +208,24 @@ def _not_measurable_note(effect, spread):
 
 
 # ---- the claims ----------------------------------------------------------------------
+def _layer_calibrations(study) -> str:
+    """The ground layers calibrated on their own (the baseline case's contact record):
+    listed beside C1, which judges the contact section's material, as the paper has one."""
+    try:
+        record = json.loads(study.baseline().attrs.get("contact_json", "{}"))
+    except (Missing, json.JSONDecodeError):
+        return ""
+    out = []
+    for layer in record.get("layers") or ():
+        cal = layer.get("calibration")
+        if cal:
+            out.append(f"layer {layer.get('name', '?')} calibrated on its own grains: phi = {cal['phi_deg']:.2f} deg "
+                       f"with mu = {layer['friction']:.4g}, mu_r = {layer['rolling_friction']:.4g} "
+                       f"({cal['n_trials']} trials, {'converged' if cal['converged'] else 'NOT converged'} on "
+                       f"{cal['target_deg']:g} +- {cal['tol_deg']:g} deg; not judged against the paper)")
+    return ("; " + "; ".join(out)) if out else ""
+
+
 def c1(study):
     paper_phi = 30.65  # deg, the paper's simulated direct-shear angle (Sec. 2.3)
     s = study.shear_summary()  # the shear tests shear the contact section as written: Table 2
@@ -234,6 +253,7 @@ def c1(study):
         material = (f"no calibration (contact.source: {source or 'table2'}): the material is Table 2's, "
                     f"phi = {phi:.2f} deg")
     ok = abs(phi - paper_phi) <= tol and abs(phi - LAB_PHI) <= 2.0
+    material += _layer_calibrations(study)
     return (f"{material}; Table 2's own angle {phi_t2:.2f} deg (c = {float(s.get('cohesion_pa', math.nan)) / 1e3:.2f}"
             f" kPa); |phi - 30.65| = {abs(phi - paper_phi):.2f} deg (tolerance {tol:g}), |phi - 28.9| = "
             f"{abs(phi - LAB_PHI):.2f} deg (paper's acceptance 2)"), ok
