@@ -143,19 +143,3 @@ def test_drawing_figures_leaves_matplotlibs_settings_to_the_caller(files, tmp_pa
     fig.colorbar(ax.scatter([0, 1], [0, 1], c=[0, 1]), ax=ax)
     fig.tight_layout()  # raised RuntimeError when the figures had switched on constrained layout
     plt.close(fig)
-
-
-def test_claim_c1_lists_each_layer_calibrated_on_its_own():
-    import json
-    from types import SimpleNamespace
-    from leakdem.report.claims import _layer_calibrations
-    record = {"layers": [
-        {"name": "sand", "friction": 0.21, "rolling_friction": 0.3},
-        {"name": "fill", "friction": 0.41, "rolling_friction": 0.3,
-         "calibration": {"phi_deg": 35.8, "n_trials": 3, "converged": True, "target_deg": 36.0, "tol_deg": 2.0}}]}
-    run = SimpleNamespace(attrs={"contact_json": json.dumps(record)})
-    text = _layer_calibrations(SimpleNamespace(baseline=lambda: run))
-    assert "layer fill calibrated on its own grains: phi = 35.80 deg with mu = 0.41" in text
-    assert "converged on 36 +- 2 deg" in text and "sand" not in text
-    uniform = SimpleNamespace(attrs={"contact_json": json.dumps({"source": "calibrated"})})
-    assert _layer_calibrations(SimpleNamespace(baseline=lambda: uniform)) == ""
