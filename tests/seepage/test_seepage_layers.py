@@ -5,42 +5,15 @@ import pytest
 from leakdem.seepage.darcy import DarcySolver, load_fluid_mesh
 from leakdem.seepage.layers import (layer_area_fraction, layered_face_multiplier,
                                     layered_multiplier)
+from leakdem.verify.darcy_layers import unit_square_mesh
 
 Z_I = 0.5037      # interface, off the mesh faces
 CONTRAST = 100.0  # K2 / K1
 
 
-def rect_mesh(path, h):
-    """Unstructured triangles of size h on the unit square; curves left/right/bottom/top."""
-    import gmsh
-
-    from leakdem.seepage.mesh import _GMSH_LOCK
-    with _GMSH_LOCK:
-        gmsh.initialize()
-        try:
-            gmsh.option.setNumber("General.Terminal", 0)
-            gmsh.model.add("rect")
-            s = gmsh.model.occ.addRectangle(0, 0, 0, 1, 1)
-            gmsh.model.occ.synchronize()
-            for _, c in gmsh.model.getBoundary([(2, s)], oriented=False):
-                x, y, _ = gmsh.model.occ.getCenterOfMass(1, c)
-                name = ("bottom" if y < 1e-9 else "top" if y > 1 - 1e-9
-                        else "left" if x < 1e-9 else "right")
-                gmsh.model.addPhysicalGroup(1, [c], name=name)
-            gmsh.model.addPhysicalGroup(2, [s], name="fluid")
-            gmsh.option.setNumber("Mesh.MeshSizeMin", h)
-            gmsh.option.setNumber("Mesh.MeshSizeMax", h)
-            gmsh.model.mesh.generate(2)
-            gmsh.option.setNumber("Mesh.MshFileVersion", 2.2)
-            gmsh.write(str(path))
-        finally:
-            gmsh.finalize()
-    return path
-
-
 @pytest.fixture(scope="module")
 def square50(tmp_path_factory):
-    return load_fluid_mesh(rect_mesh(tmp_path_factory.mktemp("layers") / "sq50.msh", 1.0 / 50))
+    return load_fluid_mesh(unit_square_mesh(tmp_path_factory.mktemp("layers") / "sq50.msh", 1.0 / 50))
 
 
 def flux(fl, inlet, outlet, layers=None, cell_k=None):

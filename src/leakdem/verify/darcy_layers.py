@@ -18,7 +18,7 @@ Z_I = 0.5037
 CONTRAST = 10.0
 
 
-def _square_mesh(path, h):
+def unit_square_mesh(path, h):
     """Triangles of size h on the unit square; curves left/right/bottom/top."""
     import gmsh
 
@@ -48,7 +48,7 @@ def _square_mesh(path, h):
 
 def run(quick, out_dir, seed):
     h = 1.0 / 50
-    fl = load_fluid_mesh(_square_mesh(out_dir / "darcy_layers.msh", h))
+    fl = load_fluid_mesh(unit_square_mesh(out_dir / "darcy_layers.msh", h))
     layers = [(Z_I, 2.0, CONTRAST)]
     arith = Z_I + CONTRAST * (1 - Z_I)
     harm = 1.0 / (Z_I + (1 - Z_I) / CONTRAST)
