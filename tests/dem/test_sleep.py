@@ -137,6 +137,41 @@ def test_sleep_state_survives_a_checkpoint_bit_for_bit(tmp_path):
     assert np.array_equal(resumed.removed_log()["id"], whole.removed_log()["id"])
 
 
+def _bed_under_a_changing_body_force(path, every_body_every_step):
+    """The settled bed, sleep on, 5000 steps; at step 3000 an upward body force of half the
+    weight appears in place (as the seepage coupling writes it) on the left half and the
+    right wall starts to move away. ``every_body_every_step`` makes each step gather every
+    body's forces and visit every row, the work the still-body shortcut skips."""
+    sim = Simulation.load_checkpoint(path)
+    sim.set_sleep(ON)
+    sim.woken_on_the_left = 0
+    for s in range(5000):
+        if s == 3020:
+            sim.woken_on_the_left = int(np.count_nonzero((sim.p.motion == kernels.AWAKE) & (sim.p.x < 0.1)))
+        if s == 3000:
+            left = sim.p.x < 0.1
+            sim.p.ext_fz[left] = 0.5 * sim.p.m[left] * 9.81
+            sim.set_wall_velocity("right", 0.05, 0.0)
+        if every_body_every_step:
+            sim._regather = True
+        sim.run(1)
+    return sim
+
+
+def test_skipping_untouched_still_bodies_changes_nothing(settled_state):
+    # The shortcut neither reads the contacts of a still body no awake body touches nor
+    # visits its neighbour-list row; the run must equal one that reads every body every
+    # step, bit for bit, also when an external force changes under sleepers.
+    sims = [_bed_under_a_changing_body_force(settled_state, every) for every in (False, True)]
+    asleep = sims[0].p.motion == kernels.ASLEEP
+    assert np.count_nonzero(asleep) > 0.3 * sims[0].n_alive  # the shortcut had work to skip
+    assert sims[0].woken_on_the_left > 10  # the body force woke sleepers
+    for name in ("x", "z", "vx", "vz", "w", "fx", "fz", "tq", "motion", "calm", "fx_sleep"):
+        assert np.array_equal(getattr(sims[0].p, name), getattr(sims[1].p, name)), name
+    assert np.array_equal(sims[0].hist, sims[1].hist)
+    assert np.array_equal(sims[0].out, sims[1].out)
+
+
 def test_sleep_off_integrates_every_body():
     sim = _draining()
     sim.run(3000)

@@ -50,14 +50,16 @@ BAD_NONFINITE = 2
 
 
 @nb.njit(parallel=True, cache=True)
-def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, nb_start, nb_j, hist, out,
-                 status, flags, law, coef, n_mat, material, dt, max_overlap_ratio):
+def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step, nb_start, nb_j,
+                 hist, out, status, flags, law, coef, n_mat, material, dt, max_overlap_ratio):
     """Ball-ball contacts: one slot per half-list pair; ``out[k]`` = (fx, fz) on the
     second body, torque on the first, torque on the second; ``hist[k]`` = (fs, mr).
     ``law``, ``coef``: the contact law's code and coefficient table (``Materials``: row
     ``pair_row(n_mat, material[a], material[b])`` for the pair a, b).
     A pair of still bodies keeps its slot as it is; a contact that forms or breaks at
     an asleep body sets its ``wake`` flag (a benign race: every writer stores 1).
+    A still body whose ``hot`` stamp is not this ``step`` has no awake neighbour
+    (``_mark_hot``): its whole row is skipped unread.
     ``any_still`` False (no body asleep or fixed, sleeping off) skips those checks."""
     n = x.shape[0]
     dashpot_mode = int(coef[0, C_DASHPOT])  # one per scene (Materials refuses a mix)
@@ -65,6 +67,8 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, nb_start
         alive_a = alive[a]
         mat_a = material[a]
         still_a = any_still and motion[a] != AWAKE
+        if still_a and hot[a] != step:
+            continue  # every partner is still too: nothing in this row can change
         xa = x[a]
         za = z[a]
         ra = r[a]
@@ -196,7 +200,8 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
                xref, zref, removed_step, status, flags,
                nb_start, out, rv_start, rv_k, ws_start, ws_out,
                gx, gz, alpha, dt, half_skin2, pipe, domain, step,
-               motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep):
+               motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep,
+               hot, ext_seen):
     """Gather each body's forces and advance it. ``sleep`` = (displacement threshold as
     a fraction of the body's diameter, force threshold as a fraction of the body's load,
     dwell (steps), gravity (m/s^2)); a dwell of 0 puts nothing to sleep. The load is the
@@ -207,7 +212,11 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
     force or torque moved beyond the force threshold from that, or when ``wake`` was set
     this step. Displacement, not speed, decides calm, and the load, not the weight, scales
     the force: an undamped bed rings at ~1e-2 sqrt(g d) with micrometre amplitudes and
-    contact-force swings of a few weights deep down."""
+    contact-force swings of a few weights deep down.
+
+    A still body with no awake neighbour this step (``hot``), no wake flag and the
+    external force it was last gathered with (``ext_seen``) has exactly the net force it
+    had then: it is skipped without reading its contacts."""
     n = x.shape[0]
     disp_calm = sleep[0]
     f_calm = sleep[1]
@@ -216,6 +225,13 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
     for i in nb.prange(n):
         if not alive[i]:
             continue
+        state = motion[i]
+        if (state != AWAKE and hot[i] != step and wake[i] == 0
+                and ext_fx[i] == ext_seen[i, 0] and ext_fz[i] == ext_seen[i, 1]):
+            continue
+        if state != AWAKE or dwell > 0:  # only a still body reads it back
+            ext_seen[i, 0] = ext_fx[i]
+            ext_seen[i, 1] = ext_fz[i]
         sfx = 0.0
         sfz = 0.0
         stq = 0.0
@@ -245,7 +261,6 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
         mi = m[i]
         sfx += mi * gx + ext_fx[i]
         sfz += mi * gz + ext_fz[i]
-        state = motion[i]
         if state != AWAKE:
             fx[i] = sfx
             fz[i] = sfz
@@ -333,6 +348,26 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
 
 
 @nb.njit(parallel=True, cache=True)
+def _mark_hot(motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step, everyone):
+    """Stamp ``hot[i] = step`` on every awake body and on every neighbour-list partner of
+    one (``everyone``: on every body, after a rebuild or a resume). Awake bodies that died
+    this chunk still stamp theirs, so a still partner sees the broken contact. Benign race:
+    every writer stores the same value."""
+    n = motion.shape[0]
+    for i in nb.prange(n):
+        if everyone:
+            hot[i] = step
+            continue
+        if motion[i] != AWAKE:
+            continue
+        hot[i] = step
+        for k in range(nb_start[i], nb_start[i + 1]):
+            hot[nb_j[k]] = step
+        for q in range(rv_start[i], rv_start[i + 1]):
+            hot[nb_i[rv_k[q]]] = step
+
+
+@nb.njit(parallel=True, cache=True)
 def contact_force_sums(n, nb_start, out, rv_start, rv_k, ws_start, ws_out):
     """Sum of contact-force magnitudes on each particle (N), for the unbalanced ratio."""
     res = np.zeros(n)
@@ -392,7 +427,8 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
             wkind, wgeom, wvel, wmu, wmur, wforce, wdisp,
             servo_target, servo_dir, servo_gain, servo_vmax, pipe, domain,
             law, coef, n_mat, material, dt, gx, gz, alpha, half_skin, max_overlap_ratio,
-            motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep):
+            motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep,
+            nb_i, hot, ext_seen, regather):
     """Advance up to ``n_steps`` steps; return ``(steps_done, code)``.
 
     ``law`` and ``coef`` are the contact law's code and the coefficient table of the
@@ -402,6 +438,10 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
     ``code`` is ``DONE``, ``NEEDS_REBUILD`` (after the step that moved something beyond
     half the skin) or ``UNSTABLE`` (the step that went bad is not counted, and the per
     particle ``status`` says which particle and why).
+
+    ``nb_i`` is each pair slot's first body; ``hot`` and ``ext_seen`` are the still-body
+    bookkeeping of ``_mark_hot`` and ``_integrate``; ``regather`` gathers every body's
+    forces on the first step (after a rebuild, which reorders the slots, or a resume).
     """
     half_skin2 = half_skin * half_skin
     nw = wkind.shape[0]
@@ -416,8 +456,10 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
         step = step0 + s + 1
         for iw in range(nw):
             wmoving[iw] = wvel[iw, 0] != 0.0 or wvel[iw, 1] != 0.0 or servo_gain[iw] > 0.0
-        _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, nb_start, nb_j, hist,
-                     out, status, flags, law, coef, n_mat, material, dt, max_overlap_ratio)
+        if any_still:
+            _mark_hot(motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step, regather and s == 0)
+        _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step, nb_start, nb_j,
+                     hist, out, status, flags, law, coef, n_mat, material, dt, max_overlap_ratio)
         _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_hist, ws_out,
                      wkind, wgeom, wvel, wmoving, wmu, wmur, status, flags, law, coef, n_mat,
                      material, dt, max_overlap_ratio)
@@ -427,7 +469,8 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
                    xref, zref, removed_step, status, flags,
                    nb_start, out, rv_start, rv_k, ws_start, ws_out,
                    gx, gz, alpha, dt, half_skin2, pipe, domain, step,
-                   motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep)
+                   motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep,
+                   hot, ext_seen)
         if flags[0] != 0:
             return s, UNSTABLE
         _update_walls(ws_wall, ws_out, wforce, wkind, wgeom, wvel, wdisp,

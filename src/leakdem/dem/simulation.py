@@ -253,6 +253,8 @@ class Simulation:
         self.time = 0.0
         self.clock_step = 0
         self.clock_time = 0.0
+        if hasattr(self, "hot"):
+            self.hot[:] = -1  # stamps are step numbers, which start again here
 
     def _resolve_dt(self, dt):
         if hasattr(self, "step"):
@@ -285,6 +287,7 @@ class Simulation:
         """Let resting bodies sleep (``SleepPolicy``); a disabled policy wakes every
         asleep body, and the run is then integrated exactly as without sleeping."""
         self.sleep = policy
+        self._regather = True
         if not policy.enabled:
             asleep = self.p.motion == kernels.ASLEEP
             self.p.motion[asleep] = kernels.AWAKE
@@ -296,6 +299,7 @@ class Simulation:
         mask = self._mask("fix", mask)
         p = self.p
         p.motion[mask] = kernels.FIXED
+        self._regather = True
         p.vx[mask] = 0.0
         p.vz[mask] = 0.0
         p.w[mask] = 0.0
@@ -570,7 +574,7 @@ class Simulation:
         self.ws_start, self.ws_p, self.ws_wall, self.ws_hist, self.ws_out = partition.build_wall_pairs(
             p.x, p.z, p.r, self.wkind, self.wgeom, self.skin, order, _sized_csr(old[3], n_old),
             old[4], old[5], old_ws_out)
-        self.wake = np.zeros(len(p), np.uint8)
+        self._new_still_bookkeeping()
         p.xref = p.x.copy()
         p.zref = p.z.copy()
         self.wdisp[:] = 0.0
@@ -579,6 +583,16 @@ class Simulation:
         self._lists_valid = True
         if evaluate:
             self._evaluate_forces()
+
+    def _new_still_bookkeeping(self) -> None:
+        """Per-body scratch of the still-body shortcuts (``kernels._mark_hot``): rebuilt
+        with the lists, never saved; the next step gathers every body's forces."""
+        n = len(self.p)
+        self.wake = np.zeros(n, np.uint8)
+        self.hot = np.full(n, -1, np.int64)
+        self.ext_seen = np.zeros((n, 2))
+        self.nb_i = np.repeat(np.arange(n, dtype=np.int32), np.diff(self.nb_start))
+        self._regather = True
 
     def _evaluate_forces(self) -> None:
         """Contact outputs at the current state without advancing (history untouched)."""
@@ -591,7 +605,7 @@ class Simulation:
         awake = np.zeros(len(p), np.int8)
         wake = np.zeros(len(p), np.uint8)
         kernels._pair_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake, False,
-                             self.nb_start, self.nb_j, self.hist.copy(), self.out, status, flags,
+                             self.hot, 0, self.nb_start, self.nb_j, self.hist.copy(), self.out, status, flags,
                              law, coef, mats.n, p.material, 0.0, 1.0)
         kernels._wall_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake, self.ws_p,
                              self.ws_wall, self.ws_hist.copy(), self.ws_out, self.wkind,
@@ -643,7 +657,9 @@ class Simulation:
             self.domain, m.law_code, m.table(), m.n, p.material, self.dt, self.gravity[0],
             self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio,
             p.motion, self.wake, p.calm, p.x_calm, p.z_calm, p.fx_sleep, p.fz_sleep, p.tq_sleep,
-            self._sleep_row())
+            self._sleep_row(), self.nb_i, self.hot, self.ext_seen, self._regather)
+        if done:
+            self._regather = False
         self.step += done
         self.particle_steps += done * n_alive
         self.time = self.clock_time + (self.step - self.clock_step) * self.dt
@@ -890,7 +906,7 @@ class Simulation:
         sim._lists_valid = bool(s.attrs["lists_valid"])
         sim.sleep = SleepPolicy(**{k: (bool(s.attrs[f"sleep_{k}"]) if k == "enabled" else float(s.attrs[f"sleep_{k}"]))
                                    for k in SleepPolicy.__dataclass_fields__ if f"sleep_{k}" in s.attrs})
-        sim.wake = np.zeros(n, np.uint8)
+        sim._new_still_bookkeeping()
         walls.kind = sim.wkind.tolist()
         walls.geom = sim.wgeom.tolist()
         walls.vel = sim.wvel.tolist()
