@@ -84,6 +84,18 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
     assert s2["sleep_force"] == 2 * base["dem"]["sleep_force"] and s2["sleep_dwell"] == base["dem"]["sleep_dwell"]
 
 
+def test_an_empty_list_leaves_a_knob_out_of_the_study(tmp_path):
+    # A study of one knob: the sleep thresholds against the replicates, nothing else.
+    cfg = _profile()
+    conv = ConvergenceConfig.from_dict(dict(cfg["convergence"], particle_scale=[], timestep_safety=[],
+                                            coupling_interval=[], mesh_factor=[], stress_cell=[]))
+    plan = plan_variants(cfg, conv)
+    assert set(plan) == {"base", "sleep_factor-1", "sleep_factor-2", "replicate-1", "replicate-2", "replicate-3"}
+    runs = {n: read_run(_artefact(tmp_path / f"{n}.h5", {m: 1.0 for m in METRICS}, 100.0, 1e9)) for n in plan}
+    rows, _ = summarise(plan, runs, conv)
+    assert {r["knob"] for r in rows} == {"sleep_factor", "replicate"}
+
+
 def test_kernel_width_is_a_knob_of_the_kernel_porosity_only():
     # With the centre binning the kernel width changes nothing and is not run; with the
     # kernel porosity it is a knob, and the mesh runs keep the kernel width fixed.

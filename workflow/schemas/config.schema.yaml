@@ -813,49 +813,42 @@ properties:
         type: string
         default: '2'
       particle_scale:
-        description: disk-size multipliers to run (-); the smallest is the reference
+        description: disk-size multipliers to run (-); the smallest is the reference; [] leaves the knob out
         type: array
         items: {type: number, exclusiveMinimum: 0}
-        minItems: 2
         default: [5.0, 4.0, 3.0, 2.5]
       timestep_safety:
-        description: fractions of the critical timestep to run (-); the smallest is the reference
+        description: fractions of the critical timestep to run (-); the smallest is the reference; [] leaves the knob out
         type: array
         items: {type: number, exclusiveMinimum: 0, maximum: 1}
-        minItems: 2
         default: [0.8, 0.5, 0.3]
       coupling_interval:
-        description: DEM steps between seepage solves to run; the smallest is the reference
+        description: DEM steps between seepage solves to run; the smallest is the reference; [] leaves the knob out
         type: array
         items: {type: integer, minimum: 1}
-        minItems: 2
         default: [400, 100, 25]
       mesh_factor:
         description: multipliers of both fluid-cell sizes (seepage.cell_far_diameters and
-          cell_defect_diameters) to run (-); the smallest is the reference
+          cell_defect_diameters) to run (-); the smallest is the reference; [] leaves the knob out
         type: array
         items: {type: number, exclusiveMinimum: 0}
-        minItems: 2
         default: [1.0, 0.5]
       kernel_diameters:
         description: porosity-kernel widths to run (mean diameters; only with
-          seepage.porosity_method kernel); the smallest is the reference
+          seepage.porosity_method kernel); the smallest is the reference; [] leaves the knob out
         type: array
         items: {type: number, exclusiveMinimum: 0}
-        minItems: 2
         default: [2.0, 4.0, 8.0]
       stress_cell:
-        description: Love-Weber cell sizes to run (m); the smallest is the reference
+        description: Love-Weber cell sizes to run (m); the smallest is the reference; [] leaves the knob out
         type: array
         items: {type: number, exclusiveMinimum: 0}
-        minItems: 2
         default: [0.4, 0.2]
       sleep_factor:
         description: 'multipliers of both sleep thresholds (dem.sleep_displacement, dem.sleep_force) to run
-          (-; 0: sleep off, the reference); the leakage stage only, from the profile''s bed'
+          (-; 0: sleep off, the reference); the leakage stage only, from the profile''s bed; [] leaves the knob out'
         type: array
         items: {type: number, minimum: 0}
-        minItems: 2
         default: [0.0, 1.0, 2.0]
       replicates:
         description: realisations of the baseline (bed seeds bed.seed, bed.seed + 1, ...); the spread of

@@ -97,6 +97,7 @@ class ConvergenceConfig:
     realisations of the baseline (>= 2) giving the noise floor; tolerance : the accepted
     relative deviation from the finest setting (-); duration_fraction : fraction of each
     variant's own leakage duration that it runs (-; 1: the whole duration).
+    A knob given as ``[]`` is left out of the study.
     """
 
     case: str = "2"
@@ -122,8 +123,8 @@ class ConvergenceConfig:
         for knob, (lo, hi, allowed) in limits.items():
             values = getattr(self, knob)
             key = f"convergence.{knob}"
-            if not isinstance(values, (tuple, list)) or len(values) < 2:
-                raise ConfigError(key, values, f"a list of at least two values ({allowed})")
+            if not isinstance(values, (tuple, list)) or len(values) == 1:
+                raise ConfigError(key, values, f"a list of at least two values ({allowed}), or [] to leave the knob out")
             for v in values:
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not (lo < v <= hi):
                     raise ConfigError(key, list(values), allowed)
@@ -185,9 +186,11 @@ def _baseline_value(config: dict, knob: str) -> float:
     return config[section][key]
 
 
-def _studied(config: dict, knob: str) -> bool:
-    """Whether the knob changes anything in this profile (the kernel width only acts with
-    the kernel porosity)."""
+def _studied(config: dict, knob: str, conv: "ConvergenceConfig | None" = None) -> bool:
+    """Whether the knob is part of the study: listed with values (``[]`` leaves it out) and
+    changing anything in this profile (the kernel width only acts with the kernel porosity)."""
+    if conv is not None and not getattr(conv, knob):
+        return False
     if knob == "kernel_diameters":
         return config["seepage"].get("porosity_method") == "kernel"
     return True
@@ -210,7 +213,7 @@ def plan_variants(config: dict, conv: ConvergenceConfig) -> dict[str, Variant]:
     plan = {"base": Variant("base", "base", math.nan, base_cfg)}
     for knob in KNOBS:
         section, key = KNOBS[knob]
-        if not _studied(config, knob):
+        if not _studied(config, knob, conv):
             continue
         base = _baseline_value(config, knob)
         for v in getattr(conv, knob):
@@ -331,7 +334,7 @@ def summarise(plan: dict[str, Variant], runs: dict[str, dict], conv: Convergence
     rows = []
     base = plan["base"].config
     for knob in KNOBS:
-        if not _studied(base, knob):
+        if not _studied(base, knob, conv):
             continue
         entries = [(n, v.value) for n, v in plan.items() if v.knob == knob]
         entries.append(("base", float(_baseline_value(base, knob))))
