@@ -98,3 +98,32 @@ def test_thickness_beyond_the_radius_is_refused():
     sim = _scene(XC, ZC + RP + 0.03, 0.01)
     with pytest.raises(ConfigError, match="pipe_wall_thickness"):
         sim.set_pipe_opening("pipe", 0.06, wall_thickness=RP)
+
+
+def test_the_arcs_reach_prefilter_keeps_exactly_the_pairs_of_the_full_test():
+    # within_reach rejects a point by its distance to the arc's whole circle before any
+    # trigonometry; it must agree with the closest-point test everywhere, including at
+    # the opening's corners and for open-ended arcs.
+    import math
+
+    from numba import njit
+
+    from leakdem.dem.geometry import ARC, closest_point, within_reach
+
+    @njit
+    def both(kind, g, px, pz, cut):
+        cx, cz = closest_point(kind, g, px, pz)
+        return within_reach(kind, g, px, pz, cut), (px - cx) ** 2 + (pz - cz) ** 2 < cut * cut
+
+    rng = np.random.default_rng(7)
+    for open_ends in (0.0, 1.0):
+        g = np.array([4.0, 1.0, 0.5, math.radians(100.0), math.radians(340.0), open_ends])
+        ang = rng.uniform(0.0, 2.0 * math.pi, 20000)
+        rad = 0.5 + rng.uniform(-0.05, 0.05, ang.size)
+        cut = rng.uniform(0.001, 0.03, ang.size)
+        hits = 0
+        for a, d, c in zip(ang, rad, cut):
+            fast, full = both(ARC, g, 4.0 + d * math.cos(a), 1.0 + d * math.sin(a), c)
+            assert fast == full
+            hits += full
+        assert 0 < hits < ang.size  # both outcomes were exercised

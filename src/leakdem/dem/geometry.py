@@ -63,3 +63,16 @@ def closest_point(kind, g, px, pz):
     if d0 <= d1:
         return x0, z0
     return x1, z1
+
+
+@nb.njit(inline="always", cache=True)
+def within_reach(kind, g, px, pz, cut):
+    """Whether wall row ``g`` comes closer than ``cut`` to the point ``(px, pz)``. An arc
+    is first tested against its whole circle (every point of the circle lies at least
+    ``|d - R|`` from the point), which spares the trigonometry for almost every disk."""
+    if kind == ARC:
+        d = math.sqrt((px - g[0]) ** 2 + (pz - g[1]) ** 2)
+        if abs(d - g[2]) > cut * (1.0 + 1e-9):  # margin: never drops a pair the full test keeps
+            return False
+    cx, cz = closest_point(kind, g, px, pz)
+    return (px - cx) ** 2 + (pz - cz) ** 2 < cut * cut

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .geometry import closest_point
+from .geometry import within_reach
 
 
 @nb.njit(cache=True)
@@ -158,9 +158,7 @@ def _count_wall_pairs(x, z, r, wkind, wgeom, skin, counts):
     for p in nb.prange(n):
         cnt = 0
         for iw in range(nw):
-            cx, cz = closest_point(wkind[iw], wgeom[iw], x[p], z[p])
-            cut = r[p] + skin
-            if (x[p] - cx) ** 2 + (z[p] - cz) ** 2 < cut * cut:
+            if within_reach(wkind[iw], wgeom[iw], x[p], z[p], r[p] + skin):
                 cnt += 1
         counts[p] = cnt
 
@@ -174,9 +172,7 @@ def _fill_wall_pairs(x, z, r, wkind, wgeom, skin, order, ws_start, ws_p, ws_wall
         k = ws_start[p]
         op = order[p]
         for iw in range(nw):
-            cx, cz = closest_point(wkind[iw], wgeom[iw], x[p], z[p])
-            cut = r[p] + skin
-            if (x[p] - cx) ** 2 + (z[p] - cz) ** 2 < cut * cut:
+            if within_reach(wkind[iw], wgeom[iw], x[p], z[p], r[p] + skin):
                 ws_wall[k] = iw
                 ws_p[k] = p
                 ws_hist[k, 0] = 0.0

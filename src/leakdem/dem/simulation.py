@@ -24,6 +24,9 @@ from .geometry import closest_point
 from .model import ContactModel, Materials, Particles, Walls
 from .sleep import SleepPolicy
 
+# Bodies per chunk of the parallel loops while some bodies are still (``_advance``).
+STILL_CHUNK = 1024
+
 CHECKPOINT_FORMAT = "leakdem-dem-checkpoint-1"
 REMOVED_ERODED = 1
 REMOVED_ESCAPED = 2
@@ -644,20 +647,19 @@ class Simulation:
 
     def _advance(self, n: int) -> int:
         p = self.p
-        m = self.materials
         before = self.step
         n_alive = int(p.alive.sum())
-        done, code = kernels.advance(
-            n, self.step, p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.inertia, p.alive, p.ext_fx,
-            p.ext_fz, p.fx, p.fz, p.tq, p.xref, p.zref, p.removed_step, p.status,
-            self.flags, self.nb_start, self.nb_j, self.hist, self.out, self.rv_start, self.rv_k,
-            self.ws_start, self.ws_p, self.ws_wall, self.ws_hist, self.ws_out,
-            self.wkind, self.wgeom, self.wvel, self.wmu, self.wmur, self.wforce, self.wdisp,
-            self.servo_target, self.servo_dir, self.servo_gain, self.servo_vmax, self.pipe,
-            self.domain, m.law_code, m.table(), m.n, p.material, self.dt, self.gravity[0],
-            self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio,
-            p.motion, self.wake, p.calm, p.x_calm, p.z_calm, p.fx_sleep, p.fz_sleep, p.tq_sleep,
-            self._sleep_row(), self.nb_i, self.hot, self.ext_seen, self._regather)
+        # With still bodies the work per body is uneven (an awake region beside a resting
+        # one): the parallel loops then hand out chunks on demand instead of one equal
+        # share per thread. Each iteration writes only its own memory, so the result
+        # does not depend on the schedule.
+        uneven = self.sleep.enabled or bool(np.any(p.motion != kernels.AWAKE))
+        chunk_before = nb.set_parallel_chunksize(STILL_CHUNK) if uneven else None
+        try:
+            done, code = self._advance_kernel(n)
+        finally:
+            if chunk_before is not None:
+                nb.set_parallel_chunksize(chunk_before)
         if done:
             self._regather = False
         self.step += done
@@ -669,6 +671,21 @@ class Simulation:
         if code == kernels.NEEDS_REBUILD:
             self._lists_valid = False
         return done
+
+    def _advance_kernel(self, n: int):
+        p = self.p
+        m = self.materials
+        return kernels.advance(
+            n, self.step, p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.inertia, p.alive, p.ext_fx,
+            p.ext_fz, p.fx, p.fz, p.tq, p.xref, p.zref, p.removed_step, p.status,
+            self.flags, self.nb_start, self.nb_j, self.hist, self.out, self.rv_start, self.rv_k,
+            self.ws_start, self.ws_p, self.ws_wall, self.ws_hist, self.ws_out,
+            self.wkind, self.wgeom, self.wvel, self.wmu, self.wmur, self.wforce, self.wdisp,
+            self.servo_target, self.servo_dir, self.servo_gain, self.servo_vmax, self.pipe,
+            self.domain, m.law_code, m.table(), m.n, p.material, self.dt, self.gravity[0],
+            self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio,
+            p.motion, self.wake, p.calm, p.x_calm, p.z_calm, p.fx_sleep, p.fz_sleep, p.tq_sleep,
+            self._sleep_row(), self.nb_i, self.hot, self.ext_seen, self._regather)
 
     def _sleep_row(self) -> np.ndarray:
         if not self.sleep.enabled:
