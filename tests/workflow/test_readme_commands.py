@@ -31,6 +31,7 @@ keeps this list equal to what is parsed):
     snakemake -n
     snakemake -n --configfile config/smoke.yaml
     snakemake -n convergence
+    snakemake -j2 convergence --configfile config/config.yaml config/examples/sleep_study.yaml
     snakemake -n sweep --configfile my-sweep.yaml
     snakemake -j2
     snakemake -j8
@@ -365,12 +366,12 @@ def test_cluster_table_matches_the_dry_runs(dry_runs):
 def test_no_target_after_configfile_anywhere():
     """`--configfile` takes every following word as a file: a documented command with a
     target after it (README, Snakefile, profiles, config comments) fails. The README's
-    one such command is the documented failure."""
+    one such command is the documented failure. A second config file is not a target."""
     files = [REPO / "README.md", REPO / "Snakefile", *sorted((REPO / "profiles").rglob("*.yaml")),
              *sorted((REPO / "config").glob("*.yaml")), *sorted((REPO / "workflow/rules").glob("*.smk"))]
     bad = []
     for f in files:
-        for m in re.finditer(r"snakemake[^`\n#]*?--configfile [^\s`]+ +(?!-)(\w[\w/.]*)", f.read_text()):
+        for m in re.finditer(r"snakemake[^`\n#]*?--configfile [^\s`]+ +(?!-)(?![\w/.]*\.ya?ml\b)(\w[\w/.]*)", f.read_text()):
             text = f.read_text()
             if not re.match(r"`?\s*fails\b", text[m.end():m.end() + 10]):
                 bad.append(f"{f.name}: {m.group(0)}")
