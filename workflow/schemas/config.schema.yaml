@@ -265,7 +265,7 @@ properties:
         default: 0.001
       sleep_force:
         description: change of a body's net force (and torque / radius) that counts as calm per step and wakes
-          it from the value it fell asleep with, as a fraction of its own weight (-)
+          it from the value it fell asleep with, as a fraction of its load, the sum of its contact-force components and at least its weight (-)
         type: number
         exclusiveMinimum: 0
         default: 0.05
