@@ -1,6 +1,7 @@
 """The ``shear`` and ``calibrate`` subcommands: arguments, the profile, the scene, the artefact."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
@@ -168,7 +169,6 @@ def cmd_calibrate(args) -> int:
         layer = (args.layer, cfg.particles.layers[args.layer].name)
         target = cfg.particles.layers[args.layer].calibration_target_deg
         if target is not None:  # the layer's own target angle
-            import dataclasses
             cal = dataclasses.replace(cal, target_deg=target)
         cfg = layer_scene(cfg, args.layer)
     n = args.threads or cfg.dem.threads

@@ -348,16 +348,12 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
 
 
 @nb.njit(parallel=True, cache=True)
-def _mark_hot(motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step, everyone):
+def _mark_hot(motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step):
     """Stamp ``hot[i] = step`` on every awake body and on every neighbour-list partner of
-    one (``everyone``: on every body, after a rebuild or a resume). Awake bodies that died
-    this chunk still stamp theirs, so a still partner sees the broken contact. Benign race:
-    every writer stores the same value."""
+    one. Awake bodies that died this chunk still stamp theirs, so a still partner sees the
+    broken contact. Benign race: every writer stores the same value."""
     n = motion.shape[0]
     for i in nb.prange(n):
-        if everyone:
-            hot[i] = step
-            continue
         if motion[i] != AWAKE:
             continue
         hot[i] = step
@@ -428,7 +424,7 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
             servo_target, servo_dir, servo_gain, servo_vmax, pipe, domain,
             law, coef, n_mat, material, dt, gx, gz, alpha, half_skin, max_overlap_ratio,
             motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep,
-            nb_i, hot, ext_seen, regather):
+            any_still, nb_i, hot, ext_seen, regather):
     """Advance up to ``n_steps`` steps; return ``(steps_done, code)``.
 
     ``law`` and ``coef`` are the contact law's code and the coefficient table of the
@@ -439,25 +435,23 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
     half the skin) or ``UNSTABLE`` (the step that went bad is not counted, and the per
     particle ``status`` says which particle and why).
 
-    ``nb_i`` is each pair slot's first body; ``hot`` and ``ext_seen`` are the still-body
+    ``any_still``: some body is asleep or fixed, or sleeping is on (else the still-body
+    checks are skipped). ``nb_i`` is each pair slot's first body; ``hot`` and ``ext_seen`` are the still-body
     bookkeeping of ``_mark_hot`` and ``_integrate``; ``regather`` gathers every body's
     forces on the first step (after a rebuild, which reorders the slots, or a resume).
     """
     half_skin2 = half_skin * half_skin
     nw = wkind.shape[0]
     wmoving = np.empty(nw, np.bool_)
-    any_still = sleep[2] > 0.0
-    if not any_still:
-        for i in range(motion.shape[0]):
-            if motion[i] != AWAKE:
-                any_still = True
-                break
     for s in range(n_steps):
         step = step0 + s + 1
         for iw in range(nw):
             wmoving[iw] = wvel[iw, 0] != 0.0 or wvel[iw, 1] != 0.0 or servo_gain[iw] > 0.0
         if any_still:
-            _mark_hot(motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step, regather and s == 0)
+            if regather and s == 0:
+                hot[:] = step  # after a rebuild or a resume: gather every body once
+            else:
+                _mark_hot(motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step)
         _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step, nb_start, nb_j,
                      hist, out, status, flags, law, coef, n_mat, material, dt, max_overlap_ratio)
         _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_hist, ws_out,

@@ -256,8 +256,7 @@ class Simulation:
         self.time = 0.0
         self.clock_step = 0
         self.clock_time = 0.0
-        if hasattr(self, "hot"):
-            self.hot[:] = -1  # stamps are step numbers, which start again here
+        self.hot[:] = -1  # stamps are step numbers, which start again here
 
     def _resolve_dt(self, dt):
         if hasattr(self, "step"):
@@ -653,10 +652,10 @@ class Simulation:
         # one): the parallel loops then hand out chunks on demand instead of one equal
         # share per thread. Each iteration writes only its own memory, so the result
         # does not depend on the schedule.
-        uneven = self.sleep.enabled or bool(np.any(p.motion != kernels.AWAKE))
-        chunk_before = nb.set_parallel_chunksize(STILL_CHUNK) if uneven else None
+        any_still = self.sleep.enabled or bool(np.any(p.motion != kernels.AWAKE))
+        chunk_before = nb.set_parallel_chunksize(STILL_CHUNK) if any_still else None
         try:
-            done, code = self._advance_kernel(n)
+            done, code = self._advance_kernel(n, any_still)
         finally:
             if chunk_before is not None:
                 nb.set_parallel_chunksize(chunk_before)
@@ -672,7 +671,7 @@ class Simulation:
             self._lists_valid = False
         return done
 
-    def _advance_kernel(self, n: int):
+    def _advance_kernel(self, n: int, any_still: bool):
         p = self.p
         m = self.materials
         return kernels.advance(
@@ -685,7 +684,7 @@ class Simulation:
             self.domain, m.law_code, m.table(), m.n, p.material, self.dt, self.gravity[0],
             self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio,
             p.motion, self.wake, p.calm, p.x_calm, p.z_calm, p.fx_sleep, p.fz_sleep, p.tq_sleep,
-            self._sleep_row(), self.nb_i, self.hot, self.ext_seen, self._regather)
+            self._sleep_row(), any_still, self.nb_i, self.hot, self.ext_seen, self._regather)
 
     def _sleep_row(self) -> np.ndarray:
         if not self.sleep.enabled:
