@@ -50,7 +50,7 @@ BAD_NONFINITE = 2
 
 
 @nb.njit(parallel=True, cache=True)
-def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step, nb_start, nb_j,
+def _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step, nb_start, nb_j,
                  hist, out, status, flags, law, coef, n_mat, material, dt, max_overlap_ratio):
     """Ball-ball contacts: one slot per half-list pair; ``out[k]`` = (fx, fz) on the
     second body, torque on the first, torque on the second; ``hist[k]`` = (fs, mr).
@@ -60,77 +60,78 @@ def _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, ste
     an asleep body sets its ``wake`` flag (a benign race: every writer stores 1).
     A still body whose ``hot`` stamp is not this ``step`` has no awake neighbour
     (``_mark_hot``): its whole row is skipped unread.
-    ``any_still`` False (no body asleep or fixed, sleeping off) skips those checks."""
-    n = x.shape[0]
+    ``any_still`` False (no body asleep or fixed, sleeping off) skips those checks.
+    ``parts``: the contiguous ranges of rows, one per thread (``_even``, ``_balance``)."""
     dashpot_mode = int(coef[0, C_DASHPOT])  # one per scene (Materials refuses a mix)
-    for a in nb.prange(n):
-        alive_a = alive[a]
-        mat_a = material[a]
-        still_a = any_still and motion[a] != AWAKE
-        if still_a and hot[a] != step:
-            continue  # every partner is still too: nothing in this row can change
-        xa = x[a]
-        za = z[a]
-        ra = r[a]
-        for k in range(nb_start[a], nb_start[a + 1]):
-            b = nb_j[k]
-            if still_a and motion[b] != AWAKE and alive_a and alive[b]:
-                continue  # neither body moves: force and history stand
-            dx = x[b] - xa
-            dz = z[b] - za
-            rsum = ra + r[b]
-            d2 = dx * dx + dz * dz
-            if d2 >= rsum * rsum or not (alive_a and alive[b]):
-                # Separated: clear only what is set, so idle slots cost a read, not writes.
-                if out[k, 0] != 0.0 or out[k, 1] != 0.0 or hist[k, 0] != 0.0 or hist[k, 1] != 0.0:
-                    if any_still and (out[k, 0] != 0.0 or out[k, 1] != 0.0):
-                        # a contact broke: an asleep partner must see it
-                        if motion[a] == ASLEEP:
-                            wake[a] = 1
-                        if motion[b] == ASLEEP:
-                            wake[b] = 1
-                    hist[k, 0] = 0.0
-                    hist[k, 1] = 0.0
-                    out[k, 0] = 0.0
-                    out[k, 1] = 0.0
-                    out[k, 2] = 0.0
-                    out[k, 3] = 0.0
-                continue
-            if any_still and out[k, 0] == 0.0 and out[k, 1] == 0.0:
-                # a contact formed: an asleep partner must see it
-                if motion[a] == ASLEEP:
-                    wake[a] = 1
-                if motion[b] == ASLEEP:
-                    wake[b] = 1
-            dist = math.sqrt(d2)
-            nx = dx / dist
-            nz = dz / dist
-            ov = rsum - dist
-            rb = r[b]
-            if ov > max_overlap_ratio * min(ra, rb):
-                status[a] = BAD_OVERLAP
-                flags[0] = 1
-            # Contact point in the middle of the overlap (PFC).
-            da = ra - 0.5 * ov
-            db = rb - 0.5 * ov
-            dvx = vx[b] - vx[a]
-            dvz = vz[b] - vz[a]
-            vn = dvx * nx + dvz * nz
-            vs = -dvx * nz + dvz * nx - (db * w[b] + da * w[a])
-            row = 0  # one material: no per-contact lookup
-            if n_mat > 1:
-                row = pair_row(n_mat, mat_a, material[b])
-            fn_el, kn, ks, kr, cn, cs, rbar = constants(law, coef, row, PAIR, ra, rb, m[a], m[b], ov)
-            fn, fs, mr, fs_new, mr_new = compose(
-                fn_el, vn, vs, w[b] - w[a], ks, kr, cn, cs, coef[row, C_MU], coef[row, C_MU_R], rbar,
-                hist[k, 0], hist[k, 1], dt, dashpot_mode)
-            hist[k, 0] = fs_new
-            hist[k, 1] = mr_new
-            out[k, 0] = fn * nx - fs * nz
-            out[k, 1] = fn * nz + fs * nx
-            # Torque of the shear force about each centre, plus the rolling moment.
-            out[k, 2] = -da * fs - mr
-            out[k, 3] = -db * fs + mr
+    for c in nb.prange(parts.shape[0] - 1):
+        for a in range(parts[c], parts[c + 1]):
+            alive_a = alive[a]
+            mat_a = material[a]
+            still_a = any_still and motion[a] != AWAKE
+            if still_a and hot[a] != step:
+                continue  # every partner is still too: nothing in this row can change
+            xa = x[a]
+            za = z[a]
+            ra = r[a]
+            for k in range(nb_start[a], nb_start[a + 1]):
+                b = nb_j[k]
+                if still_a and motion[b] != AWAKE and alive_a and alive[b]:
+                    continue  # neither body moves: force and history stand
+                dx = x[b] - xa
+                dz = z[b] - za
+                rsum = ra + r[b]
+                d2 = dx * dx + dz * dz
+                if d2 >= rsum * rsum or not (alive_a and alive[b]):
+                    # Separated: clear only what is set, so idle slots cost a read, not writes.
+                    if out[k, 0] != 0.0 or out[k, 1] != 0.0 or hist[k, 0] != 0.0 or hist[k, 1] != 0.0:
+                        if any_still and (out[k, 0] != 0.0 or out[k, 1] != 0.0):
+                            # a contact broke: an asleep partner must see it
+                            if motion[a] == ASLEEP:
+                                wake[a] = 1
+                            if motion[b] == ASLEEP:
+                                wake[b] = 1
+                        hist[k, 0] = 0.0
+                        hist[k, 1] = 0.0
+                        out[k, 0] = 0.0
+                        out[k, 1] = 0.0
+                        out[k, 2] = 0.0
+                        out[k, 3] = 0.0
+                    continue
+                if any_still and out[k, 0] == 0.0 and out[k, 1] == 0.0:
+                    # a contact formed: an asleep partner must see it
+                    if motion[a] == ASLEEP:
+                        wake[a] = 1
+                    if motion[b] == ASLEEP:
+                        wake[b] = 1
+                dist = math.sqrt(d2)
+                nx = dx / dist
+                nz = dz / dist
+                ov = rsum - dist
+                rb = r[b]
+                if ov > max_overlap_ratio * min(ra, rb):
+                    status[a] = BAD_OVERLAP
+                    flags[0] = 1
+                # Contact point in the middle of the overlap (PFC).
+                da = ra - 0.5 * ov
+                db = rb - 0.5 * ov
+                dvx = vx[b] - vx[a]
+                dvz = vz[b] - vz[a]
+                vn = dvx * nx + dvz * nz
+                vs = -dvx * nz + dvz * nx - (db * w[b] + da * w[a])
+                row = 0  # one material: no per-contact lookup
+                if n_mat > 1:
+                    row = pair_row(n_mat, mat_a, material[b])
+                fn_el, kn, ks, kr, cn, cs, rbar = constants(law, coef, row, PAIR, ra, rb, m[a], m[b], ov)
+                fn, fs, mr, fs_new, mr_new = compose(
+                    fn_el, vn, vs, w[b] - w[a], ks, kr, cn, cs, coef[row, C_MU], coef[row, C_MU_R], rbar,
+                    hist[k, 0], hist[k, 1], dt, dashpot_mode)
+                hist[k, 0] = fs_new
+                hist[k, 1] = mr_new
+                out[k, 0] = fn * nx - fs * nz
+                out[k, 1] = fn * nz + fs * nx
+                # Torque of the shear force about each centre, plus the rolling moment.
+                out[k, 2] = -da * fs - mr
+                out[k, 3] = -db * fs + mr
 
 
 @nb.njit(parallel=True, cache=True)
@@ -196,7 +197,7 @@ def _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_h
 
 
 @nb.njit(parallel=True, cache=True)
-def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq,
+def _integrate(parts, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq,
                xref, zref, removed_step, status, flags,
                nb_start, out, rv_start, rv_k, ws_start, ws_out,
                gx, gz, alpha, dt, half_skin2, pipe, domain, step,
@@ -216,151 +217,197 @@ def _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq
 
     A still body with no awake neighbour this step (``hot``), no wake flag and the
     external force it was last gathered with (``ext_seen``) has exactly the net force it
-    had then: it is skipped without reading its contacts."""
-    n = x.shape[0]
+    had then: it is skipped without reading its contacts. ``parts``: as in
+    ``_pair_forces``."""
     disp_calm = sleep[0]
     f_calm = sleep[1]
     dwell = int(sleep[2])
     g_ref = sleep[3]
-    for i in nb.prange(n):
-        if not alive[i]:
-            continue
-        state = motion[i]
-        if (state != AWAKE and hot[i] != step and wake[i] == 0
-                and ext_fx[i] == ext_seen[i, 0] and ext_fz[i] == ext_seen[i, 1]):
-            continue
-        if state != AWAKE or dwell > 0:  # only a still body reads it back
-            ext_seen[i, 0] = ext_fx[i]
-            ext_seen[i, 1] = ext_fz[i]
-        sfx = 0.0
-        sfz = 0.0
-        stq = 0.0
-        # The force scale of the sleep thresholds: the body's contact-force load
-        # (L1 sum), at least its own weight.
-        load = 0.0
-        # As first body: the slot stores the force on the second body.
-        for k in range(nb_start[i], nb_start[i + 1]):
-            sfx -= out[k, 0]
-            sfz -= out[k, 1]
-            stq += out[k, 2]
-            if dwell > 0:
-                load += abs(out[k, 0]) + abs(out[k, 1])
-        for q in range(rv_start[i], rv_start[i + 1]):
-            k = rv_k[q]
-            sfx += out[k, 0]
-            sfz += out[k, 1]
-            stq += out[k, 3]
-            if dwell > 0:
-                load += abs(out[k, 0]) + abs(out[k, 1])
-        for k in range(ws_start[i], ws_start[i + 1]):
-            sfx += ws_out[k, 0]
-            sfz += ws_out[k, 1]
-            stq += ws_out[k, 2]
-            if dwell > 0:
-                load += abs(ws_out[k, 0]) + abs(ws_out[k, 1])
-        mi = m[i]
-        sfx += mi * gx + ext_fx[i]
-        sfz += mi * gz + ext_fz[i]
-        if state != AWAKE:
-            fx[i] = sfx
-            fz[i] = sfz
-            tq[i] = stq
-            if state == FIXED:
+    for c in nb.prange(parts.shape[0] - 1):
+        for i in range(parts[c], parts[c + 1]):
+            if not alive[i]:
                 continue
-            f_tol = f_calm * max(mi * g_ref, load)
-            dfx = sfx - fx_sleep[i]
-            dfz = sfz - fz_sleep[i]
-            dtq = (stq - tq_sleep[i]) / r[i]
-            if wake[i] == 0 and dfx * dfx + dfz * dfz <= f_tol * f_tol and abs(dtq) <= f_tol:
+            state = motion[i]
+            if (state != AWAKE and hot[i] != step and wake[i] == 0
+                    and ext_fx[i] == ext_seen[i, 0] and ext_fz[i] == ext_seen[i, 1]):
                 continue
-            motion[i] = AWAKE
-            wake[i] = 0
-            calm[i] = 0
-        elif dwell > 0:
-            f_tol = f_calm * max(mi * g_ref, load)
-            dfx = sfx - fx[i]
-            dfz = sfz - fz[i]
-            dtq = (stq - tq[i]) / r[i]
-            ux = x[i] - x_calm[i]
-            uz = z[i] - z_calm[i]
-            x_tol = disp_calm * 2.0 * r[i]
-            if (calm[i] > 0 and ux * ux + uz * uz <= x_tol * x_tol
-                    and dfx * dfx + dfz * dfz <= f_tol * f_tol and abs(dtq) <= f_tol):
-                calm[i] += 1
-            else:
-                # (re)start the calm window here
-                calm[i] = 1
-                x_calm[i] = x[i]
-                z_calm[i] = z[i]
-            if calm[i] > dwell:
-                # Falls asleep at rest where it stands; the net force it keeps is the
-                # reference that wakes it.
-                motion[i] = ASLEEP
-                calm[i] = 0
-                vx[i] = 0.0
-                vz[i] = 0.0
-                w[i] = 0.0
+            if state != AWAKE or dwell > 0:  # only a still body reads it back
+                ext_seen[i, 0] = ext_fx[i]
+                ext_seen[i, 1] = ext_fz[i]
+            sfx = 0.0
+            sfz = 0.0
+            stq = 0.0
+            # The force scale of the sleep thresholds: the body's contact-force load
+            # (L1 sum), at least its own weight.
+            load = 0.0
+            # As first body: the slot stores the force on the second body.
+            for k in range(nb_start[i], nb_start[i + 1]):
+                sfx -= out[k, 0]
+                sfz -= out[k, 1]
+                stq += out[k, 2]
+                if dwell > 0:
+                    load += abs(out[k, 0]) + abs(out[k, 1])
+            for q in range(rv_start[i], rv_start[i + 1]):
+                k = rv_k[q]
+                sfx += out[k, 0]
+                sfz += out[k, 1]
+                stq += out[k, 3]
+                if dwell > 0:
+                    load += abs(out[k, 0]) + abs(out[k, 1])
+            for k in range(ws_start[i], ws_start[i + 1]):
+                sfx += ws_out[k, 0]
+                sfz += ws_out[k, 1]
+                stq += ws_out[k, 2]
+                if dwell > 0:
+                    load += abs(ws_out[k, 0]) + abs(ws_out[k, 1])
+            mi = m[i]
+            sfx += mi * gx + ext_fx[i]
+            sfz += mi * gz + ext_fz[i]
+            if state != AWAKE:
                 fx[i] = sfx
                 fz[i] = sfz
                 tq[i] = stq
-                fx_sleep[i] = sfx
-                fz_sleep[i] = sfz
-                tq_sleep[i] = stq
+                if state == FIXED:
+                    continue
+                f_tol = f_calm * max(mi * g_ref, load)
+                dfx = sfx - fx_sleep[i]
+                dfz = sfz - fz_sleep[i]
+                dtq = (stq - tq_sleep[i]) / r[i]
+                if wake[i] == 0 and dfx * dfx + dfz * dfz <= f_tol * f_tol and abs(dtq) <= f_tol:
+                    continue
+                motion[i] = AWAKE
+                wake[i] = 0
+                calm[i] = 0
+            elif dwell > 0:
+                f_tol = f_calm * max(mi * g_ref, load)
+                dfx = sfx - fx[i]
+                dfz = sfz - fz[i]
+                dtq = (stq - tq[i]) / r[i]
+                ux = x[i] - x_calm[i]
+                uz = z[i] - z_calm[i]
+                x_tol = disp_calm * 2.0 * r[i]
+                if (calm[i] > 0 and ux * ux + uz * uz <= x_tol * x_tol
+                        and dfx * dfx + dfz * dfz <= f_tol * f_tol and abs(dtq) <= f_tol):
+                    calm[i] += 1
+                else:
+                    # (re)start the calm window here
+                    calm[i] = 1
+                    x_calm[i] = x[i]
+                    z_calm[i] = z[i]
+                if calm[i] > dwell:
+                    # Falls asleep at rest where it stands; the net force it keeps is the
+                    # reference that wakes it.
+                    motion[i] = ASLEEP
+                    calm[i] = 0
+                    vx[i] = 0.0
+                    vz[i] = 0.0
+                    w[i] = 0.0
+                    fx[i] = sfx
+                    fz[i] = sfz
+                    tq[i] = stq
+                    fx_sleep[i] = sfx
+                    fz_sleep[i] = sfz
+                    tq_sleep[i] = stq
+                    continue
+            fx[i] = sfx
+            fz[i] = sfz
+            tq[i] = stq
+            if alpha > 0.0:
+                # PFC local damping: -alpha |F| sign(v) on each degree of freedom.
+                sfx -= alpha * abs(sfx) * np.sign(vx[i])
+                sfz -= alpha * abs(sfz) * np.sign(vz[i])
+                stq -= alpha * abs(stq) * np.sign(w[i])
+            nvx = vx[i] + sfx / mi * dt
+            nvz = vz[i] + sfz / mi * dt
+            nw = w[i] + stq / inertia[i] * dt
+            nx_ = x[i] + nvx * dt
+            nz_ = z[i] + nvz * dt
+            if not (math.isfinite(nx_) and math.isfinite(nz_) and math.isfinite(nw)):
+                status[i] = BAD_NONFINITE
+                flags[0] = 1
                 continue
-        fx[i] = sfx
-        fz[i] = sfz
-        tq[i] = stq
-        if alpha > 0.0:
-            # PFC local damping: -alpha |F| sign(v) on each degree of freedom.
-            sfx -= alpha * abs(sfx) * np.sign(vx[i])
-            sfz -= alpha * abs(sfz) * np.sign(vz[i])
-            stq -= alpha * abs(stq) * np.sign(w[i])
-        nvx = vx[i] + sfx / mi * dt
-        nvz = vz[i] + sfz / mi * dt
-        nw = w[i] + stq / inertia[i] * dt
-        nx_ = x[i] + nvx * dt
-        nz_ = z[i] + nvz * dt
-        if not (math.isfinite(nx_) and math.isfinite(nz_) and math.isfinite(nw)):
-            status[i] = BAD_NONFINITE
-            flags[0] = 1
-            continue
-        vx[i] = nvx
-        vz[i] = nvz
-        w[i] = nw
-        x[i] = nx_
-        z[i] = nz_
-        ddx = nx_ - xref[i]
-        ddz = nz_ - zref[i]
-        if ddx * ddx + ddz * ddz > half_skin2:
-            flags[1] = 1  # benign race: every writer stores the same value
-        if pipe[2] > 0.0:
-            # A particle whose centre enters the pipe through its opening is removed.
-            px = nx_ - pipe[0]
-            pz = nz_ - pipe[1]
-            if px * px + pz * pz < pipe[2] * pipe[2]:
+            vx[i] = nvx
+            vz[i] = nvz
+            w[i] = nw
+            x[i] = nx_
+            z[i] = nz_
+            ddx = nx_ - xref[i]
+            ddz = nz_ - zref[i]
+            if ddx * ddx + ddz * ddz > half_skin2:
+                flags[1] = 1  # benign race: every writer stores the same value
+            if pipe[2] > 0.0:
+                # A particle whose centre enters the pipe through its opening is removed.
+                px = nx_ - pipe[0]
+                pz = nz_ - pipe[1]
+                if px * px + pz * pz < pipe[2] * pipe[2]:
+                    alive[i] = False
+                    removed_step[i] = step
+                    flags[2] = 1  # benign race: tells the caller there is something to log
+            if nx_ < domain[0] or nx_ > domain[1] or nz_ < domain[2] or nz_ > domain[3]:
                 alive[i] = False
-                removed_step[i] = step
-                flags[2] = 1  # benign race: tells the caller there is something to log
-        if nx_ < domain[0] or nx_ > domain[1] or nz_ < domain[2] or nz_ > domain[3]:
-            alive[i] = False
-            removed_step[i] = -step - 1  # escaped the domain, not eroded
-            flags[2] = 1
+                removed_step[i] = -step - 1  # escaped the domain, not eroded
+                flags[2] = 1
 
 
 @nb.njit(parallel=True, cache=True)
-def _mark_hot(motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step):
+def _mark_hot(parts, motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step):
     """Stamp ``hot[i] = step`` on every awake body and on every neighbour-list partner of
     one. Awake bodies that died this chunk still stamp theirs, so a still partner sees the
-    broken contact. Benign race: every writer stores the same value."""
-    n = motion.shape[0]
-    for i in nb.prange(n):
-        if motion[i] != AWAKE:
-            continue
-        hot[i] = step
-        for k in range(nb_start[i], nb_start[i + 1]):
-            hot[nb_j[k]] = step
-        for q in range(rv_start[i], rv_start[i + 1]):
-            hot[nb_i[rv_k[q]]] = step
+    broken contact. Benign race: every writer stores the same value. ``parts``: as in
+    ``_pair_forces``."""
+    for c in nb.prange(parts.shape[0] - 1):
+        for i in range(parts[c], parts[c + 1]):
+            if motion[i] != AWAKE:
+                continue
+            hot[i] = step
+            for k in range(nb_start[i], nb_start[i + 1]):
+                hot[nb_j[k]] = step
+            for q in range(rv_start[i], rv_start[i + 1]):
+                hot[nb_i[rv_k[q]]] = step
+
+
+# The parallel loops run over ``parts``: contiguous ranges of bodies, one per thread
+# (unsigned, as a prange index is: a signed index costs a wraparound test per access).
+# numba hands each thread one contiguous share of a prange and its chunk size does not
+# rebalance that (measured), while an awake region is one part of the spatially sorted
+# index range; so with still bodies each range holds an equal share of the awake bodies,
+# counted once per ``advance`` call by a serial scan.
+@nb.njit(cache=True)
+def _even(n, parts):
+    k = parts.shape[0] - 1
+    for c in range(k + 1):
+        parts[c] = (n * c) // k
+
+
+@nb.njit(cache=True)
+def _balance(flag, total, parts):
+    """Cut [0, n) into contiguous ranges each holding about ``total / k`` flagged bodies;
+    part c starts at flagged body number ``total * c // k``."""
+    n = flag.shape[0]
+    k = parts.shape[0] - 1
+    parts[0] = 0
+    c = 1
+    seen = 0
+    for i in range(n):
+        if c >= k:
+            break
+        if flag[i]:
+            while c < k and seen == (total * c) // k:
+                parts[c] = i
+                c += 1
+            seen += 1
+    for q in range(c, k + 1):
+        parts[q] = n
+
+
+@nb.njit(cache=True)
+def _flag_awake(motion, flag):
+    total = 0
+    for i in range(motion.shape[0]):
+        f = motion[i] == AWAKE
+        flag[i] = f
+        total += f
+    return total
 
 
 @nb.njit(parallel=True, cache=True)
@@ -424,7 +471,7 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
             servo_target, servo_dir, servo_gain, servo_vmax, pipe, domain,
             law, coef, n_mat, material, dt, gx, gz, alpha, half_skin, max_overlap_ratio,
             motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep,
-            any_still, nb_i, hot, ext_seen, regather):
+            any_still, nb_i, hot, ext_seen, regather, n_parts):
     """Advance up to ``n_steps`` steps; return ``(steps_done, code)``.
 
     ``law`` and ``coef`` are the contact law's code and the coefficient table of the
@@ -439,10 +486,20 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
     checks are skipped). ``nb_i`` is each pair slot's first body; ``hot`` and ``ext_seen`` are the still-body
     bookkeeping of ``_mark_hot`` and ``_integrate``; ``regather`` gathers every body's
     forces on the first step (after a rebuild, which reorders the slots, or a resume).
+    ``n_parts``: the number of threads (``_balance``).
     """
     half_skin2 = half_skin * half_skin
     nw = wkind.shape[0]
     wmoving = np.empty(nw, np.bool_)
+    n = x.shape[0]
+    parts = np.empty(n_parts + 1, np.uint64)
+    if any_still and n_parts > 1:
+        # The work of every loop follows the awake bodies (their rows, their partners'),
+        # and they move little within one call.
+        flag = np.empty(n, np.bool_)
+        _balance(flag, _flag_awake(motion, flag), parts)
+    else:
+        _even(n, parts)
     for s in range(n_steps):
         step = step0 + s + 1
         for iw in range(nw):
@@ -451,15 +508,15 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
             if regather and s == 0:
                 hot[:] = step  # after a rebuild or a resume: gather every body once
             else:
-                _mark_hot(motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step)
-        _pair_forces(x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step, nb_start, nb_j,
+                _mark_hot(parts, motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step)
+        _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step, nb_start, nb_j,
                      hist, out, status, flags, law, coef, n_mat, material, dt, max_overlap_ratio)
         _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_hist, ws_out,
                      wkind, wgeom, wvel, wmoving, wmu, wmur, status, flags, law, coef, n_mat,
                      material, dt, max_overlap_ratio)
         if flags[0] != 0:
             return s, UNSTABLE
-        _integrate(x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq,
+        _integrate(parts, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx, fz, tq,
                    xref, zref, removed_step, status, flags,
                    nb_start, out, rv_start, rv_k, ws_start, ws_out,
                    gx, gz, alpha, dt, half_skin2, pipe, domain, step,

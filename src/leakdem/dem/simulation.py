@@ -24,9 +24,6 @@ from .geometry import closest_point
 from .model import ContactModel, Materials, Particles, Walls
 from .sleep import SleepPolicy
 
-# Bodies per chunk of the parallel loops while some bodies are still (``_advance``).
-STILL_CHUNK = 1024
-
 CHECKPOINT_FORMAT = "leakdem-dem-checkpoint-1"
 REMOVED_ERODED = 1
 REMOVED_ESCAPED = 2
@@ -606,9 +603,11 @@ class Simulation:
         # Every contact is evaluated, still bodies' included (all treated as awake).
         awake = np.zeros(len(p), np.int8)
         wake = np.zeros(len(p), np.uint8)
-        kernels._pair_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake, False,
-                             self.hot, 0, self.nb_start, self.nb_j, self.hist.copy(), self.out, status, flags,
-                             law, coef, mats.n, p.material, 0.0, 1.0)
+        parts = np.empty(nb.get_num_threads() + 1, np.uint64)
+        kernels._even(len(p), parts)
+        kernels._pair_forces(parts, p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake,
+                             False, self.hot, 0, self.nb_start, self.nb_j, self.hist.copy(),
+                             self.out, status, flags, law, coef, mats.n, p.material, 0.0, 1.0)
         kernels._wall_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake, self.ws_p,
                              self.ws_wall, self.ws_hist.copy(), self.ws_out, self.wkind,
                              self.wgeom, self.wvel, np.ones(self.wkind.shape[0], np.bool_),
@@ -648,17 +647,8 @@ class Simulation:
         p = self.p
         before = self.step
         n_alive = int(p.alive.sum())
-        # With still bodies the work per body is uneven (an awake region beside a resting
-        # one): the parallel loops then hand out chunks on demand instead of one equal
-        # share per thread. Each iteration writes only its own memory, so the result
-        # does not depend on the schedule.
         any_still = self.sleep.enabled or bool(np.any(p.motion != kernels.AWAKE))
-        chunk_before = nb.set_parallel_chunksize(STILL_CHUNK) if any_still else None
-        try:
-            done, code = self._advance_kernel(n, any_still)
-        finally:
-            if chunk_before is not None:
-                nb.set_parallel_chunksize(chunk_before)
+        done, code = self._advance_kernel(n, any_still)
         if done:
             self._regather = False
         self.step += done
@@ -684,7 +674,8 @@ class Simulation:
             self.domain, m.law_code, m.table(), m.n, p.material, self.dt, self.gravity[0],
             self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio,
             p.motion, self.wake, p.calm, p.x_calm, p.z_calm, p.fx_sleep, p.fz_sleep, p.tq_sleep,
-            self._sleep_row(), any_still, self.nb_i, self.hot, self.ext_seen, self._regather)
+            self._sleep_row(), any_still, self.nb_i, self.hot, self.ext_seen, self._regather,
+            nb.get_num_threads())
 
     def _sleep_row(self) -> np.ndarray:
         if not self.sleep.enabled:
