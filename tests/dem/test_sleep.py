@@ -222,3 +222,27 @@ def test_bad_sleep_settings_and_fixed_masks_are_refused():
         Particles.create(np.zeros(3), np.zeros(3), np.ones(3), RHO, fixed=np.ones(2, bool))
     with pytest.raises(ConfigError, match="particles.vz"):
         Particles.create(np.zeros(2), np.zeros(2), np.ones(2), RHO, vz=np.ones(2), fixed=np.ones(2, bool))
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 8])
+@pytest.mark.parametrize("n_awake_end", [0, 1, 3000])
+def test_thread_ranges_share_the_awake_bodies_equally(k, n_awake_end):
+    # Awake bodies at one end of the index range plus a few scattered, as in a draining
+    # bed; each thread's contiguous range must hold an equal share of them (within one).
+    n = 10_000
+    rng = np.random.default_rng(5)
+    motion = np.full(n, kernels.ASLEEP, np.int8)
+    motion[n - n_awake_end:] = kernels.AWAKE
+    if n_awake_end:
+        motion[rng.integers(0, n - n_awake_end, 200)] = kernels.AWAKE
+    flag = np.empty(n, np.bool_)
+    parts = np.empty(k + 1, np.uint64)
+    total = kernels._flag_awake(motion, flag)
+    kernels._balance(flag, total, parts)
+    cuts = parts.astype(np.int64)
+    assert cuts[0] == 0 and cuts[-1] == n and np.all(np.diff(cuts) >= 0)
+    shares = [np.count_nonzero(motion[cuts[c]:cuts[c + 1]] == kernels.AWAKE) for c in range(k)]
+    assert sum(shares) == total == np.count_nonzero(motion == kernels.AWAKE)
+    assert max(shares) - min(shares) <= 1
+    kernels._even(n, parts)
+    assert np.array_equal(parts, (n * np.arange(k + 1)) // k)
