@@ -12,8 +12,8 @@ from snakemake.utils import validate
 
 from conftest import REPO, job_counts, run_snakemake
 from leakdem.errors import ConfigError
-from leakdem.report.convergence import (METRICS, ConvergenceConfig, plan_variants, read_run, summarise,
-                                        write_outputs)
+from leakdem.report.convergence import (METRICS, RESULTS, ConvergenceConfig, _rel, plan_variants,
+                                        read_run, recommend, summarise, write_outputs)
 
 SCHEMA = str(REPO / "workflow/schemas/config.schema.yaml")
 
@@ -177,6 +177,23 @@ def test_deviations_noise_floor_and_recommendation(tmp_path):
         assert (tmp_path / "out" / f).stat().st_size > 0
     md = (tmp_path / "out" / "convergence.md").read_text()
     assert "25.0 %" in md and "(profile)" in md
+
+
+def test_a_run_that_loses_a_result_its_reference_has_is_outside_the_tolerance():
+    # Sleeping at twice the thresholds found no calibrated horizon where sleep off has one:
+    # that result is lost, not within the tolerance.
+    assert _rel(math.nan, 3.54) == math.inf
+    assert math.isnan(_rel(math.nan, math.nan)) and math.isnan(_rel(3.5, math.nan))
+    rows = []
+    for run, value, cpu, horizon in (("base", 0.0, 340.0, 3.54), ("sleep_factor-2", 2.0, 250.0, math.nan)):
+        row = {"knob": "sleep_factor", "value": value, "run": run, "cpu_seconds": cpu, "wall_seconds": cpu}
+        row.update({f"dev_{m}": 0.0 for m in RESULTS})
+        row["dev_horizon_s"] = _rel(horizon, 3.54)
+        rows.append(row)
+    rec = recommend(rows, {m: 0.0 for m in RESULTS}, ConvergenceConfig(tolerance=0.1))["sleep_factor"]
+    assert rec["value"] == 0.0
+    assert rec["failing"] == {"sleep_factor-2": ["horizon_s"]}
+    assert rec["per_result"]["horizon_s"] == 0.0 and rec["per_result"]["removed_mass"] == 2.0
 
 
 def test_read_run_takes_cpu_seconds_from_the_snakemake_benchmark(tmp_path):

@@ -81,6 +81,7 @@ METRICS = {
 }
 # The results compared: the series above at the evaluation time, and the time itself.
 RESULTS = {**METRICS, "horizon_s": (None, "s", "calibrated horizon")}
+LOST_PERCENT = 1000.0  # where the figure draws a result a run lost (its reference has it)
 
 
 @dataclass(frozen=True)
@@ -304,8 +305,10 @@ def read_run(path, benchmark=None, t=None, horizon_s=math.nan) -> dict:
 
 
 def _rel(value, ref):
+    if math.isfinite(ref) and not math.isfinite(value):
+        return math.inf  # the run lost a result its reference has (e.g. no horizon found)
     if not (math.isfinite(value) and math.isfinite(ref)):
-        return math.nan
+        return math.nan  # the reference has none: nothing to compare
     scale = abs(ref)
     return abs(value - ref) / scale if scale > 0 else (0.0 if value == ref else math.inf)
 
@@ -391,7 +394,8 @@ def recommend(rows, noise, conv: ConvergenceConfig) -> dict:
         mine = [r for r in rows if r["knob"] == knob]
         if not mine:
             continue  # not studied in this profile
-        within = lambda r, m: not math.isfinite(r[f"dev_{m}"]) or r[f"dev_{m}"] <= conv.tolerance  # noqa: E731
+        # NaN: nothing to compare (the reference has no such result); inf: the run lost it.
+        within = lambda r, m: math.isnan(r[f"dev_{m}"]) or r[f"dev_{m}"] <= conv.tolerance  # noqa: E731
         best = _cheapest([r for r in mine if all(within(r, m) for m in ms)])
         per = {m: _cheapest([r for r in mine if within(r, m)]) for m in RESULTS}
         out[knob] = {"value": best["value"] if best else None, "run": best["run"] if best else None,
@@ -399,6 +403,14 @@ def recommend(rows, noise, conv: ConvergenceConfig) -> dict:
                                  for r in mine if not all(within(r, m) for m in ms)},
                      "per_result": {m: (r["value"] if r else None) for m, r in per.items()}}
     return out
+
+
+def _cell(value, dev) -> str:
+    if math.isfinite(dev):
+        return f"{_fmt(value)} ({100 * dev:.1f} %)"
+    if dev == math.inf:
+        return f"{_fmt(value)} (lost)" if not math.isfinite(value) else f"{_fmt(value)} (inf %)"
+    return _fmt(value)
 
 
 def _fmt(v, unit=""):
@@ -446,8 +458,7 @@ def write_outputs(plan, runs, conv: ConvergenceConfig, out_dir, profile: str = "
         tag = " (profile)" if r["is_default"] else ""
         tag += " *ref*" if r["run"] == r["reference"] else ""
         tag += " (jammed)" if r.get("jammed") else ""
-        devs = " | ".join(f"{_fmt(r[m])} ({100 * r[f'dev_{m}']:.1f} %)" if math.isfinite(r[f"dev_{m}"])
-                          else _fmt(r[m]) for m in RESULTS)
+        devs = " | ".join(_cell(r[m], r[f"dev_{m}"]) for m in RESULTS)
         lines.append(f"| {r['knob']} | {_fmt(r['value'])}{tag} | {r['wall_seconds']:.0f} | "
                      f"{_fmt(r['cpu_seconds'])} | {r['particle_steps']:.3g} | {r['peak_rss_mb']:.0f} | {devs} |")
     lines += ["", f"## Cheapest value within {100 * conv.tolerance:.0f} % of the finest, per result", "",
@@ -477,6 +488,7 @@ def _plot(df, noise, conv, path):
     for ax, m in zip(axes.flat, RESULTS):
         for knob, grp in df.groupby("knob", sort=False):
             dev = 100 * grp[f"dev_{m}"].to_numpy(float)
+            dev[np.isinf(dev)] = LOST_PERCENT  # a result the run lost: drawn at the top
             ax.scatter([_cost(r) for _, r in grp.iterrows()], np.clip(dev, 0.05, None), marker=markers.get(knob, "o"),
                        label=knob, s=30)
         ax.axhline(100 * conv.tolerance, color="k", lw=0.8, ls="--")
@@ -489,7 +501,8 @@ def _plot(df, noise, conv, path):
     for ax in axes[1]:
         ax.set_xlabel("cost of the run (CPU s, one core)")
     axes.flat[0].legend(fontsize=7)
-    fig.suptitle(f"Cost against error (dashed: {100 * conv.tolerance:.0f} % tolerance; grey: replicate spread)")
+    fig.suptitle(f"Cost against error (dashed: {100 * conv.tolerance:.0f} % tolerance; grey: replicate spread; "
+                 f"a result the run lost at {LOST_PERCENT:g} %)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
