@@ -235,10 +235,8 @@ def test_thread_ranges_share_the_awake_bodies_equally(k, n_awake_end):
     motion[n - n_awake_end:] = kernels.AWAKE
     if n_awake_end:
         motion[rng.integers(0, n - n_awake_end, 200)] = kernels.AWAKE
-    flag = np.empty(n, np.bool_)
     parts = np.empty(k + 1, np.uint64)
-    total = kernels._flag_awake(motion, flag)
-    kernels._balance(flag, total, parts)
+    total = kernels._balance(motion, parts)
     cuts = parts.astype(np.int64)
     assert cuts[0] == 0 and cuts[-1] == n and np.all(np.diff(cuts) >= 0)
     shares = [np.count_nonzero(motion[cuts[c]:cuts[c + 1]] == kernels.AWAKE) for c in range(k)]

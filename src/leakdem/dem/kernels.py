@@ -50,8 +50,9 @@ BAD_NONFINITE = 2
 
 
 @nb.njit(parallel=True, cache=True)
-def _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step, nb_start, nb_j,
-                 hist, out, status, flags, law, coef, n_mat, material, dt, max_overlap_ratio):
+def _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step,
+                 nb_start, nb_j, hist, out, status, flags, law, coef, n_mat, material, dt,
+                 max_overlap_ratio):
     """Ball-ball contacts: one slot per half-list pair; ``out[k]`` = (fx, fz) on the
     second body, torque on the first, torque on the second; ``hist[k]`` = (fs, mr).
     ``law``, ``coef``: the contact law's code and coefficient table (``Materials``: row
@@ -371,7 +372,7 @@ def _mark_hot(parts, motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step):
 # numba hands each thread one contiguous share of a prange and its chunk size does not
 # rebalance that (measured), while an awake region is one part of the spatially sorted
 # index range; so with still bodies each range holds an equal share of the awake bodies,
-# counted once per ``advance`` call by a serial scan.
+# counted once per ``advance`` call by two serial scans of ``motion``.
 @nb.njit(cache=True)
 def _even(n, parts):
     k = parts.shape[0] - 1
@@ -380,33 +381,27 @@ def _even(n, parts):
 
 
 @nb.njit(cache=True)
-def _balance(flag, total, parts):
-    """Cut [0, n) into contiguous ranges each holding about ``total / k`` flagged bodies;
-    part c starts at flagged body number ``total * c // k``."""
-    n = flag.shape[0]
+def _balance(motion, parts):
+    """Cut [0, n) into contiguous ranges holding equal shares (within one) of the awake
+    bodies: part c starts at awake body number ``total * c // k``. Returns ``total``."""
+    n = motion.shape[0]
     k = parts.shape[0] - 1
+    total = 0
+    for i in range(n):
+        total += motion[i] == AWAKE
     parts[0] = 0
     c = 1
     seen = 0
     for i in range(n):
         if c >= k:
             break
-        if flag[i]:
+        if motion[i] == AWAKE:
             while c < k and seen == (total * c) // k:
                 parts[c] = i
                 c += 1
             seen += 1
     for q in range(c, k + 1):
         parts[q] = n
-
-
-@nb.njit(cache=True)
-def _flag_awake(motion, flag):
-    total = 0
-    for i in range(motion.shape[0]):
-        f = motion[i] == AWAKE
-        flag[i] = f
-        total += f
     return total
 
 
@@ -483,23 +478,21 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
     particle ``status`` says which particle and why).
 
     ``any_still``: some body is asleep or fixed, or sleeping is on (else the still-body
-    checks are skipped). ``nb_i`` is each pair slot's first body; ``hot`` and ``ext_seen`` are the still-body
-    bookkeeping of ``_mark_hot`` and ``_integrate``; ``regather`` gathers every body's
+    checks are skipped). ``nb_i`` is each pair slot's first body; ``hot`` and
+    ``ext_seen`` are the still-body bookkeeping of ``_mark_hot`` and ``_integrate``; ``regather`` gathers every body's
     forces on the first step (after a rebuild, which reorders the slots, or a resume).
     ``n_parts``: the number of threads (``_balance``).
     """
     half_skin2 = half_skin * half_skin
     nw = wkind.shape[0]
     wmoving = np.empty(nw, np.bool_)
-    n = x.shape[0]
     parts = np.empty(n_parts + 1, np.uint64)
     if any_still and n_parts > 1:
         # The work of every loop follows the awake bodies (their rows, their partners'),
         # and they move little within one call.
-        flag = np.empty(n, np.bool_)
-        _balance(flag, _flag_awake(motion, flag), parts)
+        _balance(motion, parts)
     else:
-        _even(n, parts)
+        _even(x.shape[0], parts)
     for s in range(n_steps):
         step = step0 + s + 1
         for iw in range(nw):
@@ -509,8 +502,9 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
                 hot[:] = step  # after a rebuild or a resume: gather every body once
             else:
                 _mark_hot(parts, motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step)
-        _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step, nb_start, nb_j,
-                     hist, out, status, flags, law, coef, n_mat, material, dt, max_overlap_ratio)
+        _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step,
+                     nb_start, nb_j, hist, out, status, flags, law, coef, n_mat, material, dt,
+                     max_overlap_ratio)
         _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_hist, ws_out,
                      wkind, wgeom, wvel, wmoving, wmu, wmur, status, flags, law, coef, n_mat,
                      material, dt, max_overlap_ratio)

@@ -648,23 +648,8 @@ class Simulation:
         before = self.step
         n_alive = int(p.alive.sum())
         any_still = self.sleep.enabled or bool(np.any(p.motion != kernels.AWAKE))
-        done, code = self._advance_kernel(n, any_still)
-        if done:
-            self._regather = False
-        self.step += done
-        self.particle_steps += done * n_alive
-        self.time = self.clock_time + (self.step - self.clock_step) * self.dt
-        self._log_removals(before)
-        if code == kernels.UNSTABLE:
-            self._raise_instability()
-        if code == kernels.NEEDS_REBUILD:
-            self._lists_valid = False
-        return done
-
-    def _advance_kernel(self, n: int, any_still: bool):
-        p = self.p
         m = self.materials
-        return kernels.advance(
+        done, code = kernels.advance(
             n, self.step, p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.inertia, p.alive, p.ext_fx,
             p.ext_fz, p.fx, p.fz, p.tq, p.xref, p.zref, p.removed_step, p.status,
             self.flags, self.nb_start, self.nb_j, self.hist, self.out, self.rv_start, self.rv_k,
@@ -676,6 +661,17 @@ class Simulation:
             p.motion, self.wake, p.calm, p.x_calm, p.z_calm, p.fx_sleep, p.fz_sleep, p.tq_sleep,
             self._sleep_row(), any_still, self.nb_i, self.hot, self.ext_seen, self._regather,
             nb.get_num_threads())
+        if done:
+            self._regather = False
+        self.step += done
+        self.particle_steps += done * n_alive
+        self.time = self.clock_time + (self.step - self.clock_step) * self.dt
+        self._log_removals(before)
+        if code == kernels.UNSTABLE:
+            self._raise_instability()
+        if code == kernels.NEEDS_REBUILD:
+            self._lists_valid = False
+        return done
 
     def _sleep_row(self) -> np.ndarray:
         if not self.sleep.enabled:
