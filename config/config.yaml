@@ -32,6 +32,13 @@ leakage:
 shear:
   normal_stresses: [50000.0, 100000.0, 150000.0, 200000.0]   # Pa
 
+# Each disk's area is spread by a kernel 8 mean diameters wide before it is carried to the
+# fluid cells, so the porosity field, and the answers, do not move with the mesh (the
+# paper's centre binning, `porosity_method: centre`, ties them to the cell-to-grain ratio).
+seepage:
+  porosity_method: kernel
+  kernel_diameters: 8.0  # mean diameters, side of the kernel's square support
+
 # The contact section (Table 2's values, the schema defaults) is where the direct-shear
 # calibration starts; the bed and the cases use the micro-parameters it finds
 # (results/default/calibration.h5). `contact: {source: table2}` uses Table 2 as published.

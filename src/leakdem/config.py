@@ -825,7 +825,7 @@ class SeepageConfig:
     mu: float = 1e-3
     n_min: float = 0.10
     n_max: float = 0.90
-    porosity_method: str = "centre"
+    porosity_method: str = "kernel"
     kernel_diameters: float = 8.0
     k_layers: tuple = ()
     force_model: str = "paper"

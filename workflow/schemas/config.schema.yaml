@@ -617,13 +617,15 @@ properties:
         exclusiveMaximum: 1
         default: 0.9
       porosity_method:
-        description: how particles are binned into fluid cells
+        description: 'how particles are binned into fluid cells: kernel (each disk spread by a
+          kernel of physical width, converged with the mesh), centre (the paper''s: each disk
+          to the cell holding its centre) or area (exact disk-cell overlap)'
         type: string
         enum:
         - centre
         - area
         - kernel
-        default: centre
+        default: kernel
       kernel_diameters:
         description: 'width of the porosity kernel of porosity_method kernel (side of its square
           support, mean diameters): a physical length, independent of the fluid cells'
