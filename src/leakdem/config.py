@@ -144,6 +144,7 @@ LIMITS = {
     "calibration.max_trials": _ge(1, _INT1),
     "leakage.duration": _ge(0, "seconds >= 0 (0: use paper_steps)"),
     "leakage.output_interval": _gt(0), "leakage.checkpoint_interval": _gt(0), "leakage.stress_cell": _gt(0),
+    "leakage.stress_fine_cell": _gt(0),
     "leakage.surface_bin_diameters": _gt(0), "leakage.settlement_threshold_diameters": _gt(0),
     "leakage.surge_rise": _gt(0), "leakage.jam_ratio": _gt(0),
     "leakage.min_opening_diameters": _ge(0, "a number of mean diameters >= 0 (0: off)"),
@@ -760,7 +761,9 @@ class LeakageConfig:
     duration : seconds, overrides paper_steps when > 0; output_interval : s between
     time-series samples; snapshots : number of full snapshots (>= 4: onset, 1/3, 2/3,
     end); checkpoint_interval : s of simulated time between checkpoints; stress_cell :
-    Love-Weber averaging cell (m); surface_bin_diameters : surface-profile bin width in
+    Love-Weber averaging cell (m); stress_fine_cell : cell (m) of a second, fine map of the
+    per-cell contact-stress sums recorded at every sample, from which measurement circles
+    of any radius are read after the run; surface_bin_diameters : surface-profile bin width in
     mean diameters; fabric_region : (x0, x1, z0, z1) m where contact fabric is counted;
     scale_opening_with_particles : multiply the opening by particle_scale, keeping the
     paper's opening-to-diameter ratio; time_scaling : ``none`` or ``beverloo`` (with scaled
@@ -782,6 +785,7 @@ class LeakageConfig:
     snapshots: int = 4
     checkpoint_interval: float = 5.0
     stress_cell: float = 0.25
+    stress_fine_cell: float = 0.1
     surface_bin_diameters: float = 2.0
     fabric_region: tuple = (2.5, 5.5, 1.5, 4.0)
     scale_opening_with_particles: bool = True

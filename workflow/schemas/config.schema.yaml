@@ -513,6 +513,12 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 0.25
+      stress_fine_cell:
+        description: 'cell of the fine vertical-stress map recorded at every sample (m): the
+          measurement circles of the claims (report.stress_circle) are read from it'
+        type: number
+        exclusiveMinimum: 0
+        default: 0.1
       surface_bin_diameters:
         description: surface-profile bin width (mean diameters)
         type: number

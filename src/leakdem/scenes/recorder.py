@@ -91,6 +91,11 @@ class Recorder:
         # any claim can be read at any evaluation horizon, not only at the snapshots.
         self.stress_szz = []
         self.stress_x = self.stress_z = None
+        # The same on fine cells (leakage.stress_fine_cell): cell-sum maps from which
+        # measurement circles of any radius, centred anywhere on the fine grid, are read
+        # after the run (leakdem.measure.stress.circle_average).
+        self.stress_fine = []
+        self.stress_fine_x = self.stress_fine_z = None
         self.snapshots = []
         self.x_range = (0.0, self.g.width)
         self.bin_width = self.lk.surface_bin_diameters * self.d
@@ -164,6 +169,10 @@ class Recorder:
         field = self._stress(c)
         self.stress_x, self.stress_z = field.x, field.z
         self.stress_szz.append(np.asarray(field.szz, float))
+        fine = ms.stress_grid(c.cx, c.cz, c.fx, c.fz, c.lx, c.lz, (0.0, g.width, 0.0, g.height),
+                              self.lk.stress_fine_cell)
+        self.stress_fine_x, self.stress_fine_z = fine.x, fine.z
+        self.stress_fine.append(np.asarray(fine.szz, np.float32))
         exclude = ms.wall_cell_mask(field, box=(0.0, g.width, 0.0),
                                     circles=[(g.pipe_x, g.pipe_z, g.pipe_radius)])
         peak = ms.peak_stress(field.x, field.z, field.szz, exclude=exclude)
@@ -258,6 +267,14 @@ class Recorder:
             write_dataset(sts, "szz", np.asarray(self.stress_szz), "Pa",
                           "Love-Weber vertical stress (compression positive), one map [z, x] per sample")
             write_dataset(sts, "t", np.asarray(self.series["t"]), "s")
+        if self.stress_fine:
+            fin = f.create_group("stress_fine")
+            write_dataset(fin, "x", self.stress_fine_x, "m", "cell centres")
+            write_dataset(fin, "z", self.stress_fine_z, "m", "cell centres")
+            write_dataset(fin, "szz", np.asarray(self.stress_fine, np.float32), "Pa",
+                          "Love-Weber vertical stress on the fine cells (leakage.stress_fine_cell), "
+                          "one map [z, x] per sample")
+            write_dataset(fin, "t", np.asarray(self.series["t"]), "s")
         sn = f.create_group("snapshots")
         for k, snap in enumerate(self.snapshots):
             g = sn.create_group(f"{k:02d}")
@@ -279,6 +296,9 @@ class Recorder:
         if "stress" in f:
             self.stress_x, self.stress_z = f["stress/x"][()], f["stress/z"][()]
             self.stress_szz = list(f["stress/szz"][()])
+        if "stress_fine" in f:
+            self.stress_fine_x, self.stress_fine_z = f["stress_fine/x"][()], f["stress_fine/z"][()]
+            self.stress_fine = list(f["stress_fine/szz"][()])
         self.snapshots = []
         for k in sorted(f["snapshots"]):
             g = f["snapshots"][k]
