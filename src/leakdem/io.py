@@ -13,6 +13,7 @@ import h5py
 import numpy as np
 
 from . import __version__
+from ._kernel_cache import DIGEST as KERNEL_DIGEST
 
 
 def git_revision() -> str:
@@ -34,6 +35,8 @@ def provenance(config: dict, seed: int | None = None) -> dict:
     return {
         "leakdem_version": __version__,
         "git_revision": git_revision(),
+        # The compiled kernels' sources (leakdem._kernel_cache): uncommitted edits show here.
+        "kernel_digest": KERNEL_DIGEST,
         "config_json": json.dumps(config, sort_keys=True, default=_jsonable),
         "seed": -1 if seed is None else int(seed),
         "numba_threads": int(numba.get_num_threads()),
