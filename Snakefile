@@ -4,6 +4,7 @@
 #   snakemake -j2 --configfile config/smoke.yaml    # tiny end-to-end check, 1-2 min (README)
 #   snakemake -j2 --configfile config/paper.yaml    # the paper's particle size and duration
 #   snakemake -j2 sweep --configfile my-sweep.yaml  # a target goes BEFORE --configfile
+#   snakemake -j2 ladder                            # particle-size ladder down to the paper's disks (hours)
 #
 # A profile file is complete on its own: with --configfile, config/config.yaml is NOT
 # read, and every key the profile leaves out takes the schema default (which equals the
@@ -40,6 +41,7 @@ include: "workflow/rules/cases.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/sweep.smk"
 include: "workflow/rules/convergence.smk"
+include: "workflow/rules/ladder.smk"
 
 
 rule all:

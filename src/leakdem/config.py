@@ -145,6 +145,7 @@ LIMITS = {
     "leakage.duration": _ge(0, "seconds >= 0 (0: use paper_steps)"),
     "leakage.output_interval": _gt(0), "leakage.checkpoint_interval": _gt(0), "leakage.stress_cell": _gt(0),
     "leakage.stress_fine_cell": _gt(0),
+    "leakage.time_exponent": _gt(0, "an exponent > 0"),
     "leakage.surface_bin_diameters": _gt(0), "leakage.settlement_threshold_diameters": _gt(0),
     "leakage.surge_rise": _gt(0), "leakage.jam_ratio": _gt(0),
     "leakage.min_opening_diameters": _ge(0, "a number of mean diameters >= 0 (0: off)"),
@@ -170,12 +171,15 @@ LIMITS = {
     "convergence.replicates": _ge(2, "an integer >= 2"),
     "convergence.tolerance": Limit(0.0, 1.0, True, True, "a fraction in (0, 1)"),
     "convergence.duration_fraction": Limit(0.0, 1.0, low_strict=True, text="a fraction in (0, 1]"),
+    # Checked by the ladder's own section (leakdem.report.ladder.LadderConfig).
+    "ladder.replicates": _ge(1, _INT1),
+    "ladder.paper_duration": _gt(0, "paper seconds > 0"),
 }
 
 # The keys that take names, and the names they take (contact.dashpot_mode and
 # contact.source are the contact model's own: ``leakdem.dem.model``).
 CHOICES = {
-    "leakage.time_scaling": ("none", "beverloo"),
+    "leakage.time_scaling": ("none", "beverloo", "power"),
     # the seepage model's own names (leakdem.seepage.coupling), so the two cannot drift
     "seepage.porosity_method": _SEEPAGE_POROSITY_METHODS,
     "seepage.force_model": _SEEPAGE_FORCE_MODELS,
@@ -766,10 +770,12 @@ class LeakageConfig:
     of any radius are read after the run; surface_bin_diameters : surface-profile bin width in
     mean diameters; fabric_region : (x0, x1, z0, z1) m where contact fabric is counted;
     scale_opening_with_particles : multiply the opening by particle_scale, keeping the
-    paper's opening-to-diameter ratio; time_scaling : ``none`` or ``beverloo`` (with scaled
+    paper's opening-to-diameter ratio; time_scaling : ``none``, ``beverloo`` (with scaled
     openings, the duration is divided by particle_scale^1.5: a 2D discharge through an
     opening carries (W - k d)^1.5, so scaled openings drain the same fraction that much
-    sooner); settlement_threshold_diameters : settlement that
+    sooner) or ``power`` (divided by particle_scale^time_exponent, the exponent measured by
+    the particle-size ladder, ``snakemake -j2 ladder``); time_exponent : that exponent (-;
+    used by ``power`` only); settlement_threshold_diameters : settlement that
     counts as measurable (stage detection, lead time); surge_rise : fractional rise of the
     shoulder stress that counts as a surge; replicates : independent seeds per case;
     min_opening_diameters : an optional stricter floor, in mean diameters, below which
@@ -790,6 +796,7 @@ class LeakageConfig:
     fabric_region: tuple = (2.5, 5.5, 1.5, 4.0)
     scale_opening_with_particles: bool = True
     time_scaling: str = "none"
+    time_exponent: float = 1.5
     settlement_threshold_diameters: float = 1.0
     surge_rise: float = 0.05
     replicates: int = 1
@@ -890,7 +897,7 @@ class RunConfig:
     shear: ShearConfig = field(default_factory=ShearConfig)
 
     SECTIONS = ("geometry", "particles", "contact", "dem", "bed", "shear", "calibration", "leakage",
-                "seepage", "cases", "profile", "sweep", "convergence", "description", "overwrite")
+                "seepage", "cases", "profile", "sweep", "convergence", "ladder", "description", "overwrite")
 
     @classmethod
     def from_dict(cls, data: dict) -> "RunConfig":
@@ -1055,8 +1062,9 @@ class RunConfig:
     def time_factor(self) -> float:
         """How much faster than the paper the scaled openings drain (1: no scaling)."""
         lk = self.leakage
-        if lk.time_scaling == "beverloo" and lk.scale_opening_with_particles:
-            return self.scene.particles.particle_scale ** 1.5
+        if lk.scale_opening_with_particles and lk.time_scaling in ("beverloo", "power"):
+            exponent = 1.5 if lk.time_scaling == "beverloo" else lk.time_exponent
+            return self.scene.particles.particle_scale ** exponent
         return 1.0
 
 

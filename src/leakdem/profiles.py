@@ -22,7 +22,9 @@ __all__ = ["require_profile_name", "check_results_folder", "settings_differences
 OVERWRITE_KEY = "overwrite"
 # Keys that change no artefact: engine threads (results are thread-count independent,
 # tested), the free-text description and the overwrite request itself.
-IGNORED_KEYS = ("dem.threads", "description", OVERWRITE_KEY)
+# The ladder is a study whose runs record their own settings (workflow/rules/ladder.smk):
+# planning it anew changes no artefact of the profile's own.
+IGNORED_KEYS = ("dem.threads", "description", "ladder", OVERWRITE_KEY)
 
 
 def require_profile_name(raw: dict, source: str) -> None:

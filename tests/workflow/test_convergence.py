@@ -50,9 +50,10 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
     cfg = _profile()
     conv = ConvergenceConfig.from_dict(cfg["convergence"])
     plan = plan_variants(cfg, conv)
-    # The profile's own values (scale 3, safety 0.8, interval 100, factor 1, cell 0.4) are the baseline.
+    # The profile's own values (scale 3, safety 0.8, interval 100, factor 1, kernel 8 d, cell 0.4)
+    # are the baseline; the profile's kernel porosity brings the kernel-width knob.
     assert set(plan) == {"base", "particle_scale-5", "particle_scale-4", "particle_scale-2.5",
-                         "timestep_safety-0.5",
+                         "kernel_diameters-2", "kernel_diameters-4", "timestep_safety-0.5",
                          "timestep_safety-0.3", "coupling_interval-400", "coupling_interval-25",
                          "mesh_factor-0.5", "mesh_factor-0.25", "stress_cell-0.2", "sleep_factor-1",
                          "sleep_factor-2", "replicate-1", "replicate-2", "replicate-3"}
@@ -66,6 +67,7 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
                 "timestep_safety": {("dem", "timestep_safety")},
                 "coupling_interval": {("seepage", "coupling_interval")},
                 "mesh_factor": {("seepage", "cell_far_diameters"), ("seepage", "cell_defect_diameters")},
+                "kernel_diameters": {("seepage", "kernel_diameters")},
                 "stress_cell": {("leakage", "stress_cell")},
                 "sleep_factor": {("dem", "sleep")} | ({("dem", "sleep_displacement"), ("dem", "sleep_force")}
                                                       if v.value != 1 else set())}[v.knob]
@@ -88,7 +90,8 @@ def test_an_empty_list_leaves_a_knob_out_of_the_study(tmp_path):
     # A study of one knob: the sleep thresholds against the replicates, nothing else.
     cfg = _profile()
     conv = ConvergenceConfig.from_dict(dict(cfg["convergence"], particle_scale=[], timestep_safety=[],
-                                            coupling_interval=[], mesh_factor=[], stress_cell=[]))
+                                            coupling_interval=[], mesh_factor=[], kernel_diameters=[],
+                                            stress_cell=[]))
     plan = plan_variants(cfg, conv)
     assert set(plan) == {"base", "sleep_factor-1", "sleep_factor-2", "replicate-1", "replicate-2", "replicate-3"}
     runs = {n: read_run(_artefact(tmp_path / f"{n}.h5", {m: 1.0 for m in METRICS}, 100.0, 1e9)) for n in plan}
@@ -100,6 +103,7 @@ def test_kernel_width_is_a_knob_of_the_kernel_porosity_only():
     # With the centre binning the kernel width changes nothing and is not run; with the
     # kernel porosity it is a knob, and the mesh runs keep the kernel width fixed.
     cfg = _profile()
+    cfg["seepage"] = dict(cfg["seepage"], porosity_method="centre")
     conv = ConvergenceConfig.from_dict(dict(cfg["convergence"], kernel_diameters=[2.0, 4.0, 8.0]))
     assert not any(v.knob == "kernel_diameters" for v in plan_variants(cfg, conv).values())
     cfg["seepage"] = dict(cfg["seepage"], porosity_method="kernel", kernel_diameters=4.0)
@@ -218,7 +222,8 @@ def test_read_run_refuses_a_foreign_file(tmp_path):
 def test_convergence_target_plans_every_run(workflow_copy):
     out = run_snakemake(workflow_copy, "-n", "convergence", "--quiet", "rules").stdout
     counts = job_counts(out)
-    assert counts["convergence_case"] == 16  # 14 + sleep_factor 1 and 2 (0, off, is the base)
+    # 14 + sleep_factor 1 and 2 (0, off, is the base) + kernel widths 2 and 4 (8 is the profile's)
+    assert counts["convergence_case"] == 18
     assert counts["convergence_bed"] == 6  # particle scale 5, 4 and 2.5; the three replicates' packings
     assert counts["convergence"] == 1
     # A dry run writes no config; the run itself (here the variant's summary, -S) does.

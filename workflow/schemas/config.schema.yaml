@@ -515,7 +515,7 @@ properties:
         default: 0.25
       stress_fine_cell:
         description: 'cell of the fine vertical-stress map recorded at every sample (m): the
-          measurement circles of the claims (report.stress_circle) are read from it'
+          claims read their measurement circles from it'
         type: number
         exclusiveMinimum: 0
         default: 0.1
@@ -541,12 +541,18 @@ properties:
         type: boolean
         default: true
       time_scaling:
-        description: "none, or beverloo: with scaled openings, divide the duration by particle_scale^1.5,
+        description: "none, beverloo or power: with scaled openings, divide the duration by particle_scale^1.5,
           since a 2D discharge through an opening W carries (W - k d)^1.5 (Beverloo), so the same
           fraction drains in that much less time"
         type: string
-        enum: [none, beverloo]
+        enum: [none, beverloo, power]
         default: none
+      time_exponent:
+        description: 'with time_scaling power, divide the duration by particle_scale^time_exponent (-): the
+          exponent measured by the particle-size ladder (snakemake -j2 ladder) instead of Beverloo''s 1.5'
+        type: number
+        exclusiveMinimum: 0
+        default: 1.5
       settlement_threshold_diameters:
         description: settlement that counts as measurable (mean diameters)
         type: number
@@ -877,6 +883,41 @@ properties:
         exclusiveMinimum: 0
         maximum: 1
         default: 1.0
+  ladder:
+    description: 'the particle-size ladder (target `ladder`): one case run at a series of particle scales
+      down to the paper''s disks, several packings per rung, each read at its own calibrated horizon
+      (matched state) and at a matched paper time; it fits the time law and carries every result to scale 1'
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      case:
+        description: name of the case to run (a key of cases; it needs water)
+        type: string
+        default: '2'
+      particle_scale:
+        description: the rungs' disk-size multipliers (-; 1 is the paper's disks), at least three distinct
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 3
+        default: [5.0, 4.0, 3.0, 2.5, 2.0, 1.5]
+      replicates:
+        description: packings per rung (bed seeds bed.seed, bed.seed + 1, ...); a jammed one is counted apart
+        type: integer
+        minimum: 1
+        default: 3
+      rung_replicates:
+        description: 'packings of single rungs, overriding replicates (particle scale as a string -> count,
+          e.g. {"1.5": 1})'
+        type: object
+        additionalProperties: {type: integer, minimum: 1}
+        default: {}
+      paper_duration:
+        description: 'length of every run in the paper''s seconds (scaled time x particle_scale^1.5 under
+          Beverloo''s law); it must pass every rung''s own calibrated horizon'
+        type: number
+        exclusiveMinimum: 0
+        default: 28.0
   description:
     description: free text describing the profile, copied into the report
     type: string

@@ -261,12 +261,14 @@ def build_parser() -> argparse.ArgumentParser:
     v.set_defaults(func=cmd_verify)
 
     from ..report.convergence import add_convergence_parser
+    from ..report.ladder import add_ladder_parser
     from .report import add_report_parsers, add_sweep_parser
     from .shear import add_calibrate_parser, add_shear_parser
     add_shear_parser(sub)
     add_calibrate_parser(sub)
     add_report_parsers(sub)
     add_convergence_parser(sub)
+    add_ladder_parser(sub)
     add_sweep_parser(sub)
     return ap
 

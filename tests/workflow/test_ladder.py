@@ -1,0 +1,133 @@
+"""The particle-size ladder: its plan, the time-law fit and the extrapolation to scale 1,
+against synthetic runs whose exponent and limit are known."""
+import math
+
+import numpy as np
+import pytest
+
+import yaml
+from snakemake.utils import validate
+
+from conftest import REPO, job_counts, run_snakemake
+from leakdem.errors import ConfigError
+from leakdem.report.ladder import (LadderConfig, extrapolate, fit_time_exponent, plan_ladder, rung_stats,
+                                   BEVERLOO_EXPONENT)
+
+
+def _run(scale, alpha, rate=1000.0, jitter=1.0, jammed=False):
+    """A run whose eroded mass and settlement grow linearly at a rate set by s^alpha."""
+    t = np.linspace(0.0, 30.0 / scale ** alpha, 301)
+    speed = rate * scale ** alpha * jitter
+    mass = speed * t
+    settle = 1e-3 * speed * t
+    th = 15.0 / scale ** alpha / jitter
+    return {"scale": float(scale), "jammed": jammed, "horizon_scaled": th, "horizon": th * scale ** 1.5,
+            "t_end": float(t[-1]), "own": {"removed_mass": speed * th, "max_settlement": 1e-3 * speed * th},
+            "curves": {"t": t, "removed_mass": mass, "max_settlement": settle}}
+
+
+@pytest.mark.parametrize("alpha", [1.0, 1.5, 2.0])
+def test_the_fit_recovers_the_exponent_of_synthetic_runs(alpha):
+    runs = [_run(s, alpha, jitter=j) for s in (5.0, 4.0, 3.0, 2.0) for j in (0.95, 1.0, 1.05)]
+    law = fit_time_exponent(runs)
+    for q in ("removed_mass", "max_settlement", "horizon", "all"):
+        a, se, n = law[q]
+        assert a == pytest.approx(alpha, abs=0.02), q
+        assert n >= 3
+
+
+def test_a_jammed_run_is_left_out_of_the_fit():
+    runs = [_run(s, 1.5) for s in (5.0, 3.0, 2.0)]
+    runs.append(dict(_run(2.0, 0.2), jammed=True))  # would pull alpha far down
+    assert fit_time_exponent(runs)["all"][0] == pytest.approx(1.5, abs=0.01)
+
+
+def test_the_fit_separates_exponents_that_do_not_collapse():
+    runs = [_run(s, 1.5) for s in (5.0, 3.0, 2.0)]
+    for r in runs:  # settlement follows s^1.0 instead
+        r["curves"]["max_settlement"] = 1e-3 * 1000.0 * r["scale"] ** 1.0 * r["curves"]["t"]
+        r["own"]["max_settlement"] = float(np.interp(r["horizon_scaled"], r["curves"]["t"], r["curves"]["max_settlement"]))
+    law = fit_time_exponent(runs)
+    assert law["removed_mass"][0] == pytest.approx(1.5, abs=0.02)
+    assert law["max_settlement"][0] == pytest.approx(1.0, abs=0.02)
+
+
+def test_extrapolation_to_scale_one_is_exact_for_a_line_and_uses_the_finest_rungs():
+    stats = {s: {"q": (2.0 + 0.5 * (s - 1.0), math.nan, 1)} for s in (5.0, 4.0, 3.0, 2.0)}
+    stats[5.0] = {"q": (100.0, math.nan, 1)}  # a coarse rung off the line is not used
+    e = extrapolate(stats, "q")
+    assert e["rungs"] == [2.0, 3.0, 4.0]
+    assert e["value"] == pytest.approx(2.0, abs=1e-12)
+    assert e["slope"] == pytest.approx(0.5)
+
+
+def test_the_extrapolation_carries_the_finest_rungs_spread():
+    stats = {s: {"q": (2.0 + 0.5 * (s - 1.0), 0.1, 3)} for s in (4.0, 3.0, 2.0)}
+    e = extrapolate(stats, "q")
+    # a perfect line: the uncertainty is half the finest rung's range (10 % of 2.5)
+    assert e["u"] == pytest.approx(0.5 * 0.1 * 2.5, rel=1e-9)
+
+
+def test_rung_statistics_leave_jammed_runs_out():
+    runs = [_run(3.0, 1.5, jitter=j) for j in (0.9, 1.1)] + [dict(_run(3.0, 1.5, jitter=5.0), jammed=True)]
+    for r in runs:
+        r["own"].update({k: 1.0 for k in ("pit_width", "peak_szz", "shoulder_szz", "R_H", "R_V")})
+    st = rung_stats(runs, "own")[3.0]
+    assert st["removed_mass"][2] == 2
+    m = np.mean([r["own"]["removed_mass"] for r in runs[:2]])
+    assert st["removed_mass"][0] == pytest.approx(m)
+
+
+def _config():
+    cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    cfg["cases"] = {str(k): v for k, v in cfg["cases"].items()}
+    validate(cfg, str(REPO / "workflow/schemas/config.schema.yaml"))
+    return cfg
+
+
+def test_the_plan_gives_every_rung_its_packings_and_the_paper_duration():
+    cfg = _config()
+    lad = LadderConfig.from_dict({"particle_scale": [4, 3, 2], "replicates": 2, "rung_replicates": {"2": 1},
+                                  "paper_duration": 20.0})
+    plan = plan_ladder(cfg, lad)
+    assert sorted(plan) == ["s2-r0", "s3-r0", "s3-r1", "s4-r0", "s4-r1"]
+    from leakdem.config import RunConfig
+    for v in plan.values():
+        run = RunConfig.from_dict(v.config)
+        assert run.duration() == pytest.approx(20.0 / v.value ** BEVERLOO_EXPONENT)
+        assert v.config["bed"]["seed"] == cfg["bed"]["seed"] + v.replicate
+        assert list(v.config["cases"]) == ["2"]
+
+
+@pytest.mark.parametrize("data, key", [
+    ({"particle_scale": [3, 2]}, "ladder.particle_scale"),
+    ({"particle_scale": [3, 3, 2]}, "ladder.particle_scale"),
+    ({"replicates": 0}, "ladder.replicates"),
+    ({"rung_replicates": {"7": 1}}, "ladder.rung_replicates.7"),
+    ({"paper_duration": 0.0}, "ladder.paper_duration"),
+])
+def test_bad_ladder_settings_are_refused_by_name(data, key):
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        LadderConfig.from_dict(data)
+
+
+def test_a_dry_case_cannot_be_laddered():
+    with pytest.raises(ConfigError, match="ladder.case"):
+        plan_ladder(_config(), LadderConfig(case="4"))
+
+
+def test_power_time_scaling_divides_by_the_configured_exponent():
+    from leakdem.config import RunConfig
+    cfg = _config()
+    cfg["leakage"] = dict(cfg["leakage"], time_scaling="power", time_exponent=1.2, duration=10.0)
+    assert RunConfig.from_dict(cfg).duration() == pytest.approx(10.0 / 3.0 ** 1.2)
+
+
+def test_the_ladder_target_plans_its_own_runs_and_reuses_the_profiles(workflow_copy):
+    out = run_snakemake(workflow_copy, "-n", "ladder", "--quiet", "rules").stdout
+    counts = job_counts(out)
+    # scales 5, 4, 2.5, 2 with 3 packings and 1.5 with 1; scale 3 is the default run's case 2
+    assert counts["ladder_case"] == 13
+    assert counts["ladder_bed"] == 13
+    assert counts["case"] == 4
+    assert counts["ladder"] == 1
