@@ -177,3 +177,23 @@ def test_contact_source_is_validated():
     with pytest.raises(ConfigError, match="contact.source.*calibrated.*table2"):
         SceneConfig.from_dict({"contact": {"source": "paper"}})
     assert dataclasses.asdict(SceneConfig().contact)["source"] == "calibrated"
+
+
+@pytest.mark.slow
+def test_side_by_side_stresses_give_the_serial_calibration():
+    """Each normal stress's test is independent: sheared two at a time in spawned
+    processes, a trial records exactly what one process records (reduced box, one trial)."""
+    from leakdem.scenes.shear import make_sample
+    raw = {"shear": {"length_diameters": 16.0, "height_diameters": 8.0, "normal_stresses": [100e3, 200e3],
+                     "max_displacement": 0.04, "rate_check": False}, "dem": {"threads": 1}}
+    cfg = SceneConfig.from_dict(raw)
+    sc = ShearConfig.from_dict(raw["shear"])
+    cal = CalibrationConfig(max_trials=1)
+    sample = make_sample(cfg, sc)
+    serial = calmod.run_calibration(cfg, sc, cal, sample=sample, workers=1)
+    paired = calmod.run_calibration(cfg, sc, cal, sample=sample, workers=2)
+    a, b = serial["trials"][0], paired["trials"][0]
+    assert a["phi_deg"] == b["phi_deg"] and a["c_pa"] == b["c_pa"]
+    for ta, tb in zip(a["tests"], b["tests"]):
+        assert ta["sigma_n"] == tb["sigma_n"] and ta["peak"] == tb["peak"]
+        np.testing.assert_array_equal(ta["tau"], tb["tau"])

@@ -52,9 +52,10 @@ rule calibrate:
         # The box, the sample, the search's start (the contact section) and the target.
         settings=settings("particles", "contact", "dem", "bed", "shear", "calibration",
                           drop=SCENE_DROP + ("contact.source",)),
-    threads: 1
+    # Two cores: a trial's normal stresses are sheared two at a time (leakdem calibrate --threads).
+    threads: 2
     resources:
-        mem_mb=SMALL_MEM_MB,
+        mem_mb=2 * SMALL_MEM_MB,
         runtime=lambda wc, attempt: calibration_minutes(attempt),
     log:
         f"{R}/logs/calibrate.log",
@@ -75,9 +76,10 @@ rule calibrate_layer:
         config=CFG,
         settings=lambda wc: settings("particles", "contact", "dem", "bed", "shear", "calibration",
                                      drop=SCENE_DROP + ("contact.source",)) + f" layer {wc.k}",
-    threads: 1
+    # Two cores: a trial's normal stresses are sheared two at a time (leakdem calibrate --threads).
+    threads: 2
     resources:
-        mem_mb=SMALL_MEM_MB,
+        mem_mb=2 * SMALL_MEM_MB,
         runtime=lambda wc, attempt: calibration_minutes(attempt),
     log:
         f"{R}/logs/calibrate_layer{{k}}.log",

@@ -147,7 +147,9 @@ def add_calibrate_parser(subparsers):
     p.add_argument("--config", help="YAML profile (uses sections geometry, particles, contact, dem, bed, shear, "
                                     "calibration; the whole file is checked, as the workflow checks it)")
     p.add_argument("--out", required=True, type=Path, help="output artefact (.h5)")
-    p.add_argument("--threads", type=int, default=0, help="numba threads (0: dem.threads, else numba's default)")
+    p.add_argument("--threads", type=int, default=0,
+                   help="cores: a trial's normal stresses are sheared side by side in that many processes of one "
+                        "numba thread each (0: dem.threads; 1 or 0 without dem.threads: one after the other)")
     p.add_argument("--layer", type=int, default=None,
                    help="calibrate ground layer K (particles.layers[K], which has its own contact with source "
                         "calibrated) on a box of its own grains, starting from its contact values")
@@ -171,11 +173,13 @@ def cmd_calibrate(args) -> int:
         if target is not None:  # the layer's own target angle
             cal = dataclasses.replace(cal, target_deg=target)
         cfg = layer_scene(cfg, args.layer)
+    # With several threads the trial's normal stresses are sheared side by side, one
+    # process and one engine thread each: the box is too small to split one test well.
     n = args.threads or cfg.dem.threads
     if n:
         import numba
         numba.set_num_threads(int(n))
-    res = run_calibration(cfg, sc, cal)
+    res = run_calibration(cfg, sc, cal, workers=int(n) if n else 1)
     write_calibration(args.out, res, cfg, sc, cal, raw_config=raw or None, layer=layer)
     b = res["trials"][res["best"]]
     print(json.dumps({"artefact": str(args.out), "converged": res["converged"], "n_trials": len(res["trials"]),

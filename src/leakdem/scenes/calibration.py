@@ -147,10 +147,31 @@ def search_knobs(evaluate, start: dict, knobs, bounds: dict, target_deg: float, 
     return trials, best, converged
 
 
+def _shear_pool(workers: int, n_tests: int):
+    """A pool of ``min(workers, n_tests)`` fresh processes (spawned: an OpenMP runtime
+    does not survive a fork) with one engine thread each; None for one worker."""
+    n = min(int(workers), int(n_tests))
+    if n <= 1:
+        return None
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    return ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_one_engine_thread)
+
+
+def _one_engine_thread():
+    import numba
+    numba.set_num_threads(1)
+
+
+def _shear_task(task):
+    return run_shear_test(*task)
+
+
 def calibrate(cfg: SceneConfig, sc: ShearConfig, target_deg: float = LAB_FRICTION_ANGLE_DEG,
               tol_deg: float = 1.0, max_trials: int = 6, sample=None, mu_bounds=(0.02, 2.0),
               mu_r_bounds=(0.0, 2.0), knobs=("friction", "rolling_friction"),
-              stiffness_ratio_bounds=(1.0, 4.0)):
+              stiffness_ratio_bounds=(1.0, 4.0), workers: int = 1):
     """Find contact micro-parameters (``knobs``, in search order: by default friction,
     then if needed rolling resistance) giving the direct-shear angle ``target_deg``.
 
@@ -160,7 +181,9 @@ def calibrate(cfg: SceneConfig, sc: ShearConfig, target_deg: float = LAB_FRICTIO
     is searched only if the target lies outside the previous one's bounds
     (``search_knobs``). Stops when the fitted angle is within ``tol_deg`` of the target
     or after ``max_trials`` trials (each = one test per stress). The search starts from
-    the contact section's values.
+    the contact section's values. ``workers`` > 1 shears a trial's normal stresses side by
+    side in that many processes of one engine thread each (the tests are independent, so
+    the records are those of one process).
 
     Returns a dict: ``trials`` (list of dicts params, mu, mu_r, stiffness_ratio, phi_deg,
     c_pa, r2, tests), ``params`` (the best trial's micro-parameters), ``friction``,
@@ -179,9 +202,14 @@ def calibrate(cfg: SceneConfig, sc: ShearConfig, target_deg: float = LAB_FRICTIO
     sim, geom = make_sample(cfg, sc) if sample is None else sample
     c0 = cfg.contact
 
+    pool = _shear_pool(workers, len(sc.normal_stresses))
+
     def evaluate(params):
         c2 = _with_params(cfg, params)
-        tests = [run_shear_test(sim, geom, c2, sc, s) for s in sc.normal_stresses]
+        if pool is None:
+            tests = [run_shear_test(sim, geom, c2, sc, s) for s in sc.normal_stresses]
+        else:  # each stress's test is independent of the others: the same records, side by side
+            tests = list(pool.map(_shear_task, [(sim, geom, c2, sc, s) for s in sc.normal_stresses]))
         phi, c, r2 = mohr_coulomb([t["sigma_n"] for t in tests], [t["peak"] for t in tests])
         log.info("  c %.2f kPa, R^2 %.4f", c / 1e3, r2)
         return {"mu": params["friction"], "mu_r": params["rolling_friction"],
@@ -192,7 +220,11 @@ def calibrate(cfg: SceneConfig, sc: ShearConfig, target_deg: float = LAB_FRICTIO
              "stiffness_ratio": c0.stiffness_ratio}
     bounds = {"friction": tuple(mu_bounds), "rolling_friction": tuple(mu_r_bounds),
               "stiffness_ratio": tuple(stiffness_ratio_bounds)}
-    trials, best, converged = search_knobs(evaluate, start, knobs, bounds, target_deg, tol_deg, max_trials)
+    try:
+        trials, best, converged = search_knobs(evaluate, start, knobs, bounds, target_deg, tol_deg, max_trials)
+    finally:
+        if pool is not None:
+            pool.shutdown()
     b = trials[best]
     log.info("calibration %s after %d trials: mu %.4f, mu_r %.4f, kn/ks %.4g, phi %.2f deg "
              "(target %.2f +- %.2f)", "converged" if converged else "NOT converged", len(trials),
@@ -204,7 +236,7 @@ def calibrate(cfg: SceneConfig, sc: ShearConfig, target_deg: float = LAB_FRICTIO
 
 
 
-def run_calibration(cfg: SceneConfig, sc: ShearConfig, cal: CalibrationConfig, sample=None):
+def run_calibration(cfg: SceneConfig, sc: ShearConfig, cal: CalibrationConfig, sample=None, workers: int = 1):
     """Shear one sample with trial micro-parameters until the target angle is reached
     (``calibrate``); returns its result dict plus ``wall_seconds``."""
     t0 = time.perf_counter()
@@ -212,7 +244,7 @@ def run_calibration(cfg: SceneConfig, sc: ShearConfig, cal: CalibrationConfig, s
         sample = make_sample(cfg, sc)
     res = calibrate(cfg, sc, target_deg=cal.target_deg, tol_deg=cal.tol_deg, max_trials=cal.max_trials,
                     sample=sample, mu_bounds=cal.friction_bounds, mu_r_bounds=cal.rolling_friction_bounds,
-                    knobs=cal.knobs, stiffness_ratio_bounds=cal.stiffness_ratio_bounds)
+                    knobs=cal.knobs, stiffness_ratio_bounds=cal.stiffness_ratio_bounds, workers=workers)
     res["wall_seconds"] = time.perf_counter() - t0
     res["sample_fingerprint"] = sample_fingerprint(sample[0]) if sample[0] is not None else ""
     return res
