@@ -646,7 +646,7 @@ class CalibrationConfig:
     micro-parameters were adjusted until the simulated direct-shear angle matched).
 
     target_deg : peak friction angle to reach (deg; default the paper's simulated 30.65);
-    tol_deg : accepted |phi - target| (deg); knobs : the micro-parameters that may move,
+    tol_deg : accepted ``|phi - target|`` (deg); knobs : the micro-parameters that may move,
     searched in this order (each only if the previous one cannot reach the target within
     its bounds); max_trials : trials at most (each shears every shear.normal_stresses);
     friction_bounds, rolling_friction_bounds, stiffness_ratio_bounds : (low, high) search

@@ -104,7 +104,7 @@ def above_defect_mask(x, z, xc, zc, radius, angle_deg, half_width):
 
 def defect_axis(xc: float, zc: float, radius: float, angle_deg: float) -> tuple[float, float]:
     """``(x, z)`` where the ground above a defect is measured from: the defect's mouth
-    when it is on the upper half of the pipe (|angle| <= 90 deg: the sand above it runs
+    when it is on the upper half of the pipe (``|angle| <= 90`` deg: the sand above it runs
     down into it, so the pit and its shoulders form about the vertical through the
     mouth), else the crown (an opening facing down drains the ground round the pipe; what
     lies above it is the pipe). At the crown both are ``(xc, zc + radius)`` exactly."""
@@ -114,7 +114,7 @@ def defect_axis(xc: float, zc: float, radius: float, angle_deg: float) -> tuple[
 
 
 def above_opening_applies(angle_deg: float) -> bool:
-    """Whether soil lies straight above the opening (|angle| < 90 deg): the claims about
+    """Whether soil lies straight above the opening (``|angle| < 90`` deg): the claims about
     the stress above the defect (paper C4) need it."""
     return abs(float(angle_deg)) < 90.0
 

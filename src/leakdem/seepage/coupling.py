@@ -98,23 +98,30 @@ def _num(name, value, unit=""):
 class SeepageParams:
     """Parameters of the seepage model (SI units).
 
-    Geometry
+    Geometry::
+
         width, height : box (m), default 8 x 4.
         xc, zc, rp : pipe centre and outer radius (m), default (4, 1), 0.5.
         defect_width : chord width W of the opening at the crown (m).
         gwl : groundwater level above the box bottom (m).  At or below the
             pipe crown ``zc + rp`` (including ``gwl <= 0``, no water) the
             coupling is inactive: no mesh, no solve, zero forces.
-    Mesh
+
+    Mesh::
+
         h_far, h_defect : element size far from / at the defect (m).
             Defaults 0.10 m (about 20 disks per cell, enough for a binned
             porosity) and 0.03 m (5 faces across W = 0.15 m).
         refine_radius : distance over which the size grows (m).
-    Water and Kozeny-Carman
+
+    Water and Kozeny-Carman::
+
         d_p : mean particle diameter (m); radii uniform in [6, 9] mm give
             0.015 m.  C0 : Kozeny constant (5).  rho_w (kg/m^3), g (m/s^2),
             mu (Pa s).
-    Porosity
+
+    Porosity::
+
         n_min, n_max : bounds applied before Kozeny-Carman.  0.10 lies just
             above the densest 2D packing of equal disks (0.093): lower values
             are binning artefacts (a disk counted in a cell smaller than
@@ -126,11 +133,15 @@ class SeepageParams:
         kernel_diameters : width of the smoothing kernel of ``"kernel"`` (side of
             its square support) in mean particle diameters ``d_p``; a physical
             length, independent of the fluid cells (see ``kernel``).
-    Prescribed layers
+
+    Prescribed layers::
+
         k_layers : horizontal layers ``(z_bottom, z_top, multiplier)`` (m, m, -)
             multiplying the Kozeny-Carman K (default none); cut cells take the
             area-weighted mean, faces the layers' own value (see ``layers``).
-    Force and coupling
+
+    Force and coupling::
+
         force_model : "paper" or "buoyancy_drag".
         coupling_interval : DEM steps between solves.  Default 100: at a
             paper-style step of about 1.3e-5 s (0.2 sqrt(m_min/kn) for a 6 mm
@@ -142,9 +153,13 @@ class SeepageParams:
             cell porosity since the last solve exceeds this (None: off).
         porosity_check_interval : steps between such checks (binning costs
             about as much as a few DEM steps).
-    Solver
+
+    Solver::
+
         solver : "lu" or "cg-amg"; tolerance : relative residual.
-    Top boundary and grain size by layer
+
+    Top boundary and grain size by layer::
+
         top_boundary : "head" (h = gwl), "flux" or "recharge" (see module doc);
             top_flux : Darcy flux into the domain (m/s), read by "flux" and
             "recharge" only (must then be > 0; 0 otherwise).
