@@ -1,6 +1,7 @@
 # The two entry points of a fresh machine (see README):
 #   make reproduce   - install into .venv and run the default workflow
 #   make test        - install into .venv and run the test suite
+#   make docs        - build the manual (docs/manual) into docs/_build/html, warnings as errors
 # Knobs: PYTHON (interpreter that creates .venv), CORES (snakemake -j), VENV (folder).
 PYTHON ?= python3
 VENV   ?= .venv
@@ -12,7 +13,7 @@ $(VENV)/.installed: pyproject.toml
 	$(VENV)/bin/pip install --quiet -e '.[test]'
 	touch $@
 
-.PHONY: install test reproduce bench docs-figures docs-table
+.PHONY: install test reproduce bench docs docs-figures docs-table
 install: $(VENV)/.installed
 
 test: install
@@ -27,22 +28,38 @@ bench: install
 	@echo "  1-2 min; ~146,000 disks, 10-13 min on two cores); every later run starts timing at once."
 	$(VENV)/bin/leakdem bench --scale 2 1
 
-# The README's images, copied from a finished default run (make reproduce; the
-# convergence plot from snakemake -j2 convergence).
-DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/fig06_default.png \
-               results/default/figures/fig07_displacement_maps.png:docs/fig07_default.png \
-               results/default/claims_vs_horizon.png:docs/claims_vs_horizon_default.png \
-               results/default/claims.md:docs/claims_default.md \
-               results/default/convergence/convergence.png:docs/convergence_default.png
-docs-figures:
-	@for pair in $(DOCS_FIGURES); do \
-	  src=$${pair%%:*}; dst=$${pair#*:}; \
-	  if [ ! -f "$$src" ]; then echo "docs-figures: $$src is missing: run 'make reproduce' (and 'snakemake -j2 convergence') first" >&2; exit 2; fi; \
-	done
-	@for pair in $(DOCS_FIGURES); do \
-	  src=$${pair%%:*}; dst=$${pair#*:}; cp "$$src" "$$dst"; echo "$$src -> $$dst"; \
-	done
+# The manual (Sphinx, MyST Markdown, sources in docs/manual): docs/_build/html/index.html.
+# The test suite builds it the same way (tests/docs), so CI (make test) fails on a warning.
+DOCS_OUT ?= docs/_build/html
+docs: install
+	$(VENV)/bin/python -m sphinx -W --keep-going -q -b html -d docs/_build/doctrees docs/manual $(DOCS_OUT)
+	@echo "docs: open $(DOCS_OUT)/index.html"
 
-# The README's configuration table, from the schema and config/config.yaml.
+# The run outputs the manual shows (docs/runs/), copied from finished runs in results/:
+# the default run (make reproduce), its speed/accuracy study (snakemake -j2 convergence),
+# the particle-size ladder (snakemake -j2 ladder), the seepage inlet study
+# (python benchmarks/inlet_study.py), the verification gallery (leakdem verify).
+# Each pair is copied when its run has made it; the others are listed with the command
+# that makes them, and the manual says they are missing until they are there.
+DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/runs/fig06_default.png:make+reproduce \
+               results/default/figures/fig07_displacement_maps.png:docs/runs/fig07_default.png:make+reproduce \
+               results/default/claims_vs_horizon.png:docs/runs/claims_vs_horizon_default.png:make+reproduce \
+               results/default/claims.md:docs/runs/claims_default.md:make+reproduce \
+               results/default/convergence/convergence.md:docs/runs/convergence_default.md:snakemake+-j2+convergence \
+               results/default/convergence/convergence.png:docs/runs/convergence_default.png:snakemake+-j2+convergence \
+               results/default/ladder/ladder.md:docs/runs/ladder.md:snakemake+-j2+ladder \
+               results/default/ladder/ladder.png:docs/runs/ladder.png:snakemake+-j2+ladder \
+               results/default/inlet/inlet_study.md:docs/runs/inlet_study.md:python+benchmarks/inlet_study.py \
+               results/verify/verify.md:docs/runs/verify.md:leakdem+verify
+docs-figures:
+	@copied=0; for entry in $(DOCS_FIGURES); do \
+	  src=$${entry%%:*}; rest=$${entry#*:}; dst=$${rest%%:*}; cmd=$$(echo "$${rest#*:}" | tr '+' ' '); \
+	  if [ -f "$$src" ]; then cp "$$src" "$$dst"; echo "$$src -> $$dst"; copied=$$((copied + 1)); \
+	  else echo "docs-figures: $$src is missing (run '$$cmd'); $$dst left as it is" >&2; fi; \
+	done; \
+	if [ $$copied -eq 0 ]; then echo "docs-figures: nothing to copy: run 'make reproduce' first" >&2; exit 2; fi
+
+# The manual's configuration table (docs/manual/configuration.md builds it from the schema
+# and config/config.yaml); printed after checking the schema against the package.
 docs-table: install
 	$(VENV)/bin/python -m leakdem.docs

@@ -1,6 +1,6 @@
 """One source of config truth: every case's parameters (seepage model included) are built
 when the profile loads; one loader serves every entry point; the schema's ranges and
-names are the package's, and the README's table shows them."""
+names are the package's, and the manual's configuration table shows them."""
 from __future__ import annotations
 
 import dataclasses
@@ -143,18 +143,20 @@ def test_schema_and_package_agree_and_docs_check_catches_a_drift(tmp_path):
     (root / "config").mkdir()
     (root / "workflow/schemas/config.schema.yaml").write_text(yaml.safe_dump(drifted))
     (root / "config/config.yaml").write_text((REPO / "config/config.yaml").read_text())
-    (root / "README.md").write_text((REPO / "README.md").read_text())
+    (root / "docs/manual").mkdir(parents=True)
+    (root / "docs/manual/configuration.md").write_text((REPO / "docs/manual/configuration.md").read_text())
     proc = subprocess.run([sys.executable, "-m", "leakdem.docs", "--check", "--root", str(root)],
                           capture_output=True, text=True)
     assert proc.returncode == 1 and "seepage.n_max" in proc.stderr
 
 
-def test_readme_table_shows_the_ranges():
-    readme = (REPO / "README.md").read_text()
-    assert "| `seepage.n_min` |" in readme
-    row = next(line for line in readme.splitlines() if line.startswith("| `seepage.n_min` |"))
+def test_manual_table_shows_the_ranges():
+    from leakdem.docs import config_table
+    table = config_table(REPO)  # what docs/manual/configuration.md shows when the manual is built
+    assert "| `seepage.n_min` |" in table
+    row = next(line for line in table.splitlines() if line.startswith("| `seepage.n_min` |"))
     assert "allowed in (0, 1)" in row
-    row = next(line for line in readme.splitlines() if line.startswith("| `dem.timestep_safety` |"))
+    row = next(line for line in table.splitlines() if line.startswith("| `dem.timestep_safety` |"))
     assert "allowed in (0, 1]" in row
 
 

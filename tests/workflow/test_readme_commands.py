@@ -1,38 +1,43 @@
-"""The README's cheap commands, parsed out of README.md and run as documented.
+"""The cheap commands of the README and the manual, parsed out of them and run as documented.
 
 A documented command that breaks (a renamed option, a target swallowed by
 ``--configfile``, a help text that no longer parses, an example that no longer reads
-an artefact) fails here. The commands come from the README itself: every line of a
-```` ```bash ```` block and every inline code span that starts with ``snakemake``,
-``leakdem``, ``make`` or ``python -m leakdem``; editing the README is covered.
+an artefact) fails here. The commands come from the documents themselves, README.md and
+every page of the manual (``docs/manual/**/*.md``, tutorial included): every line of a
+```` ```bash ```` block, every inline code span that starts with ``snakemake``,
+``leakdem``, ``make`` or ``python -m leakdem``, and the ``:command:`` of every
+``{runoutput}`` block (the command a missing run output tells the reader to run);
+editing any of them is covered.
 
 What is run, in a throw-away copy of the workflow (so nothing is written in the tree):
 
 - every ``snakemake ...`` command as a dry run: ``-n -j2`` in place of ``-jN``, ``time`` and
   ``--profile DIR`` dropped (the cluster executors submit to a batch system), ``FILE``
-  read as ``config/smoke.yaml``; ``my-sweep.yaml`` is made the way the README says
+  read as ``config/smoke.yaml``; ``my-sweep.yaml`` is made the way the documents say
   (``cp config/config.yaml my-sweep.yaml``, then the ``profile:`` and ``sweep:`` of the
-  README's YAML block). A command the README says "fails" must fail, with the error
-  the README names;
+  first YAML block that starts with ``profile:``). A command a document says "fails" must
+  fail, with the error the document names;
 - every ``leakdem ... --help`` (and ``leakdem --help``);
 - ``leakdem info ARTEFACT`` with and without ``--json`` on a fabricated case artefact;
 - the ``python`` block (the h5py/pandas example) on a fabricated case artefact at the
   path it reads;
 - ``make TARGET ...`` as ``make -n TARGET ...`` (the target and its knobs exist);
-- ``python -m leakdem.docs`` as ``--check`` (the configuration table is current);
+- ``python -m leakdem.docs`` as ``--check`` (the schema agrees with the package and the
+  manual's configuration page builds the table from it);
 - the cluster table's per-rule requests, checked against the dry runs' resources.
 
 Not run (listed in ``NOT_RUN``): simulations and installs (``leakdem bed/shear/calibrate/case/
-bench/export/sweep/verify``; ``tests/verify`` runs ``leakdem verify --quick``), ``make`` without ``-n``, ``pip``, ``git clone``, ``rm``).
+bench/export/sweep/verify``; ``tests/verify`` runs ``leakdem verify --quick``), benchmark
+scripts, ``make`` without ``-n``, ``pip``, ``git clone``, ``rm``).
 
-The commands covered by the README of this revision (``test_docstring_lists_the_commands``
+The commands covered by the documents of this revision (``test_docstring_lists_the_commands``
 keeps this list equal to what is parsed):
 
     snakemake -n
     snakemake -n --configfile config/smoke.yaml
     snakemake -n convergence
-    snakemake -j2 convergence --configfile config/config.yaml config/examples/sleep_study.yaml
     snakemake -n sweep --configfile my-sweep.yaml
+    snakemake -n --configfile config/paper.yaml
     snakemake -j2
     snakemake -j8
     snakemake -j2 --configfile config/smoke.yaml
@@ -40,6 +45,8 @@ keeps this list equal to what is parsed):
     snakemake -j2 --configfile config/examples/shoulder_defect.yaml
     snakemake -j2 --configfile config/examples/two_layer.yaml
     snakemake -j2 convergence
+    snakemake -j2 convergence --configfile config/config.yaml config/examples/sleep_study.yaml
+    snakemake -j2 ladder
     snakemake -j2 sweep --configfile my-sweep.yaml
     snakemake -j2 --configfile my-sweep.yaml sweep   (documented as failing)
     snakemake -j2 --configfile FILE --config overwrite=true
@@ -48,14 +55,14 @@ keeps this list equal to what is parsed):
     snakemake --profile profiles/slurm sweep --configfile my-sweep.yaml
     snakemake --profile profiles/slurm -n
     snakemake --profile profiles/cluster-generic --configfile config/paper.yaml
-    snakemake -n --configfile config/paper.yaml
     time snakemake -j2 --configfile config/smoke.yaml
     leakdem --help
     leakdem case --help
     leakdem info case2.h5 [--json]
     leakdem info ARTEFACT.h5
     make test, make reproduce, make test PYTHON=python3.12, make reproduce CORES=8,
-    make install PYTHON=python3.13, make bench, make docs-figures, make docs-table
+    make install, make install PYTHON=python3.13, make bench, make docs, make docs-figures,
+    make docs-table
     python -m leakdem.docs
     the h5py/pandas example
 """
@@ -77,18 +84,37 @@ import yaml
 
 from conftest import BIN, REPO, SNAKEMAKE, copy_workflow
 
-README = (REPO / "README.md").read_text()
+# The documents whose commands are run: the README, then every page of the manual.
+DOCS = {"README.md": (REPO / "README.md").read_text()}
+DOCS.update({p.relative_to(REPO).as_posix(): p.read_text()
+             for p in sorted((REPO / "docs" / "manual").rglob("*.md")) if "_build" not in p.parts})
+README = DOCS["README.md"]
 LEAKDEM = str(BIN / "leakdem")
 RUN_PREFIXES = ("snakemake", "leakdem", "make", "python -m leakdem", "cp ", "time snakemake")
 # Documented but too costly or not local: simulations, installs, clones, removals.
 NOT_RUN = ("leakdem bed", "leakdem shear", "leakdem calibrate", "leakdem case  --config", "leakdem case --config", "leakdem case  ...",
            "leakdem bench", "leakdem export", "leakdem sweep", "leakdem figures", "leakdem claims",
            "leakdem report", "leakdem convergence --config", "pip ", ".venv/bin/pip", "git clone", "rm ",
-           "cffconvert", "python benchmarks/", "leakdem case ...", "leakdem verify")
+           "cffconvert", "python benchmarks/", "leakdem case ...", "leakdem verify", "NUMBA_NUM_THREADS=",
+           "python docs/layered_column.py")
 
 
-def _blocks(lang):
-    return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
+def _blocks(lang, docs=None):
+    """The bodies of the ```` ```lang ```` blocks of the documents, in order."""
+    return [b for text in (docs or DOCS).values() for b in re.findall(rf"```{lang}\n(.*?)```", text, flags=re.S)]
+
+
+def _runoutput_commands():
+    """The ``:command:`` of every ``{runoutput}`` block of the manual."""
+    out = []
+    for block in _blocks(r"\{runoutput\}[^\n]*"):
+        out += [m.group(1).strip() for m in re.finditer(r"^:command:\s*(.+)$", block, flags=re.M)]
+    return out
+
+
+def _doc_of(cmd):
+    """The text of the first document that holds ``cmd``."""
+    return next(text for text in DOCS.values() if cmd in text)
 
 
 def _bash_commands():
@@ -105,18 +131,21 @@ def _bash_commands():
 def _inline_commands():
     """``(command, expected to fail)`` for every inline code span that is a command."""
     out = []
-    for m in re.finditer(r"`([^`\n]+)`", README):
-        cmd = m.group(1).strip()
-        if cmd.startswith(("snakemake ", "make ", "python -m leakdem", "leakdem ")) or cmd == "snakemake":
-            after = README[m.end():m.end() + 40]
-            out.append((cmd, bool(re.match(r"\s*fails\b", after))))
+    for text in DOCS.values():
+        text = re.sub(r"```.*?```", lambda m: "\n" * m.group(0).count("\n"), text, flags=re.S)  # spans only
+        for m in re.finditer(r"`([^`\n]+)`", text):
+            cmd = m.group(1).strip()
+            if cmd.startswith(("snakemake ", "make ", "python -m leakdem", "leakdem ")) or cmd == "snakemake":
+                after = text[m.end():m.end() + 40]
+                out.append((cmd, bool(re.match(r"\s*fails\b", after))))
     return out
 
 
 def commands():
-    """Every documented command as ``(command, expected to fail)``, in README order, once."""
+    """Every documented command as ``(command, expected to fail)``, in document order, once."""
     seen, out = set(), []
-    for cmd, fails in [(c, False) for c in _bash_commands()] + _inline_commands():
+    for cmd, fails in ([(c, False) for c in _bash_commands()] + _inline_commands()
+                       + [(c, False) for c in _runoutput_commands()]):
         if (cmd, fails) not in seen:
             seen.add((cmd, fails))
             out.append((cmd, fails))
@@ -181,13 +210,13 @@ def test_every_command_is_run_or_listed_as_not_run():
     cmds = [c for c, _ in commands()]
     assert any(c.startswith("snakemake") for c in cmds)
     unknown = [c for c in cmds if not _runnable(c) and not c.startswith(NOT_RUN)]
-    assert not unknown, f"README commands neither run here nor listed in NOT_RUN: {unknown}"
+    assert not unknown, f"documented commands neither run here nor listed in NOT_RUN: {unknown}"
 
 
 def test_docstring_lists_the_commands():
     doc = " ".join(__doc__.split())
     missing = [c for c, _ in commands() if _runnable(c) and not c.startswith("cp ") and " ".join(c.split()) not in doc]
-    assert not missing, f"add these README commands to the docstring: {missing}"
+    assert not missing, f"add these documented commands to the docstring: {missing}"
 
 
 def test_snakemake_commands_dry_run(dry_runs):
@@ -198,8 +227,9 @@ def test_snakemake_commands_dry_run(dry_runs):
         proc = dry_runs[_snakemake_args(cmd)]
         out = proc.stdout + proc.stderr
         if fails:
-            # The README names the error a misplaced target gives.
-            m = re.search(r"`([^`]+)`", README[README.index(cmd) + len(cmd) + 1:][:200])
+            # The document names the error a misplaced target gives.
+            doc = _doc_of(cmd)
+            m = re.search(r"`([^`]+)`", doc[doc.index(cmd) + len(cmd) + 1:][:200])
             if proc.returncode == 0 or (m and m.group(1) not in out):
                 failed[cmd] = f"documented to fail with {m.group(1) if m else '?'}; rc {proc.returncode}"
         elif proc.returncode != 0:
@@ -279,7 +309,7 @@ def test_every_subcommand_help_shows_defaults_and_units():
 
 
 def test_python_example_reads_a_case_artefact(tmp_path):
-    code = next(b for b in _blocks("python") if "h5py" in b)  # the artefact-reading example
+    code = next(b for b in _blocks("python") if "h5py.File" in b)  # the artefact-reading example
     path = re.search(r'h5py\.File\("([^"]+)"\)', code).group(1)
     _fabricate_case(tmp_path / path)
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120)
@@ -299,6 +329,8 @@ def test_make_targets_exist():
 
 
 def test_config_table_is_current():
+    """The schema agrees with the package, and the manual's configuration page builds its
+    table from the schema (``{config-table}``), so it cannot be stale."""
     assert any(c.startswith("python -m leakdem.docs") for c, _ in commands())
     proc = subprocess.run([sys.executable, "-m", "leakdem.docs", "--check", "--root", str(REPO)],
                           capture_output=True, text=True, timeout=60)
@@ -339,7 +371,10 @@ def _declared_threads(rule):
 def test_cluster_table_matches_the_dry_runs(dry_runs):
     default = _requests(dry_runs[("-n", "-j2")].stdout)
     paper = _requests(dry_runs[("-n", "-j2", "--configfile", "config/paper.yaml")].stdout)
-    section = README[README.index("**Per-rule resources.**"):README.index("## Parameter sweeps")]
+    doc = _doc_of("**Per-rule resources.**")
+    start = doc.index("**Per-rule resources.**")
+    end = re.search(r"\n#{1,2} ", doc[start:])
+    section = doc[start:start + end.start()] if end else doc[start:]
     rows = [r for r in section.splitlines() if r.startswith("| `")]
     assert rows
     checked = 0
@@ -356,7 +391,7 @@ def test_cluster_table_matches_the_dry_runs(dry_runs):
                 assert m, (rule, col)
                 _, mem, minutes = got[rule]
                 assert (int(m.group(1)), int(m.group(2))) == (mem, minutes), \
-                    f"README's request for {rule} ({col}) != dry run ({mem} MB, {minutes} min)"
+                    f"documented request for {rule} ({col}) != dry run ({mem} MB, {minutes} min)"
                 checked += 1
             # A dry run reports one thread for every job; the threads are the rule's own.
             assert int(cells[1]) == _declared_threads(rule), (rule, cells[1])
@@ -365,9 +400,10 @@ def test_cluster_table_matches_the_dry_runs(dry_runs):
 
 def test_no_target_after_configfile_anywhere():
     """`--configfile` takes every following word as a file: a documented command with a
-    target after it (README, Snakefile, profiles, config comments) fails. The README's
-    one such command is the documented failure. A second config file is not a target."""
-    files = [REPO / "README.md", REPO / "Snakefile", *sorted((REPO / "profiles").rglob("*.yaml")),
+    target after it (README, manual, Snakefile, profiles, config comments) fails. The
+    documents' one such command is the documented failure. A second config file is not a
+    target."""
+    files = [*(REPO / name for name in DOCS), REPO / "Snakefile", *sorted((REPO / "profiles").rglob("*.yaml")),
              *sorted((REPO / "config").glob("*.yaml")), *sorted((REPO / "workflow/rules").glob("*.smk"))]
     bad = []
     for f in files:

@@ -108,15 +108,16 @@ def test_workflow_refuses_a_bad_config(workflow_copy):
     assert proc.returncode != 0 and "defect_width" in proc.stdout + proc.stderr
 
 
-def test_readme_documents_every_config_key():
-    """The README's configuration table is the generated one (``python -m leakdem.docs``),
-    names every key of the schema (one level into the study sections) and shows, for each,
-    the schema default and the default profile's value (config/config.yaml), so the user's
-    manual cannot fall behind the code."""
-    from leakdem.docs import BEGIN, END, _value, config_table
-    readme = (REPO / "README.md").read_text()
-    assert config_table(REPO) in readme, "README's config table is stale: run `python -m leakdem.docs`"
-    table = readme[readme.index(BEGIN):readme.index(END)]
+def test_manual_documents_every_config_key():
+    """The manual's configuration reference (docs/manual/configuration.md) builds the
+    generated table (``leakdem.docs.config_table``, the ``{config-table}`` directive),
+    which names every key of the schema (one level into the study sections) and shows,
+    for each, the schema default and the default profile's value (config/config.yaml), so
+    the user's manual cannot fall behind the code."""
+    from leakdem.docs import BEGIN, DIRECTIVE, END, PAGE, _value, config_table
+    assert DIRECTIVE in (REPO / PAGE).read_text(), f"{PAGE} does not build the configuration table"
+    generated = config_table(REPO)
+    table = generated[generated.index(BEGIN):generated.index(END)]
     rows = {}
     for line in table.splitlines()[3:]:
         cells = [c.strip() for c in line.strip("|").split(" | ")]
@@ -139,7 +140,7 @@ def test_readme_documents_every_config_key():
             assert profile_col.startswith("**") == (value != sub["default"]), key
             for allowed in sub.get("enum", ()):
                 assert f"`{allowed}`" in meaning, (key, allowed)
-    assert not missing, f"README lacks {missing}"
+    assert not missing, f"the configuration table lacks {missing}"
 
 
 @pytest.mark.parametrize("key, cls, field", [
@@ -150,7 +151,7 @@ def test_readme_documents_every_config_key():
     ("leakage.time_scaling", LeakageConfig, "time_scaling"),
 ])
 def test_enum_values_are_the_codes(key, cls, field):
-    """The allowed values the schema (and so the README table) lists are exactly those the
+    """The allowed values the schema (and so the manual's table) lists are exactly those the
     package accepts: each listed value passes the package's own validation, another is
     refused naming the key and the value."""
     from leakdem.errors import ConfigError
