@@ -78,11 +78,11 @@ convergence:
   duration_fraction: 0.5
 
 # The particle-size ladder (`snakemake -j2 ladder`, not part of the default target): case
-# 2 at every rung on packings of its own, each run 28 paper seconds (past every rung's own
+# 2 at every rung on packings of its own, each run 32 paper seconds (past every rung's own
 # calibrated horizon); the rung at this profile's scale reuses the default run's case 2.
 ladder:
   case: "2"
   particle_scale: [5.0, 4.0, 3.0, 2.5, 2.0, 1.5]
   replicates: 3
-  rung_replicates: {"3": 4, "1.5": 1}   # scale 3: the default run's four; 1.5: one packing, about 50 CPU min
-  paper_duration: 28.0          # paper s = scaled s x particle_scale^1.5
+  rung_replicates: {"3": 4, "1.5": 1}   # scale 3: the default run's four; 1.5: one packing (about 1.5 CPU h)
+  paper_duration: 32.0          # paper s = scaled s x particle_scale^1.5
