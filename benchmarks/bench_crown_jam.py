@@ -38,7 +38,7 @@ weight alone; f above 1 locks more in. ``k0`` in the CSV is the bed's sigma_xx /
 (Love-Weber over the far field, |x - x_pipe| >= 1.5 m, 0.8 <= z <= 3.2 m) at the opening.
 
 Verdict of one run: ``jammed`` when no grain was eroded in the second half of the window
-(t > window / 2), else ``flowing``; docs/jamming.md gives the measured results. Why: a grain over a W/d ~ 10 opening that is not held
+(t > window / 2), else ``flowing``; docs/runs/jamming.md gives the measured results. Why: a grain over a W/d ~ 10 opening that is not held
 falls one diameter in sqrt(2 d / g) ~ 0.1 s (scale 3) and the free discharge of such an
 opening is hundreds of grains per second, so half a second without a single grain is an
 arch that holds under its own overburden, not a lull in the flow. ``eroded_count`` tells

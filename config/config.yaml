@@ -54,7 +54,7 @@ calibration:
 # model bottom (m; 0 = no water). Case 6 repeats case 2 and shares its artefact.
 cases:
   "1": {defect_width: 0.13, gwl: 4.0}
-  "2": {defect_width: 0.15, gwl: 4.0, replicates: 4}   # four packings: one in five jams (docs/jamming.md), three flowing set the noise floor
+  "2": {defect_width: 0.15, gwl: 4.0, replicates: 4}   # four packings: one in five jams (docs/runs/jamming.md), three flowing set the noise floor
   "3": {defect_width: 0.17, gwl: 4.0}
   "4": {defect_width: 0.15, gwl: 0.0}
   "5": {defect_width: 0.15, gwl: 3.0}
@@ -62,7 +62,7 @@ cases:
 
 # The speed/accuracy study (`snakemake -j2 convergence`, not part of the default target):
 # case 2 rerun with one knob at a time, each against its finest value; the baseline's
-# replicates (bed seeds 1-4: one packing in five jams this opening, docs/jamming.md) give
+# replicates (bed seeds 1-4: one packing in five jams this opening, docs/runs/jamming.md) give
 # the noise floor. Every run is read at its own calibrated horizon, so it lasts half its
 # leakage duration (about 1.8 horizons).
 convergence:
