@@ -237,6 +237,42 @@ class Run:
         k = self.sample_index(t)
         return self.data("stress/x"), self.data("stress/z"), np.asarray(self.data("stress/szz")[k], float)
 
+    def fine_stress(self):
+        """``(x, z, szz, note)``: the vertical-stress maps of every sample on the fine cells
+        (``stress_fine``, leakage.stress_fine_cell; szz [sample, z, x] in Pa). An artefact
+        written before the fine map existed gives its ``stress`` map (leakage.stress_cell)
+        instead, and ``note`` says so; ``note`` is "" for the fine map."""
+        key = ("fine_stress",)
+        if key not in self._cache:
+            if self.has("stress_fine/szz"):
+                out = (self.data("stress_fine/x"), self.data("stress_fine/z"),
+                       np.asarray(self.data("stress_fine/szz"), float), "")
+            else:
+                x = self.data("stress/x")
+                cell = float(np.median(np.diff(x))) if x.size > 1 else math.nan
+                out = (x, self.data("stress/z"), np.asarray(self.data("stress/szz"), float),
+                       f"{self.path.name} has no fine stress map (stress_fine): read on its {cell:.2g} m "
+                       "stress cells instead, each cell one circle")
+            self._cache[key] = out
+        return self._cache[key]
+
+    def geometry(self) -> dict:
+        """The box and pipe (m) this run was made with: its config's geometry over the
+        defaults."""
+        from ..config import GeometryConfig
+        import dataclasses
+        g = dict(dataclasses.asdict(GeometryConfig()))
+        g.update(self.config().get("geometry") or {})
+        return g
+
+    def surface0(self) -> float:
+        """The mean initial surface height (m): ``surface/h0``, else the box height."""
+        if self.has("surface/h0"):
+            h0 = np.asarray(self.data("surface/h0"), float)
+            if np.isfinite(h0).any():
+                return float(np.nanmean(h0))
+        return float(self.geometry()["height"])
+
 
 def parse_case_args(items) -> dict:
     """``['1=a.h5', '2=b.h5', '2=c.h5']`` -> ``{'1': ['a.h5'], '2': ['b.h5', 'c.h5']}``."""
