@@ -25,6 +25,17 @@ rule figures:
         " --shear {input.shear} {params.cases} --out-dir {params.outdir} > {log} 2>&1"
 
 
+# The particle-size ladder's discretisation errors (`snakemake -j2 ladder`) enter the claims'
+# uncertainty when the ladder has been run; they are not an input, so asking for the claims
+# never starts the ladder's hours of runs (rerun the claims after it: --forcerun claims).
+CLAIMS_DISCRETISATION = f"{R}/ladder/discretisation.csv"
+PEAK_LOCATION = f"{R}/peak_location.md"
+
+
+def claims_discretisation(wc):
+    return f"--discretisation {CLAIMS_DISCRETISATION}" if os.path.exists(CLAIMS_DISCRETISATION) else ""
+
+
 rule claims:
     input:
         bed=BED,
@@ -35,10 +46,12 @@ rule claims:
         csv=CLAIMS,
         md=CLAIMS_MD,
         plot=CLAIMS_PLOT,
+        peak_location=PEAK_LOCATION,
     params:
         config=CFG,
         calibration=CALIBRATION_ARG,
         cases=case_args(),
+        discretisation=claims_discretisation,
     threads: 1
     resources:
         mem_mb=ARTEFACT_MEM_MB,
@@ -49,7 +62,8 @@ rule claims:
         f"{R}/benchmarks/claims.tsv"
     shell:
         "leakdem claims --config {params.config} --bed {input.bed} --shear {input.shear}"
-        " {params.calibration} {params.cases} --csv {output.csv} --md {output.md} --plot {output.plot} > {log} 2>&1"
+        " {params.calibration} {params.cases} {params.discretisation} --csv {output.csv} --md {output.md}"
+        " --plot {output.plot} --peak-location {output.peak_location} > {log} 2>&1"
 
 
 rule report:

@@ -54,27 +54,34 @@ def cmd_figures(args) -> int:
 
 
 def cmd_claims(args) -> int:
-    from ..report.claims import evaluate, plot_against_horizon, write_csv, write_markdown
+    from ..report.claims import (Discretisation, counted, evaluate, plot_against_horizon, write_csv, write_markdown,
+                                 write_peak_location)
     from ..report.study import Missing
     study = _study(args)
-    claims = evaluate(study)
+    disc = Discretisation.from_csv(args.discretisation) if args.discretisation else Discretisation()
+    claims = evaluate(study, disc=disc, peak_rule=args.peak_rule)
     write_csv(claims, args.csv)
     if args.md:
         profile = study.config.get("profile")
         write_markdown(claims, args.md, title="Claims C1-C14" + (f", profile {profile}" if profile else ""),
-                       study=study)
+                       study=study, peak_rule=args.peak_rule, disc=disc)
+    if args.peak_location:
+        write_peak_location(study, args.peak_location, peak_rule=args.peak_rule)
     if args.plot:
         try:
-            plot_against_horizon(study, args.plot)
+            plot_against_horizon(study, args.plot, disc=disc, peak_rule=args.peak_rule)
         except Missing as exc:
             # Still written, so the workflow's output exists: a figure that says why.
             from ..report.figures import placeholder
             placeholder(args.plot, "claims against the evaluation horizon", str(exc))
-    summary = {v: sum(c.verdict == v for c in claims) for v in ("reproduced", "not reproduced", "not measurable",
-                                                           "not applicable")}
+    first = [c for c in claims if c.horizon == claims[0].horizon]
+    pred = counted(first)
+    summary = {v: sum(c.verdict == v for c in pred) for v in ("reproduced", "not reproduced", "not measurable",
+                                                          "not applicable")}
     for c in claims:
-        log.info("%s %s: %s", c.id, c.verdict, c.ours)
-    print(json.dumps({"csv": str(args.csv), **summary}))
+        log.info("%s %s (%s, %s): %s", c.id, c.verdict, c.kind, c.horizon, c.ours)
+    print(json.dumps({"csv": str(args.csv), "horizon": first[0].horizon if first else "", "predictions": len(pred),
+                      **summary}))
     return EXIT_OK
 
 
@@ -104,15 +111,28 @@ def add_report_parsers(subparsers):
 
     c = subparsers.add_parser(
         "claims", help="measure claims C1-C14 on the artefacts; write claims.csv and claims.md",
-        description="Evaluate claims C1-C14 (the paper's statements of its Secs. 2.2.3 "
-                    "(direct-shear calibration) to 3.3 (parametric effects); listed in the README, \"The default run: what reproduced\") on the "
-                    "artefacts. Columns: id, claim, "
-                    "paper_value, ours, criterion, verdict (reproduced / not reproduced / not "
-                    "measurable). Angles in deg, stresses in kPa, settlements in m, changes in %.")
+        description="Evaluate claims C1-C14 (the paper's statements of its Secs. 2.2.3 (direct-shear "
+                    "calibration) to 3.3.2 (groundwater level)) and the calibrated horizon's anchor H on the "
+                    "artefacts (manual: Claims). Columns: horizon, t_s, kind (prediction, counted; anchor or "
+                    "sanity, stated only), id, claim, paper_value, ours, uncertainty, criterion, verdict "
+                    "(reproduced / not reproduced / not measurable / not applicable), the verdicts at 0.75x and "
+                    "1.25x the horizon, fragile, and the verdict under the previous fixed bands. Angles in deg, "
+                    "stresses in kPa, settlements in m, changes in %.")
     _common(c)
     c.add_argument("--csv", type=Path, required=True, help="output claims table (.csv)")
     c.add_argument("--md", type=Path, help="also write the table as Markdown (.md)")
     c.add_argument("--plot", type=Path, help="also draw each claim's value against the evaluation horizon (.png)")
+    c.add_argument("--peak-location", type=Path,
+                   help="also write where the peak vertical stress lies, by zone and over time (.md)")
+    c.add_argument("--discretisation", type=Path, metavar="FILE",
+                   help="discretisation errors from the particle-size ladder (.csv: quantity,rel_error,source; "
+                        "quantities max_settlement, pit_width, removed_mass, peak_szz, shoulder_szz, R_H, R_V, "
+                        "delta_HV, horizon; rel_error relative, 0.05 for 5 %%); without it the discretisation "
+                        "error is stated as unmeasured")
+    c.add_argument("--peak-rule", choices=("above_pipe", "domain"), default="above_pipe",
+                   help="the peak stress that fixes the calibrated horizon and is judged by C9, C12: above_pipe "
+                        "(default: measurement circles above the pipe, the paper's Figures 9, 14, 17) or domain "
+                        "(the recorded largest stress cell of the box, the previous rule)")
     c.set_defaults(func=cmd_claims)
 
     r = subparsers.add_parser(
