@@ -3,8 +3,11 @@ and the report without running simulations. Test use only: the workflow never re
 these.
 
 The series are shaped like the physics (settlement starting after an erosion stage,
-a stress surge then decline, contacts lost more in the horizontal sectors) and scaled
-so that the paper's comparisons (C7, C11, C13 ...) come out near the paper's numbers.
+a stress surge then decline, contacts lost more in the horizontal sectors, a pit that
+stops widening) and scaled so that the paper's comparisons (C5, C7, C10-C13 ...) come out
+at the paper's numbers: every claim of the unedited study is reproduced, and each test
+edits one thing to break one claim. A replicate (``jitter``) scales every measured
+intensity by ``1 + jitter``, so the replicates' spread is ``2 * max |jitter|``.
 """
 from __future__ import annotations
 
@@ -170,10 +173,31 @@ def _intensity(W, gwl):
     return w * g
 
 
+# Whole-domain contact losses 1 - R at the calibrated horizon (0.7 T), (vertical,
+# horizontal) sector: R_H and R_V fall with W and Delta_HV = R_V - R_H peaks at 15 cm
+# (C10); GWL 4 vs 0 m at 15 cm: R_V -6.4 %, R_H -11.0 %, Delta_HV +38.2 %, rising with
+# the water level (C13).
+LOSS_GWL4 = {0.13: (0.09, 0.19), 0.15: (0.1108, 0.2335), 0.17: (0.14, 0.25)}
+LOSS_GWL_SHARE = {0.0: (0.05 / 0.1108, 0.1388 / 0.2335), 3.0: (0.08 / 0.1108, 0.185 / 0.2335), 4.0: (1.0, 1.0)}
+FLANK_DEG = 30.0     # the cone's flanks, beside the fabricated calibration's 30.2 deg (C14)
+
+
+def _losses(W, gwl):
+    ws = sorted(LOSS_GWL4)
+    lv = float(np.interp(W, ws, [LOSS_GWL4[w][0] for w in ws]))
+    lh = float(np.interp(W, ws, [LOSS_GWL4[w][1] for w in ws]))
+    key = 0.0 if gwl <= 0 else (3.0 if gwl < 3.5 else 4.0)
+    fv, fh = LOSS_GWL_SHARE[key]
+    return lv * fv, lh * fh
+
+
 def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=None, seed=1, defects=None,
-              interfaces=None):
+              interfaces=None, jitter=0.0, fine=True):
     """A case artefact (kind leakdem-case). W: opening at the paper's scale (m);
     gwl in paper terms (0, 3, 4) decides the intensity; ``gwl_max`` maps it to the box.
+    ``jitter``: a replicate's relative departure of every intensity (settlement, eroded
+    mass, displacement, stresses, contact losses, flank angle); ``fine``: write the fine
+    stress map (``stress_fine``), as cases do since leakage.stress_fine_cell.
     ``defects``: ``[(model width m, angle deg), ...]`` as a case off the crown records them
     (the series stay the crown's shape); ``interfaces``: the snapshots' ``layer`` is the
     ground layer of ``make_bed(..., interfaces)``."""
@@ -181,7 +205,7 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
     H, L, xp = geom["height"], geom["width"], geom["pipe_x"]
     crown = geom["pipe_z"] + 0.5 * geom["pipe_diameter"]
     d = 0.015 * scale
-    inten = _intensity(W, gwl)
+    inten = _intensity(W, gwl) * (1 + jitter)
     water = gwl > 0
     gwl_model = 0.0 if not water else (H if gwl_max is None else H * gwl / gwl_max)
     nt = 61
@@ -195,33 +219,41 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
     t_onset, t_slow = 0.05 * T, 0.10 * T
     t_collapse = 0.50 * T
     S_final = 0.4 * H * inten
-    g_t = np.where(t < t_slow, 0.0, np.where(t < t_collapse, 0.3 * (t - t_slow) / (t_collapse - t_slow),
-                                             0.3 + 0.7 * (t - t_collapse) / (T - t_collapse)))
+    # The pit stops widening at 0.75 T (C14 reads the finished pit).
+    tf = np.minimum(t, 0.75 * T)
+    g_t = np.where(tf < t_slow, 0.0, np.where(tf < t_collapse, 0.3 * (tf - t_slow) / (t_collapse - t_slow),
+                                              0.3 + 0.7 * (tf - t_collapse) / (T - t_collapse)))
     S = S_final * g_t
     peak_disp = 1.5 * S_final * (1 - np.exp(-np.clip(t - t_onset, 0, None) / ((0.5 - 1.5 * (W - 0.15)) * T)))
-    surge = 76e3 if gwl > 3.5 else (67e3 if water else 64e3)
+    # GWL 4 m surges to 79.5 kPa, so that its shoulders read the paper's 77 kPa at a third
+    # of the horizon and 69 kPa at it (C5) while its peak falls the paper's 13.2 % (76 -> 66
+    # kPa, the horizon's anchor); GWL 3 and 0 m: the paper's 67 -> 60 and 64 -> 60 kPa (C12).
+    surge = 79.5e3 if gwl > 3.5 else (67e3 if water else 64e3)
     ts = 0.1 * T
     k_h = (t_h - ts) / (T - ts)
     if gwl > 3.5:
-        final = surge * (1 - 0.1316 / k_h - 0.5 * (W - 0.15))
+        final = surge * (1 - 0.1316 / k_h - 3.0 * (W - 0.15))
     else:
         final = surge - (surge - 60e3) / k_h
     base = 0.8 * surge
-    peak_szz = np.where(t < ts, base + (surge - base) * t / ts,
-                        surge + (final - surge) * (t - ts) / (T - ts))
+    peak_szz = (1 + jitter) * np.where(t < ts, base + (surge - base) * t / ts,
+                                       surge + (final - surge) * (t - ts) / (T - ts))
     sh_z = np.where(t < ts, 0.72 * H, 0.72 * H - 0.4 * H * (t - ts) / (T - ts))
     shoulder = 0.97 * peak_szz
     n_bins = 72
     edges = np.arange(0.0, 360.0 + 1e-9, 5.0)
     centres = 0.5 * (edges[1:] + edges[:-1])
     counts0 = np.full(n_bins, 400)
-    horiz = np.abs(np.cos(np.radians(centres))) ** 4
-    loss_v = 0.20 * inten * (1.0 if water else 0.94)
-    loss_h = loss_v * (1.7 if gwl > 3.5 else 1.5)
-    if abs(W - 0.15) < 1e-9 and gwl > 3.5:
-        loss_h *= 1.05
-    frac = np.clip(t / T, 0, 1)[:, None]
-    R = 1 - frac * (loss_v + (loss_h - loss_v) * horiz[None, :])
+    # Per bin R = 1 - (t / t_h) (l_V + (l_H - l_V) w), w = 1 on average over the horizontal
+    # sectors and 0 over the vertical ones, so the sector means are l_H and l_V at t_h.
+    lv, lh = (x * (1 + jitter) for x in _losses(W, gwl))
+    hcos = np.abs(np.cos(np.radians(centres))) ** 4
+    hm = (np.abs(((centres + 180) % 360) - 180) <= 15) | (np.abs(centres - 180) <= 15)
+    vm = (np.abs(centres - 90) <= 15) | (np.abs(centres - 270) <= 15)
+    wbin = (hcos - hcos[vm].mean()) / (hcos[hm].mean() - hcos[vm].mean())
+    frac = np.clip(t / t_h, 0, None)[:, None]
+    R_dom = 1 - frac * (lv + (lh - lv) * wbin[None, :])
+    R = 1 - 2 * (1 - R_dom)            # the fabric region and Figure 11's window lose twice as much
     counts = np.round(counts0[None, :] * R).astype(int)
     hmask = (np.abs(((centres + 180) % 360) - 180) <= 15) | (np.abs(centres - 180) <= 15)
     vmask = (np.abs(centres - 90) <= 15) | (np.abs(centres - 270) <= 15)
@@ -229,14 +261,14 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
     RV = (counts[:, vmask] / counts0[vmask]).mean(axis=1)
     xb = np.arange(d, L, 2 * d)
     width_pit = 0.25 * L * (S / max(S_final, 1e-9)) ** 0.5
-    angle = np.radians(29.0)
+    angle = np.radians(FLANK_DEG * (1 + jitter))
     s_prof = np.zeros((nt, xb.size))
     for k in range(nt):
         if S[k] > 0:
             half = S[k] / np.tan(angle)
             s_prof[k] = np.clip(S[k] - np.abs(xb - xp) * S[k] / half, 0, None)
     h0 = np.full(xb.size, H)
-    removed_mass = 1800 * np.pi * (0.0075 * scale) ** 2 * 40 * inten * np.clip(t - t_onset, 0, None) / T
+    removed_mass = 1800 * np.pi * (0.0075 * scale) ** 2 * 40 * inten * np.clip(tf - t_onset, 0, None) / T
     n_removed = int(removed_mass[-1] / (1800 * np.pi * (0.0075 * scale) ** 2))
 
     x, z, r = _lattice(geom, 0.0075 * scale)
@@ -278,7 +310,7 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
             _ds(s, f"shoulder_{side}_x", np.full(nt, xp + sgn * 0.15 * L), "m")
             _ds(s, f"shoulder_{side}_z", sh_z, "m")
         _ds(s, "kinetic_energy", 1e-3 * np.exp(-t / T), "J/m")
-        _ds(s, "coordination", 3.6 - 0.4 * frac[:, 0], "1")
+        _ds(s, "coordination", 3.6 - 0.4 * np.clip(t / T, 0, 1), "1")
         _ds(s, "R_H", RH, "1")
         _ds(s, "R_V", RV, "1")
         _ds(s, "delta_HV", RV - RH, "1")
@@ -297,9 +329,9 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
         _ds(fb, "t", t, "s")
         # The whole domain keeps most of its contacts (the far field rests); the Figure 11
         # window loses a share between the two.
-        for win, share in (("domain", 0.3), ("figure11", 0.6)):
+        for win, Rw in (("domain", R_dom), ("figure11", R)):
             c0w = counts0 * 10
-            cw = np.round(c0w[None, :] * (1 - share * (1 - R))).astype(int)
+            cw = np.round(c0w[None, :] * Rw).astype(int)
             _ds(fb, f"counts0_{win}", c0w, "1")
             _ds(fb, f"counts_{win}", cw, "1")
         sx_ = np.linspace(0.05, L - 0.05, int(round(L / 0.1)))
@@ -319,9 +351,16 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
         _ds(st_, "z", sz_, "m")
         _ds(st_, "szz", np.array(maps), "Pa")
         _ds(st_, "t", t, "s")
+        if fine:
+            fx, fz, fmaps = _fine_maps(geom, t, peak_szz, t_onset, ts, t_h)
+            fi = f.create_group("stress_fine")
+            _ds(fi, "x", fx, "m")
+            _ds(fi, "z", fz, "m")
+            _ds(fi, "szz", fmaps, "Pa")
+            _ds(fi, "t", t, "s")
         rm = f.create_group("removed")
         _ds(rm, "id", np.arange(n_removed), "1")
-        _ds(rm, "t", np.sort(rng.uniform(t_onset, T, n_removed)), "s")
+        _ds(rm, "t", np.sort(rng.uniform(t_onset, 0.75 * T, n_removed)), "s")
         _ds(rm, "mass", np.full(n_removed, 1800 * np.pi * (0.0075 * scale) ** 2), "kg/m")
         _ds(rm, "x", xp + rng.uniform(-0.5, 0.5, n_removed) * W * scale, "m")
         _ds(rm, "z", np.full(n_removed, crown), "m")
@@ -405,6 +444,42 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
     return path
 
 
+def shoulder_height(t, ts, t_h, crown, D):
+    """Height (m) of the fabricated shoulders: 1.2 D above the crown until the surge, down
+    to 0.5 D at the calibrated horizon (the paper's z 2.5 -> 2.0 m is 1.0 -> 0.5 D above its
+    crown), never below 0.4 D."""
+    k = np.clip((np.asarray(t, float) - ts) / (t_h - ts), 0, None)
+    return crown + D * np.maximum(1.2 - 0.7 * k, 0.4)
+
+
+def _fine_maps(geom, t, peak, t_onset, ts, t_h):
+    """The fine stress map (cells of a tenth of the pipe diameter, as 0.1 m to the paper's
+    1 m pipe): the overburden, a trough above the defect after the onset, and two flat-topped
+    shoulders beside it whose circles read ``peak`` (right) and 0.99 ``peak`` (left) exactly."""
+    L, H, xp, D = geom["width"], geom["height"], geom["pipe_x"], geom["pipe_diameter"]
+    crown = geom["pipe_z"] + 0.5 * D
+    cell = 0.1 * D
+    x = np.linspace(0.5 * cell, L - 0.5 * cell, int(round(L / cell)))
+    z = np.linspace(0.5 * cell, H - 0.5 * cell, int(round(H / cell)))
+    X, Z = np.meshgrid(x, z)
+    over = 1800 * 0.84 * 9.81 * (H - Z)
+    half = 0.2 * D + 1.5 * cell          # plateau half-width: a circle of 0.2 D and a cell more
+    zs = shoulder_height(t, ts, t_h, crown, D)
+    out = np.empty((t.size, z.size, x.size), np.float32)
+    for k in range(t.size):
+        dip = np.exp(-((X - xp) ** 2) / (2 * (0.05 * L) ** 2)) * (Z > crown) * float(t[k] > t_onset)
+        m = over * (1 - 0.8 * dip)
+        for sgn, share in ((-1, 0.99), (1, 1.0)):
+            xs = xp + sgn * 0.15 * L
+            u = np.maximum(np.abs(X - xs) - half, 0)
+            v = np.maximum(np.abs(Z - zs[k]) - half, 0)
+            b = np.exp(-(u ** 2 + v ** 2) / (2 * (0.2 * D) ** 2))
+            b *= 1 - 1e-4 * ((X - xs) ** 2 + (Z - zs[k]) ** 2) / half ** 2   # the circle at the centre is highest
+            m = m + b * np.maximum(share * peak[k] - m, 0)
+        out[k] = m
+    return x, z, out
+
+
 def make_calibration(path, trials=((0.3, 0.3, 2.0, 35.5), (0.243, 0.3, 2.0, 30.2)), converged=True,
                      target_deg=30.65, tol_deg=1.0, sigmas=(50e3, 100e3, 150e3, 200e3), c=3.0e3):
     """A calibration artefact (kind leakdem-calibration) written by the package's own
@@ -430,9 +505,14 @@ PAPER_TABLE3 = {"1": (0.13, 4.0), "2": (0.15, 4.0), "3": (0.17, 4.0),
                 "4": (0.15, 0.0), "5": (0.15, 3.0), "6": (0.15, 4.0)}
 
 
-def make_study(root, cases=PAPER_TABLE3):
-    """Bed, shear and one artefact per distinct case under ``root``; returns the paths
-    and ``{case name: artefact}`` (case 6 shares case 2's artefact)."""
+REPLICATE_JITTER = (0.0, 0.025, -0.025)   # the baseline's replicates: a 5 % spread
+
+
+def make_study(root, cases=PAPER_TABLE3, replicates=REPLICATE_JITTER, baseline="2"):
+    """Bed, shear and one artefact per distinct case under ``root``; returns the paths,
+    ``{case name: artefact}`` (case 6 shares case 2's artefact) and ``{case name:
+    [artefact per replicate]}`` (the baseline's and the cases sharing it: one per jitter of
+    ``replicates``, each on its own bed seed; the others one)."""
     from leakdem.naming import case_key
     from pathlib import Path
     root = Path(root)
@@ -440,11 +520,17 @@ def make_study(root, cases=PAPER_TABLE3):
     bed = make_bed(root / "bed.h5")
     shear = make_shear(root / "shear.h5")
     calibration = make_calibration(root / "calibration.h5")
-    mapping = {}
+    mapping, reps = {}, {}
+    base = cases.get(baseline)
     for name, (W, gwl) in cases.items():
-        key = case_key({"defect_width": W, "gwl": gwl}, 0)
-        p = root / "cases" / f"{key}.h5"
-        if not p.exists():
-            make_case(p, name, W, gwl, gwl_max=4.0)
-        mapping[name] = p
-    return {"bed": bed, "shear": shear, "calibration": calibration, "cases": mapping}
+        n = len(replicates) if (W, gwl) == base else 1
+        paths = []
+        for k in range(n):
+            key = case_key({"defect_width": W, "gwl": gwl}, k)
+            p = root / "cases" / f"{key}.h5"
+            if not p.exists():
+                make_case(p, name, W, gwl, gwl_max=4.0, seed=k + 1, jitter=replicates[k] if n > 1 else 0.0)
+            paths.append(p)
+        mapping[name] = paths[0]
+        reps[name] = paths
+    return {"bed": bed, "shear": shear, "calibration": calibration, "cases": mapping, "replicates": reps}
