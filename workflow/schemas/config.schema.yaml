@@ -253,7 +253,7 @@ properties:
       sleep:
         description: 'let resting bodies sleep during leakage: a body calm for sleep_dwell is not integrated,
           and a contact between two resting bodies is not recomputed, until a force change, a contact that
-          forms or breaks, or a moving wall wakes it (README, Sleeping bodies); false integrates every body
+          forms or breaks, or a moving wall wakes it (manual, The model, Sleeping bodies); false integrates every body
           every step'
         type: boolean
         default: false
@@ -739,7 +739,7 @@ properties:
           minimum: 1
         defect_angle:
           description: where the defect_width opening is on the pipe (deg from the crown, positive towards
-            +x, clockwise as drawn; 0 crown, 45 shoulder, 90 springline, 180 invert; README, Defects away
+            +x, clockwise as drawn; 0 crown, 45 shoulder, 90 springline, 180 invert; manual, Defects away
             from the crown)
           type: number
           minimum: -180
@@ -797,7 +797,7 @@ properties:
         default: []
       gwls:
         description: groundwater levels of the sweep above the model bottom (m; 0 = no water); every width
-          x every level becomes a case sweep_W<w>_gwl<g> (README, Parameter sweeps)
+          x every level becomes a case sweep_W<w>_gwl<g> (manual, A parameter sweep)
         type: array
         items: {type: number, minimum: 0}
         uniqueItems: true
