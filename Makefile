@@ -37,8 +37,9 @@ docs: install
 
 # The run outputs the manual shows (docs/runs/), copied from finished runs in results/:
 # the default run (make reproduce), its speed/accuracy study (snakemake -j2 convergence),
-# the particle-size ladder (snakemake -j2 ladder), the seepage inlet study
-# (python benchmarks/inlet_study.py), the verification gallery (leakdem verify).
+# its sleep study, the particle-size ladder (snakemake -j2 ladder), the seepage inlet study
+# (python benchmarks/inlet_study.py), the verification gallery (leakdem verify) and the
+# example profiles' figures V1-V4.
 # Each pair is copied when its run has made it; the others are listed with the command
 # that makes them, and the manual says they are missing until they are there.
 DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/runs/fig06_default.png:make+reproduce \
@@ -47,10 +48,15 @@ DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/runs/fig06_defa
                results/default/claims.md:docs/runs/claims_default.md:make+reproduce \
                results/default/convergence/convergence.md:docs/runs/convergence_default.md:snakemake+-j2+convergence \
                results/default/convergence/convergence.png:docs/runs/convergence_default.png:snakemake+-j2+convergence \
+               results/sleep_study/convergence/convergence.md:docs/runs/convergence_sleep_default.md:snakemake+-j2+convergence+--configfile+config/config.yaml+config/examples/sleep_study.yaml \
                results/default/ladder/ladder.md:docs/runs/ladder.md:snakemake+-j2+ladder \
                results/default/ladder/ladder.png:docs/runs/ladder.png:snakemake+-j2+ladder \
                results/default/inlet/inlet_study.md:docs/runs/inlet_study.md:python+benchmarks/inlet_study.py \
-               results/verify/verify.md:docs/runs/verify.md:leakdem+verify
+               results/verify/verify.md:docs/runs/verify.md:leakdem+verify \
+               results/shoulder_defect/figures/figV1_settlement_by_defect.png:docs/runs/figV1_shoulder_defect.png:snakemake+-j2+--configfile+config/examples/shoulder_defect.yaml \
+               results/shoulder_defect/figures/figV2_erosion_by_defect.png:docs/runs/figV2_shoulder_defect.png:snakemake+-j2+--configfile+config/examples/shoulder_defect.yaml \
+               results/two_layer/figures/figV3_layers_map.png:docs/runs/figV3_two_layer.png:snakemake+-j2+--configfile+config/examples/two_layer.yaml \
+               results/two_layer/figures/figV4_eroded_by_layer.png:docs/runs/figV4_two_layer.png:snakemake+-j2+--configfile+config/examples/two_layer.yaml
 docs-figures:
 	@copied=0; for entry in $(DOCS_FIGURES); do \
 	  src=$${entry%%:*}; rest=$${entry#*:}; dst=$${rest%%:*}; cmd=$$(echo "$${rest#*:}" | tr '+' ' '); \
