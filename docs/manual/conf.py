@@ -53,3 +53,25 @@ html_static_path = ["_static"]
 html_css_files = ["runoutput.css"]
 html_last_updated_fmt = None
 html_show_sourcelink = False
+
+# Pages written alongside the manual that join its table of contents once they exist
+# (in the Reference section, after developers): a missing one is no warning, a present
+# one is no orphan. The front page is re-read on every build, so one that appears
+# between two builds is picked up.
+OPTIONAL_PAGES = ["robustness"]
+
+
+def _optional_pages(app, docname, source):
+    if docname != root_doc:
+        return
+    present = "".join(f"{p}\n" for p in OPTIONAL_PAGES if (HERE / f"{p}.md").is_file())
+    source[0] = source[0].replace("\ndevelopers\n```", f"\ndevelopers\n{present}```", 1)
+
+
+def _reread_front_page(app, env, added, changed, removed):
+    return [root_doc]
+
+
+def setup(app):
+    app.connect("source-read", _optional_pages)
+    app.connect("env-get-outdated", _reread_front_page)
