@@ -1,6 +1,7 @@
-"""Every claim's criterion can fail: one edit of the synthetic study (fabricate.py) per
-claim that must turn its verdict at the calibrated horizon from "reproduced" to "not
-reproduced" (or, for a trend within the replicates' spread, "not measurable")."""
+"""Every criterion both ways: each claim is reproduced on the unedited synthetic study
+(fabricate.py, shaped after the paper), and one edit per claim turns it to "not
+reproduced" at the same reading time. Also: the not-measurable paths (noise, jams, an
+unfinished pit), the old bands beside the new, the fragility columns and the horizon."""
 from __future__ import annotations
 
 import shutil
@@ -10,9 +11,11 @@ import numpy as np
 import pytest
 
 import fabricate
-from leakdem.report.claims import evaluate, jam_table
-from leakdem.report.horizon import calibrated_time, horizons, smooth
+from leakdem.report.claims import evaluate, evaluate_at, jam_table
+from leakdem.report.horizon import Horizon, calibrated_time, horizons, smooth
 from leakdem.report.study import Run, Study
+
+BASE = "2"   # W 15 cm, GWL 4 m
 
 
 @pytest.fixture(scope="module")
@@ -20,136 +23,161 @@ def base(tmp_path_factory):
     return fabricate.make_study(tmp_path_factory.mktemp("base"))
 
 
+@pytest.fixture(scope="module")
+def reading(base):
+    """The calibrated horizon of the unedited study: every edit is read at the same time."""
+    return horizons(_study(base))[0]
+
+
+def _study(files, extra=None):
+    cases = {k: list(v) for k, v in files["replicates"].items()}
+    cases.update(extra or {})
+    return Study(cases, files["bed"], files["shear"], calibration=files["calibration"])
+
+
 @pytest.fixture
 def files(base, tmp_path):
     """A private copy of the synthetic study, to be edited."""
-    out = {"bed": tmp_path / "bed.h5", "shear": tmp_path / "shear.h5", "cases": {}}
-    shutil.copy(base["bed"], out["bed"])
-    shutil.copy(base["shear"], out["shear"])
+    out = {k: tmp_path / base[k].name for k in ("bed", "shear", "calibration")}
+    for k in out:
+        shutil.copy(base[k], out[k])
     (tmp_path / "cases").mkdir()
-    for name, p in base["cases"].items():
-        q = tmp_path / "cases" / p.name
-        if not q.exists():
-            shutil.copy(p, q)
-        out["cases"][name] = q
+    out["replicates"] = {}
+    for name, paths in base["replicates"].items():
+        out["replicates"][name] = []
+        for p in paths:
+            q = tmp_path / "cases" / p.name
+            if not q.exists():
+                shutil.copy(p, q)
+            out["replicates"][name].append(q)
     return out
 
 
-def _verdicts(files, extra=None):
-    cases = {k: [v] for k, v in files["cases"].items()}
-    for k, v in (extra or {}).items():
-        cases[k] = v
-    claims = evaluate(Study(cases, files["bed"], files["shear"]))
-    return {c.id: c for c in claims if c.horizon == "calibrated"}
+def _verdicts(files, horizon, extra=None):
+    claims = evaluate_at(_study(files, extra), horizon, fragility=False)
+    return {c.id: c for c in claims}
 
 
-def _edit(path, fn):
-    with h5py.File(path, "r+") as f:
-        fn(f)
+def _edit(files, case, fn, all_replicates=True):
+    """Apply ``fn(h5file)`` to a case (every replicate of it: the noise stays the study's)."""
+    paths = files["replicates"][case] if all_replicates else files["replicates"][case][:1]
+    for p in paths:
+        with h5py.File(p, "r+") as f:
+            fn(f)
 
 
 def _set(f, name, value):
     f[name][...] = value
 
 
-def test_every_claim_passes_on_the_unedited_study(files):
-    v = _verdicts(files)
-    # C10 and C13 are shaped off the paper's numbers in the synthetic study; C1's counterexamples
-    # are in test_report.py (the calibration).
-    assert {k for k, c in v.items() if c.verdict == "reproduced"} >= {
-        "C2", "C3", "C4", "C6", "C7", "C8", "C9", "C11", "C12", "C14"}, {k: c.ours for k, c in v.items()}
+def _read(files, case, name):
+    with h5py.File(files["replicates"][case][0], "r") as f:
+        return f[name][()]
 
 
-BASE = "2"   # W 15 cm, GWL 4 m
+def test_every_claim_is_reproduced_on_the_unedited_study(files, reading):
+    v = _verdicts(files, reading)
+    assert set(v) == {f"C{i}" for i in range(1, 15)} | {"H"}
+    assert {k: c.verdict for k, c in v.items() if c.verdict != "reproduced"} == {}, {k: c.ours for k, c in v.items()}
 
 
-def _case(files, name):
-    return files["cases"][name]
+def _shift_later(files, src, dst, name, dt):
+    t = _read(files, src, "series/t")
+    y = _read(files, src, f"series/{name}")
+    _edit(files, dst, lambda f: _set(f, f"series/{name}", np.interp(t - dt, t, y, left=0.0)))
 
 
-EDITS = {
-    # Settlement already at the threshold when the first grain goes: no quiet initial stage.
-    "C2": lambda fl: _edit(_case(fl, BASE), lambda f: _set(f, "series/max_settlement",
-                                                             f["series/max_settlement"][()] + 0.05)),
-    # The bed's stress no longer grows with depth.
-    "C3": lambda fl: _edit(fl["bed"], lambda f: _set(f, "stress_field/szz", f["stress_field/szz"][()][::-1])),
-    # The stress above the opening as high as at the shoulders.
-    "C4": lambda fl: _edit(_case(fl, BASE), lambda f: _set(f, "stress/szz", np.broadcast_to(
-        f["series/shoulder_left_szz"][()][:, None, None], f["stress/szz"].shape))),
-    # Shoulders that keep their stress: no fall, no descent.
-    "C5": lambda fl: _edit(_case(fl, BASE), lambda f: _set(f, "stress/szz", np.broadcast_to(
-        f["stress/szz"][()][len(f["stress/szz"]) // 3], f["stress/szz"].shape))),
-    # A bin that gains contacts.
-    "C6": lambda fl: _edit(_case(fl, BASE), lambda f: _set(f, "fabric/counts_domain", np.where(
-        np.arange(f["fabric/counts_domain"].shape[1])[None, :] == 3, 2 * f["fabric/counts0_domain"][3],
-        f["fabric/counts_domain"][()]))),
-    # The largest opening settles like the smallest.
-    "C7": lambda fl: _copy_series(fl, "1", "3", "max_settlement"),
-    # The largest opening moves like the smallest.
-    "C8": lambda fl: _copy_series(fl, "1", "3", "peak_disp"),
-    # A surge 30 % higher for the largest opening.
-    "C9": lambda fl: _edit(_case(fl, "3"), lambda f: _set(f, "series/peak_szz", 1.3 * f["series/peak_szz"][()])),
-    # The highest water level settles like the driest.
-    "C11": lambda fl: _copy_series(fl, "4", BASE, "max_settlement"),
-    # The dry case surges highest.
-    "C12": lambda fl: _edit(_case(fl, "4"), lambda f: _set(f, "series/peak_szz", 1.4 * f["series/peak_szz"][()])),
-    # The pit's flanks at 45 degrees, far from the material's 29.
-    "C14": lambda fl: _edit(_case(fl, BASE), _steep_flanks),
-}
+def _scale(files, case, name, k):
+    _edit(files, case, lambda f: _set(f, name, k * f[name][()]))
 
 
-def _copy_series(fl, src, dst, name):
-    with h5py.File(_case(fl, src), "r") as f:
-        y = f[f"series/{name}"][()]
-    _edit(_case(fl, dst), lambda f: _set(f, f"series/{name}", y))
+def _copy(files, src, dst, name):
+    y = _read(files, src, name)
+    _edit(files, dst, lambda f: _set(f, name, y))
 
 
 def _steep_flanks(f):
     x = f["surface/x"][()]
     s = f["surface/s"][()]
-    xp = 0.8
     depth = s.max(axis=1, keepdims=True)
-    prof = np.clip(depth - np.abs(x - xp)[None, :] * np.tan(np.radians(45.0)), 0, None)
-    _set(f, "surface/s", prof)
+    _set(f, "surface/s", np.clip(depth - np.abs(x - fabricate.GEOM["pipe_x"])[None, :] * np.tan(np.radians(45.0)),
+                                 0, None))
 
 
-@pytest.mark.parametrize("cid", sorted(EDITS, key=lambda c: int(c[1:])))
-def test_criterion_fails_on_its_counterexample(files, cid):
-    assert _verdicts(files)[cid].verdict == "reproduced"
+def _flip_bed(files):
+    with h5py.File(files["bed"], "r+") as f:
+        _set(f, "stress_field/szz", f["stress_field/szz"][()][::-1])
+
+
+EDITS = {
+    # Settlement already at the threshold when the first grain goes: no quiet initial stage.
+    "C2": lambda fl: _edit(fl, BASE, lambda f: _set(f, "series/max_settlement", f["series/max_settlement"][()] + 0.05)),
+    # The bed's stress no longer grows with depth.
+    "C3": lambda fl: _flip_bed(fl),
+    # The stress above the opening as high as at the shoulders: a flat map at the peak.
+    "C4": lambda fl: _edit(fl, BASE, lambda f: _set(f, "stress_fine/szz", np.broadcast_to(
+        np.nanmax(f["stress_fine/szz"][()], axis=(1, 2))[:, None, None], f["stress_fine/szz"].shape))),
+    # Shoulders that keep their stress and height: the map of the surge at every sample.
+    "C5": lambda fl: _edit(fl, BASE, lambda f: _set(f, "stress_fine/szz", np.broadcast_to(
+        f["stress_fine/szz"][6], f["stress_fine/szz"].shape))),
+    # A bin that gains contacts (beyond its replicates' range, which the edit keeps at 0).
+    "C6": lambda fl: _edit(fl, BASE, lambda f: _set(f, "fabric/counts_domain", np.where(
+        np.arange(f["fabric/counts_domain"].shape[1])[None, :] == 3, 2 * f["fabric/counts0_domain"][3],
+        f["fabric/counts_domain"][()]))),
+    # The largest opening settles 10 % less than the smallest: the wrong sign, beyond the noise.
+    "C7": lambda fl: _copy(fl, "1", "3", "series/max_settlement") or _scale(fl, "3", "series/max_settlement", 0.9),
+    # The largest opening moves like the smallest, 0.15 s later.
+    "C8": lambda fl: _shift_later(fl, "1", "3", "peak_disp", 0.15),
+    # A surge 30 % higher for the largest opening (the paper's peak, above the pipe).
+    "C9": lambda fl: _scale(fl, "3", "stress_fine/szz", 1.3),
+    # The largest opening keeps the smallest one's contacts: R_H and R_V no longer fall with W.
+    "C10": lambda fl: _copy(fl, "1", "3", "fabric/counts_domain"),
+    # The dry case settles 20 % more than the highest water level.
+    "C11": lambda fl: _copy(fl, BASE, "4", "series/max_settlement") or _scale(fl, "4", "series/max_settlement", 1.2),
+    # The dry case surges highest.
+    "C12": lambda fl: _scale(fl, "4", "stress_fine/szz", 1.4),
+    # The dry case loses the 13 cm opening's contacts: R_V -2.4 %, R_H -5.4 %, Delta_HV +23 %.
+    "C13": lambda fl: _copy(fl, "1", "4", "fabric/counts_domain"),
+    # The finished pit's flanks at 45 degrees, far from the material's 30.2.
+    "C14": lambda fl: _edit(fl, BASE, _steep_flanks),
+    # A baseline surge half as high again as the paper's 76 kPa (the anchor line, stated).
+    "H": lambda fl: _scale(fl, BASE, "stress_fine/szz", 1.5),
+}
+
+
+@pytest.mark.parametrize("cid", sorted(EDITS, key=lambda c: int(c[1:]) if c[1:] else 99))
+def test_criterion_fails_on_its_counterexample(files, reading, cid):
+    assert _verdicts(files, reading)[cid].verdict == "reproduced"
     EDITS[cid](files)
-    got = _verdicts(files)[cid]
+    got = _verdicts(files, reading)[cid]
     assert got.verdict == "not reproduced", got.ours
 
 
-def test_c10_fails_when_delta_hv_peaks_at_the_largest_opening(files):
-    # The synthetic study already has Delta_HV largest at 17 cm: C10 must not pass it.
-    got = _verdicts(files)["C10"]
-    assert got.verdict == "not reproduced" and "peaks at 17 cm" in got.ours
+def test_c7_band_comes_from_our_noise_not_from_half_the_paper(files, reading):
+    # +20 %: inside the previous +16..+48 % band, but 32 % is outside 20 +- 8.5 % (5 % spread).
+    _copy(files, "1", "3", "series/max_settlement")
+    _scale(files, "3", "series/max_settlement", 1.20)
+    got = _verdicts(files, reading)["C7"]
+    assert got.verdict == "not reproduced" and got.verdict_old == "reproduced", got.uncertainty
+    assert "+20.0 +- 8.5 %" in got.uncertainty
 
 
-def test_c13_fails_off_the_paper_percentages(files):
-    # The synthetic study's Delta_HV change (+157 %) is far outside +19..+57 %.
-    got = _verdicts(files)["C13"]
-    assert got.verdict == "not reproduced", got.ours
-
-
-def test_trend_within_replicate_spread_is_not_measurable(files, tmp_path):
-    # Three baseline replicates whose settlement differs by +-40 %: a +32 % effect is noise.
-    reps = [files["cases"][BASE]]
-    for k, f_ in enumerate((0.6, 1.4)):
-        q = tmp_path / f"rep{k + 1}.h5"
-        shutil.copy(files["cases"][BASE], q)
-        _edit(q, lambda f: _set(f, "series/max_settlement", f_ * f["series/max_settlement"][()]))
-        reps.append(q)
-    v = _verdicts(files, {BASE: reps, "6": reps})
+def test_a_trend_within_the_replicates_spread_is_not_measurable(files, reading):
+    # Baseline replicates whose settlement differs by +-40 %: a +32 % effect is noise.
+    for p, k in zip(files["replicates"][BASE][1:], (0.6, 1.4)):
+        with h5py.File(p, "r+") as f:
+            _set(f, "series/max_settlement", k * f["series/max_settlement"][()])
+    v = _verdicts(files, reading)
     assert v["C7"].verdict == "not measurable" and "within the baseline replicates' spread" in v["C7"].ours
     assert v["C11"].verdict == "not measurable"
-    # Replicates that agree leave the verdict to the criterion.
-    same = [files["cases"][BASE]] * 1 + [tmp_path / "same1.h5", tmp_path / "same2.h5"]
-    for q in same[1:]:
-        shutil.copy(files["cases"][BASE], q)
-    v = _verdicts(files, {BASE: same, "6": same})
-    assert v["C7"].verdict == "reproduced", v["C7"].ours
+
+
+def test_without_three_flowing_replicates_the_bands_are_not_measured(files, reading):
+    one = {BASE: files["replicates"][BASE][:1], "6": files["replicates"][BASE][:1]}
+    v = _verdicts(files, reading, one)
+    for cid in ("C5", "C6", "C7", "C11", "C12", "C13", "C14"):
+        assert v[cid].verdict == "not measurable", (cid, v[cid].ours)
+    assert "1 flowing of 3 baseline replicates needed" in v["C7"].ours
 
 
 def _jam(f):
@@ -162,27 +190,68 @@ def _jam(f):
         _set(f, f"series/{name}", 0.0 * f[f"series/{name}"][()])
 
 
-def test_jammed_replicate_is_counted_and_kept_out_of_the_spread(files, tmp_path):
+def test_jammed_replicate_is_counted_and_kept_out_of_the_spread(files, reading, tmp_path):
     # A jammed realisation is the other outcome, not noise: with it in the spread a +32 %
     # effect would drown in a 100 % "spread". Left out and named, the flowing ones decide.
-    reps = [files["cases"][BASE]]
-    for k in range(1, 4):
-        q = tmp_path / f"rep{k}.h5"
-        shutil.copy(files["cases"][BASE], q)
-        _edit(q, lambda f, k=k: f.attrs.__setitem__("seed", k + 1))
-        reps.append(q)
-    _edit(reps[2], _jam)
-    assert Run(reps[2]).opening_jammed() and not Run(reps[1]).opening_jammed()
-    v = _verdicts(files, {BASE: reps, "6": reps})
+    reps = list(files["replicates"][BASE])
+    q = tmp_path / "jammed.h5"
+    shutil.copy(reps[0], q)
+    with h5py.File(q, "r+") as f:
+        f.attrs["seed"] = 9
+        _jam(f)
+    reps.append(q)
+    assert Run(q).opening_jammed() and not Run(reps[1]).opening_jammed()
+    v = _verdicts(files, reading, {BASE: reps, "6": reps})
     assert v["C7"].verdict == "reproduced", v["C7"].ours
-    assert "n = 3 flowing; 1 of 4 replicates jammed at once (seed 3)" in v["C7"].ours
-    # Two flowing of three: the spread is not measured, and the note says why.
-    v = _verdicts(files, {BASE: reps[:3], "6": reps[:3]})
-    assert "2 flowing of 3 baseline replicates needed" in v["C7"].ours
-    rows = {r["case"]: r for r in jam_table(Study({BASE: reps, "6": reps, **{k: [p] for k, p in files["cases"].items()
-                                                                            if k not in (BASE, "6")}},
-                                                  files["bed"], files["shear"]))}
-    assert rows[f"{BASE} = 6"]["jammed"] == 1 and rows[f"{BASE} = 6"]["jammed_seeds"] == [3]
+    assert "n = 3 flowing; 1 of 4 replicates jammed at once (seed 9)" in v["C7"].ours
+    rows = {r["case"]: r for r in jam_table(_study(files, {BASE: reps, "6": reps}))}
+    assert rows[f"{BASE} = 6"]["jammed"] == 1 and rows[f"{BASE} = 6"]["jammed_seeds"] == [9]
+
+
+def test_c14_is_not_measurable_on_a_pit_still_widening_or_bounded_by_a_wall(files, reading):
+    # Still widening to the run's end: the 30 deg cone deepens on after 1.1 s.
+    def grow(f):
+        x, s, t = f["surface/x"][()], f["surface/s"][()], f["series/t"][()]
+        depth = s.max(axis=1) * (1 + np.clip(t - 1.1, 0, None))
+        _set(f, "surface/s", np.clip(depth[:, None] - np.abs(x - fabricate.GEOM["pipe_x"])[None, :]
+                                     * np.tan(np.radians(30.0)), 0, None))
+    _edit(files, BASE, grow)
+    got = _verdicts(files, reading)["C14"]
+    assert got.verdict == "not measurable" and "still widens" in got.ours, got.ours
+
+    # A finished 30 deg cone as wide as the box: its edge at the walls.
+    def wide(f):
+        x, s = f["surface/x"][()], f["surface/s"][()]
+        depth = np.where(s.max(axis=1) > 0, 0.45, 0.0)
+        _set(f, "surface/s", np.clip(depth[:, None] - np.abs(x - fabricate.GEOM["pipe_x"])[None, :]
+                                     * np.tan(np.radians(30.0)), 0, None))
+    _edit(files, BASE, wide)
+    got = _verdicts(files, reading)["C14"]
+    assert got.verdict == "not measurable" and "side wall" in got.ours, got.ours
+
+
+def test_c6_bins_within_their_noise_do_not_fail_it(files, reading):
+    # One bin at R = 1 on the baseline but its replicates spread 0.9-1.1 around it: no change
+    # beyond that bin's noise, so no failure.
+    for p, k in zip(files["replicates"][BASE], (1.0, 0.9, 1.1)):
+        with h5py.File(p, "r+") as f:
+            c, c0 = f["fabric/counts_domain"][()], f["fabric/counts0_domain"][()]
+            c[:, 40] = np.round(k * c0[40])
+            _set(f, "fabric/counts_domain", c)
+    got = _verdicts(files, reading)["C6"]
+    assert got.verdict == "reproduced" and "1 within their replicates' range of 1" in got.ours, got.ours
+
+
+def test_verdicts_at_three_reading_times_and_fragility(base):
+    s = _study(base)
+    claims = {c.id: c for c in evaluate(s) if c.horizon == "calibrated"}
+    # The synthetic contact losses grow linearly with time: at 0.75x the horizon R_V, R_H are
+    # only three quarters of the paper's changes, so C13 flips.
+    assert claims["C13"].verdict_lo == "not reproduced" and claims["C13"].fragile == "fragile"
+    assert claims["C7"].verdict_lo == claims["C7"].verdict_hi == "reproduced" and claims["C7"].fragile == "no"
+    # Read late, 1.25x lies past the run's end: not known.
+    late = {c.id: c for c in evaluate_at(s, Horizon("calibrated", 1.4, "test"))}
+    assert late["C7"].verdict_hi.startswith("past the run's end") and late["C7"].fragile.startswith("unknown")
 
 
 def test_calibrated_horizon_is_the_papers_fall_on_the_smoothed_series():
@@ -199,18 +268,17 @@ def test_calibrated_horizon_is_the_papers_fall_on_the_smoothed_series():
 
 
 def test_no_horizon_makes_time_dependent_claims_not_measurable(files):
-    for name in ("2",):
-        _edit(_case(files, name), lambda f: _set(f, "series/peak_szz", np.full(f["series/peak_szz"].shape, 5e4)))
-    s = Study({k: [v] for k, v in files["cases"].items()}, files["bed"], files["shear"])
+    _edit(files, BASE, lambda f: _set(f, "stress_fine/szz", np.broadcast_to(f["stress_fine/szz"][0],
+                                                                            f["stress_fine/szz"].shape)))
+    s = _study(files)
     assert [h.name for h in horizons(s)] == ["paper_steps"]
+    # The previous rule (the recorded domain peak) still finds one.
+    assert [h.name for h in horizons(s, "domain")] == ["calibrated", "paper_steps"]
 
 
-def test_claims_at_an_early_horizon_shorter_than_the_smoothing_window(files):
+def test_claims_at_an_early_horizon_shorter_than_the_smoothing_window(base):
     # A horizon a few samples in: every claim still answers (a verdict or "not measurable").
-    from leakdem.report.claims import evaluate_at
-    from leakdem.report.horizon import Horizon
-    s = Study({k: [v] for k, v in files["cases"].items()}, files["bed"], files["shear"])
-    for c in evaluate_at(s, Horizon("probe", 0.06, "")):
+    for c in evaluate_at(_study(base), Horizon("probe", 0.06, "")):
         assert c.verdict in ("reproduced", "not reproduced", "not measurable"), c.id
 
 
