@@ -51,7 +51,8 @@ def test_smoke_profile_end_to_end(tmp_path):
     for name in FIGURES:
         assert (R / "figures" / f"{name}.png").exists(), name
     rows = list(csv.DictReader(open(R / "claims.csv")))
-    assert len(rows) == 15  # C1-C14 and the calibrated horizon's anchor line H, at one horizon
+    # C1-C14 and the calibrated horizon's anchor line H, at each horizon the smoke run fixes
+    assert len(rows) in (15, 30) and [r["id"] for r in rows[:15]] == [f"C{i}" for i in range(1, 15)] + ["H"]
     assert (R / "peak_location.md").exists()
     # The calibration fed the chain: the bed and the cases ran on its micro-parameters.
     import h5py
