@@ -165,9 +165,14 @@ def write_report(study: Study, out, claims_csv=None, figures_dir=None, benchmark
         cols = ("horizon", "t_s", "id", "claim", "paper_value", "ours", "verdict")
         with open(claims_csv) as f:
             rows = list(csv.DictReader(f))
-        verdicts = [r["verdict"] for r in rows]
-        parts += [", ".join(f"{verdicts.count(v)} {v}" for v in ("reproduced", "not reproduced", "not measurable", "not applicable"))
-                  + f" of {len(rows)}.", ""]
+        # Only predictions are counted; anchors and sanity checks are stated (claims.md).
+        first = [r for r in rows if r.get("horizon") == rows[0].get("horizon")] if rows else []
+        pred = [r for r in first if r.get("kind", "prediction") == "prediction"]
+        verdicts = [r["verdict"] for r in pred]
+        parts += [f"At the {first[0].get('horizon', '') if first else ''} horizon: "
+                  f"{verdicts.count('reproduced')} of {len(pred)} predictions reproduced ("
+                  + ", ".join(f"{verdicts.count(v)} {v}" for v in ("not reproduced", "not measurable", "not applicable"))
+                  + "); anchors and sanity checks are stated, not counted.", ""]
         parts += ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
         parts += ["| " + " | ".join(_md_cell(r.get(k, "")) for k in cols) + " |" for r in rows]
     else:
