@@ -84,10 +84,11 @@ def _section_class(section):
     from leakdem.config import (BedConfig, CalibrationConfig, CaseSpec, DemConfig, GeometryConfig, LeakageConfig,
                                 ParticleConfig, SeepageConfig, ShearConfig, SweepConfig)
     from leakdem.report.convergence import ConvergenceConfig
+    from leakdem.report.ladder import LadderConfig
     return {"geometry": GeometryConfig, "particles": ParticleConfig, "dem": DemConfig, "bed": BedConfig,
             "shear": ShearConfig, "calibration": CalibrationConfig, "leakage": LeakageConfig,
             "seepage": SeepageConfig, "sweep": SweepConfig, "convergence": ConvergenceConfig,
-            "cases": CaseSpec}[section]
+            "ladder": LadderConfig, "cases": CaseSpec}[section]
 
 
 def _outside(lim):
