@@ -58,7 +58,7 @@ FAKE_CLI = textwrap.dedent('''\
     from pathlib import Path
     argv = sys.argv[1:]
     outs = []
-    for flag in ("--out", "--csv", "--md", "--plot"):
+    for flag in ("--out", "--csv", "--md", "--plot", "--peak-location"):
         if flag in argv:
             outs.append(argv[argv.index(flag) + 1])
     if "--out-dir" in argv:
