@@ -12,7 +12,7 @@ import numpy as np
 from ... import measure as ms
 from ..horizon import DEFAULT_PEAK_RULE, PEAK_RULES, Horizon, horizons, horizons_by_rule
 from ..study import Missing, Run, Study
-from .core import COLUMNS, FRAGILITY, KINDS, MIN_REPLICATES, VERDICTS, Evaluation, geometry, mean_diameter, \
+from .core import COLUMNS, FRAGILITY, MIN_REPLICATES, VERDICTS, Evaluation, geometry, mean_diameter, \
     settlement_threshold
 from .registry import CLAIMS, TIMELESS, counted, judge
 from .uncertainty import Discretisation
