@@ -308,6 +308,7 @@ class Study:
             except Missing as exc:
                 self.missing_cases[name] = str(exc)
         self.runs = list(runs.values())
+        self._replicates = {}
 
     # ---- grouping ------------------------------------------------------------------
     def baseline(self) -> Run:
@@ -344,7 +345,18 @@ class Study:
                 yield r
 
     def replicates(self, run: Run) -> list[Run]:
-        """``run`` and its other replicates (independent realisations) that exist."""
+        """``run`` and its other replicates (independent realisations) that exist; the same
+        Run objects on every call, so what one reader computed on them is read again."""
+        key = id(run)
+        cached = getattr(self, "_replicates", {}).get(key)
+        if cached is not None and cached[0] is run:
+            return list(cached)
+        out = self._new_replicates(run)
+        if hasattr(self, "_replicates"):
+            self._replicates[key] = out
+        return list(out)
+
+    def _new_replicates(self, run: Run) -> list[Run]:
         out = [run]
         for p in run.replicate_paths[1:]:
             if Path(p).resolve() != run.path.resolve() and Path(p).exists():
