@@ -161,7 +161,7 @@ def jam_table(study: Study) -> list[dict]:
     return rows
 
 
-def _horizon_lines(study: Study, rule: str) -> list[str]:
+def _horizon_lines(study: Study, rule: str, disc: Discretisation | None = None) -> list[str]:
     """Both calibrated horizons (the default peak and the previous one) and the paper-steps one."""
     out = ["## Horizons", ""]
     try:
@@ -172,8 +172,12 @@ def _horizon_lines(study: Study, rule: str) -> list[str]:
         h = by[r]
         lab = f"calibrated on the {PEAK_RULES[r]}" + (" (used below)" if r == rule else " (stated, not used)")
         if isinstance(h, Horizon):
-            reps = (f" Replicate horizons: {', '.join(f'{x:.3g}' for x in h.replicate_times)} s."
-                    if len(h.replicate_times) > 1 else "")
+            fin = [x for x in h.replicate_times if math.isfinite(x)]
+            reps = (f" Replicate horizons: {', '.join(f'{x:.3g}' for x in h.replicate_times)} s (range "
+                    f"{max(fin) - min(fin):.3g} s)." if len(h.replicate_times) > 1 and fin else "")
+            d = (disc or Discretisation()).get("horizon")
+            reps += (f" Discretisation error of the horizon: {100 * d:.1f} % ({d * h.t:.3g} s)." if d is not None
+                     else " Discretisation error of the horizon: unmeasured.")
             out.append(f"- {lab}: **t = {h.t:.3g} s**. Fixed by: {h.rule}.{reps}")
         else:
             out.append(f"- {lab}: none ({h})")
@@ -217,7 +221,7 @@ def write_markdown(claims, path, title="Claims C1-C14", study: Study | None = No
                                                         else "unmeasured (no --discretisation table)") + ".", ""]
     hz = {}
     if study is not None:
-        parts += _horizon_lines(study, peak_rule)
+        parts += _horizon_lines(study, peak_rule, disc)
         try:
             hz = {h.name: h for h in horizons(study, peak_rule)}
         except Missing:
