@@ -63,27 +63,94 @@ def _umask() -> int:
     return mask
 
 
+class WriteError(OSError):
+    """A file could not be written (disk full, quota, a folder that cannot be written):
+    names the path; nothing partial is left there and the file that was there, if any,
+    is kept. The command line exits with status 4."""
+
+    def __init__(self, path, cause: BaseException | None = None, detail: str = ""):
+        self.path = str(path)
+        self.cause = cause
+        why = (getattr(cause, "strerror", None) or str(cause)) if cause is not None else "unknown error"
+        self.detail = detail
+        msg = f"{self.path} could not be written ({why})"
+        if detail:
+            msg += f"; {detail}"
+        errno_ = getattr(cause, "errno", None)
+        super().__init__(errno_, msg)
+
+    def __str__(self):
+        return self.args[1] if len(self.args) > 1 else super().__str__()
+
+
+def _fsync_dir(folder) -> None:
+    """Make a rename in ``folder`` durable (where the platform allows opening folders)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
 @contextmanager
 def atomic_h5(path):
     """Open ``path`` for writing through a temporary file renamed into place on success.
 
-    A failing writer leaves any existing file untouched and no partial file behind.
+    The temporary file lies in the same folder (so the rename is atomic), is flushed to
+    disk (fsync) before it is renamed, and the folder after it; a failing writer, a full
+    disk or an interrupted process leave any existing file untouched and no partial file
+    behind. A failure to write (``OSError``: no space, quota, permissions) is raised as a
+    ``WriteError`` naming ``path``.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".tmp.h5", dir=path.parent)
-    os.close(fd)
+    existed = path.exists()
+    kept = "the previous file there is kept" if existed else "no partial file is left"
     try:
-        with h5py.File(tmp, "w") as f:
-            yield f
-        # mkstemp creates 0600; an artefact gets the mode any new file would (umask honoured),
-        # so a group on a shared cluster can read it.
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+    except OSError as exc:
+        raise WriteError(path, exc, kept) from exc
+    try:
+        try:
+            with h5py.File(tmp, "w") as f:
+                yield f
+            # mkstemp creates 0600; an artefact gets the mode any new file would (umask
+            # honoured), so a group on a shared cluster can read it.
+            os.chmod(tmp, 0o666 & ~_umask())
+            fd = os.open(tmp, os.O_RDONLY)
+            try:
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+            os.replace(tmp, path)
+        except OSError as exc:
+            if isinstance(exc, WriteError):
+                raise
+            raise WriteError(path, exc, kept) from exc
+        _fsync_dir(path.parent)
     except BaseException:
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
+
+
+def write_probe(folder) -> OSError | None:
+    """Create and remove a file in the existing ``folder``; the error if that fails, else
+    None. (A permission test would pass for root, who may still be stopped by a read-only
+    filesystem or a full one.)"""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".leakdem-write-probe-", dir=folder)
+        os.close(fd)
+        os.remove(probe)
+    except OSError as exc:
+        return exc
+    return None
 
 
 def write_dataset(group, name, data, units: str, description: str = ""):

@@ -1,9 +1,13 @@
 """The ``leakdem`` command line.
 
-Exit codes: 0 success; 2 bad input (config, arguments, artefacts) - nothing was run or
-written; 3 the simulation went unstable or did not reach its target (any
-``leakdem.errors.RunFailedError``: instability, a failed seepage solve, a packing short of
-its target); 1 anything else.
+Exit codes: 0 success; 2 bad input (config, arguments, artefacts, an output folder that
+cannot be written) - nothing was run or written; 3 the simulation went unstable or did
+not reach its target (any ``leakdem.errors.RunFailedError``: instability, a failed
+seepage solve, a packing short of its target); 4 a file could not be written (a full
+disk, a quota: ``leakdem.io.WriteError``, naming the path; no partial file is left, the
+previous checkpoint is kept); 143 stopped by SIGTERM, 130 stopped by SIGINT
+(``case``, ``bed``, ``shear``, ``calibrate``: a case writes a checkpoint of the step it
+stopped at first, ``leakdem.interrupt``); 1 anything else.
 
 Subcommands: bench, bed, case, export, info, verify here; shear and calibrate in ``cli.shear``;
 figures, claims, report and sweep in ``cli.report``; convergence registers its own
@@ -12,20 +16,48 @@ figures, claims, report and sweep in ``cli.report``; convergence registers its o
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import os
 import sys
 from pathlib import Path
 
-from .. import __version__
+from .. import __version__, interrupt
 from ..errors import ConfigError, RunFailedError
 from ..helpformat import HelpFormatter
+from ..io import WriteError
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
+EXIT_WRITE_FAILED = 4
+EXIT_SIGINT = interrupt.EXIT_STATUS[interrupt.signal.SIGINT]  # 130
+EXIT_SIGTERM = interrupt.EXIT_STATUS[interrupt.signal.SIGTERM]  # 143
+
+EXIT_CODES = (
+    "exit status: 0 done; 2 bad input (config, arguments, artefacts, an output folder that cannot be "
+    "written; reported before any work, nothing written); 3 the run went unstable or missed its target; "
+    "4 a file could not be written (disk full: the message names the path, no partial file is left, a "
+    "case's previous checkpoint is kept); 143 stopped by SIGTERM, 130 by SIGINT (Ctrl-C) (case, bed, "
+    "shear, calibrate: they stop at the next safe step; a case writes a checkpoint of that step first, "
+    "which --auto-resume continues from; bed, shear and calibrate keep none and start again from zero; "
+    "a second signal stops at once); 1 anything else")
+
+# Subcommands that run a scene for minutes to days: SIGTERM and SIGINT stop them cleanly.
+STOPPABLE = ("case", "bed", "shear", "calibrate")
+# What each of them keeps when it stops (the case's own message names its checkpoint).
+STOPPED = {
+    "bed": "the bed keeps no checkpoint, so the same command starts it again from zero; nothing was written",
+    "shear": "a shear test keeps no checkpoint, so the same command starts it again from zero; nothing was written",
+    "calibrate": "the calibration keeps no checkpoint, so the same command starts again from its first trial; "
+                 "nothing was written",
+}
+# Output arguments whose folder must be writable before any work: (attribute, is a folder).
+OUTPUTS = (("out", False), ("csv", False), ("md", False), ("plot", False), ("out_dir", True),
+           ("work_dir", True))
+FOLDER_OUT = ("export", "verify")  # their --out is a folder
 
 log = logging.getLogger("leakdem")
 
@@ -130,7 +162,8 @@ def cmd_verify(args):
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="leakdem",
-        description="CFD-DEM of sand eroding into a defective buried pipe (SI units throughout).")
+        description="CFD-DEM of sand eroding into a defective buried pipe (SI units throughout).",
+        epilog=EXIT_CODES)
     ap.add_argument("--version", action="version", version=f"leakdem {__version__}")
     ap.add_argument("-q", "--quiet", action="store_true", help="only warnings and errors")
     ap.add_argument("-v", "--verbose", action="store_true", help="debug output")
@@ -171,7 +204,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "leakdem-bed): particles (m, kg/m), the complete engine state the cases start "
                     "from, porosity/coordination profiles and the vertical-stress field (Pa); every "
                     "dataset carries its units. Takes ~30 s at particle_scale 3 and ~10 min at the "
-                    "paper's scale on two cores. Exit status 3 when the packing misses its target.")
+                    "paper's scale on two cores. Exit status 3 when the packing misses its target; 143 on "
+                    "SIGTERM, 130 on SIGINT (stopped between two kernel calls; the bed keeps no checkpoint: "
+                    "a rerun starts from zero).")
     d.add_argument("--config",
                    help="YAML profile (the bed uses sections geometry, particles, contact, dem, bed; the "
                         "whole file is checked, as the workflow checks it, and refused naming any bad key). "
@@ -195,7 +230,11 @@ def build_parser() -> argparse.ArgumentParser:
                     "Checkpoints go to the work dir every leakage.checkpoint_interval s of simulated "
                     "time (the two newest are kept), so an interrupted run continues with --resume. "
                     "Writes one artefact (kind leakdem-case). Exit status 2 for bad input (before any "
-                    "work), 3 when the run goes unstable (last good checkpoint kept).")
+                    "work), 3 when the run goes unstable (last good checkpoint kept), 4 when a file cannot "
+                    "be written (disk full; the previous checkpoint kept), 143 on SIGTERM and 130 on SIGINT: "
+                    "the run stops at the next safe step (the next seepage check, or output sample without "
+                    "water: within one output interval), writes a checkpoint of that step and exits; "
+                    "--auto-resume continues from it, repeating no step.")
     c.add_argument("--config", required=True, help="YAML config (all sections; cases under 'cases')")
     c.add_argument("--bed", required=True, type=Path, help="bed artefact from 'leakdem bed' (.h5)")
     c.add_argument("--case", required=True, help="case name as in the config's 'cases' (e.g. 2)")
@@ -273,6 +312,44 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def check_outputs(args) -> None:
+    """Refuse, before any work, an output whose folder cannot be written (``ConfigError``
+    naming the option and the path): a file is created and removed in the folder, or,
+    when it does not exist yet, in the nearest folder above it that does (nothing is left
+    behind; a folder that is really a file, or lies under one, is refused too)."""
+    from ..io import write_probe
+    wanted = []
+    for attr, is_folder in OUTPUTS:
+        value = getattr(args, attr, None)
+        if value is None or str(value) == "-":
+            continue
+        folder = Path(value) if is_folder or args.command in FOLDER_OUT else Path(value).parent
+        wanted.append(("--" + attr.replace("_", "-"), value, folder))
+    if args.command == "case" and getattr(args, "work_dir", None) is None:  # the default work dir
+        wanted.append(("--work-dir", args.out.with_suffix(".work"), args.out.with_suffix(".work")))
+    for option, value, folder in wanted:
+        probe = folder
+        while not probe.exists() and probe != probe.parent:
+            probe = probe.parent
+        if probe.exists() and not probe.is_dir():
+            raise ConfigError(option, str(value), f"a path in a folder leakdem can write into ({probe} is a file, "
+                                                  f"not a folder); nothing was run")
+        err = write_probe(probe)
+        if err is not None:
+            raise ConfigError(option, str(value), f"a path in a folder leakdem can write into (creating a file in "
+                                                  f"{probe} failed: {err.strerror or err}); nothing was run")
+
+
+def _stopped(args, exc) -> int:
+    """Report a run stopped by a signal; returns its exit status (128 + the signal)."""
+    what = exc.message or f"{args.command} stopped"
+    if args.command in STOPPED:
+        what = f"{args.command} stopped {exc.message}: {STOPPED[args.command]}" if exc.message else \
+            f"{args.command} stopped: {STOPPED[args.command]}"
+    log.error("stopped by %s: %s", exc.name, what)
+    return exc.status
+
+
 def main(argv=None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
@@ -280,22 +357,37 @@ def main(argv=None) -> int:
         ap.print_help()
         return EXIT_OK
     _setup_logging(args)
-    try:
-        return args.func(args)
-    except BrokenPipeError:
-        # Output piped into a reader that stopped early (`leakdem info x.h5 | head`): not
-        # an error; silence the flush at exit that would raise again.
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return EXIT_OK
-    except ConfigError as exc:
-        log.error("bad input: %s", exc)
-        return EXIT_BAD_INPUT
-    except RunFailedError as exc:
-        # Unstable, a seepage solve that failed, a packing short of its target (a bed's,
-        # or the shear sample's): a diagnostic, not a traceback; a case keeps its last
-        # good checkpoint (CaseRun.execute names it).
-        log.error("run failed (%s): %s", type(exc).__name__, exc)
-        return EXIT_RUN_FAILED
+    handling = interrupt.handling() if args.command in STOPPABLE else contextlib.nullcontext()
+    with handling:
+        try:
+            check_outputs(args)
+            return args.func(args)
+        except BrokenPipeError:
+            # Output piped into a reader that stopped early (`leakdem info x.h5 | head`): not
+            # an error; silence the flush at exit that would raise again.
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return EXIT_OK
+        except interrupt.Interrupted as exc:
+            return _stopped(args, exc)
+        except ConfigError as exc:
+            log.error("bad input: %s", exc)
+            return EXIT_BAD_INPUT
+        except WriteError as exc:
+            # A full disk, a quota: the path, and that nothing partial is left there.
+            log.error("write failed: %s", exc)
+            return EXIT_WRITE_FAILED
+        except RunFailedError as exc:
+            # Unstable, a seepage solve that failed, a packing short of its target (a bed's,
+            # or the shear sample's): a diagnostic, not a traceback; a case keeps its last
+            # good checkpoint (CaseRun.execute names it).
+            log.error("run failed (%s): %s", type(exc).__name__, exc)
+            return EXIT_RUN_FAILED
+        except Exception as exc:
+            sig = interrupt.requested()
+            if sig is None:
+                raise
+            # Ended by what the signal did elsewhere (a worker process it stopped, say).
+            return _stopped(args, interrupt.Interrupted(sig, f"(then {type(exc).__name__}: {exc})"))
 
 
 if __name__ == "__main__":  # pragma: no cover

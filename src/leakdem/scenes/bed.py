@@ -42,6 +42,7 @@ import numpy as np
 from ..config import SceneConfig
 from ..dem import ContactModel, Particles, Simulation, Walls
 from ..dem.model import Materials
+from .. import interrupt
 from ..errors import ConfigError
 from ..artefacts import BED, open_artefact
 from ..errors import RunFailedError
@@ -228,12 +229,22 @@ def interior_porosity(x, z, r, cfg: SceneConfig, top=None):
     return float(1.0 - solid[keep].mean())
 
 
+def stop_poll(sim: Simulation, label: str):
+    """A ``Simulation.run`` progress callback that ends the run between two kernel calls
+    once a stop was requested (SIGTERM, SIGINT: ``leakdem.interrupt``)."""
+    def poll(_done):
+        if interrupt.requested() is not None:
+            interrupt.check(f"at step {sim.step} of the {label}")
+    return poll
+
+
 def _relax(sim: Simulation, tol: float, max_steps: int, check_every: int, label: str,
            bar=None) -> float:
     ratio = math.inf
     done = 0
+    poll = stop_poll(sim, label)
     while done < max_steps:
-        sim.run(check_every)
+        sim.run(check_every, progress=poll)
         done += check_every
         ratio = sim.unbalanced_force_ratio()
         if bar is not None:
@@ -256,9 +267,10 @@ def expand_and_compact(sim: Simulation, shrink: float, porosity_of, bc, report: 
     n_growth = 50
     factor = (1.0 / shrink) ** (1.0 / n_growth)
     per = max(1, bc.expansion_steps // n_growth)
+    poll = stop_poll(sim, "radius expansion")
     for _ in range(n_growth):
         sim.scale_radii(factor)
-        sim.run(per)
+        sim.run(per, progress=poll)
         if bar is not None:
             bar.update(per)
             bar.set_postfix_str("radius expansion", refresh=False)

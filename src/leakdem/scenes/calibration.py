@@ -30,6 +30,7 @@ from ..artefacts.calibration import read_calibration, write_calibration
 from ..artefacts.shear import sample_fingerprint
 from ..config import CALIBRATION_KNOBS, CalibrationConfig, SceneConfig, ShearConfig
 from ..dem.model import ContactModel
+from .. import interrupt
 from ..errors import ConfigError
 from .mohr_coulomb import LAB_FRICTION_ANGLE_DEG, mohr_coulomb
 from .bed import per_layer_contact, scene_materials
@@ -205,6 +206,8 @@ def calibrate(cfg: SceneConfig, sc: ShearConfig, target_deg: float = LAB_FRICTIO
     pool = _shear_pool(workers, len(sc.normal_stresses))
 
     def evaluate(params):
+        # Between trials too: with worker processes the tests themselves poll elsewhere.
+        interrupt.check("before a new trial")
         c2 = _with_params(cfg, params)
         if pool is None:
             tests = [run_shear_test(sim, geom, c2, sc, s) for s in sc.normal_stresses]

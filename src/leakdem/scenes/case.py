@@ -8,10 +8,19 @@ field when the water table is above the crown. A scene without water builds no m
 and solves nothing.
 
 Observers run at fixed global steps, in this order: seepage coupling, measurements
-(time series, snapshots), checkpoint. Because every observer is tied to the global step
-and the checkpoint holds the engine, the coupling and the recorder, a run killed at
+(time series, snapshots), checkpoint, stop. Because every observer is tied to the global
+step and the checkpoint holds the engine, the coupling and the recorder, a run killed at
 any point and resumed from its newest checkpoint writes the same artefact as one that
 never stopped (same thread count).
+
+On SIGTERM or SIGINT (``leakdem.interrupt``) the run stops at its next safe step: after
+a kernel call cut short by a neighbour-list rebuild (where no observer is due), or after
+the finest observer (every seepage check of a case with water, every output sample of a
+dry one), so within one output interval at most and without an extra kernel call (the
+result is that of a run without the poll). It writes a checkpoint of that step and ends
+there (``Interrupted``); a resumed run repeats no step. A checkpoint that cannot be
+read (cut short by a crash or a full disk) is skipped, and removed, for the one before
+it; the two newest are kept.
 
 Here: the case's setup, run, observers, checkpoints and summary (``CaseRun``). Elsewhere:
 the case's parameters, seepage model included, ``leakdem.config`` (built when the profile
@@ -32,13 +41,14 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from .. import interrupt
 from .. import measure as ms
 from ..artefacts import CASE, CASE_CHECKPOINT, open_artefact
 from ..artefacts.case import read_coupling_state, write_case_artefact, write_coupling_state
 from ..config import RunConfig, paper_timestep, seepage_params
 from ..dem import Simulation
 from ..errors import ConfigError, RunFailedError
-from ..io import atomic_h5, provenance
+from ..io import KERNEL_DIGEST, WriteError, atomic_h5, provenance
 from .bed import load_bed_state, scene_materials
 from .recorder import SERIES, Recorder
 
@@ -46,6 +56,12 @@ log = logging.getLogger(__name__)
 
 KIND = CASE  # the artefact kinds
 CHECKPOINT_KIND = CASE_CHECKPOINT
+
+
+class _Unreadable(Exception):
+    """A checkpoint file that cannot be read back (cut short, corrupt)."""
+
+
 def case_fingerprint(run: RunConfig, case, bed_path) -> str:
     """Hash of everything a case's result depends on (guards resuming a foreign checkpoint)."""
     with h5py.File(bed_path, "r") as f:
@@ -158,24 +174,54 @@ class CaseRun:
             return []
         return sorted(self.work_dir.glob("checkpoint_*.h5"))
 
-    def own_checkpoint(self):
-        """The newest checkpoint in the work dir that this very case wrote (same
-        fingerprint: config, bed, case and replicate; same source revision) and that can
-        be read; None when there is none. Others are skipped with a log line."""
+    def _own_checkpoints(self):
+        """The checkpoints in the work dir that this very case wrote (same fingerprint:
+        config, bed, case and replicate; same source revision and kernel digest) and
+        whose attributes can be read, newest first. Others are skipped with a log line."""
         from ..io import git_revision
         revision = git_revision()
         for path in reversed(self._checkpoints()):
             try:
                 with open_artefact(path, CHECKPOINT_KIND, "checkpoint") as f:
                     mine = f.attrs.get("fingerprint") == self.fingerprint
-                    same_code = f.attrs.get("git_revision", revision) == revision
+                    same_code = (f.attrs.get("git_revision", revision) == revision
+                                 and f.attrs.get("kernel_digest", KERNEL_DIGEST) == KERNEL_DIGEST)
             except (ConfigError, OSError) as exc:
                 log.warning("checkpoint %s cannot be read, skipped (%s)", path.name, exc)
                 continue
             if mine and same_code:
-                return path
-            log.info("checkpoint %s is %s, not resumed", path.name,
-                     "of other settings" if not mine else "of another source revision")
+                yield path
+            else:
+                log.info("checkpoint %s is %s, not resumed", path.name,
+                         "of other settings" if not mine else "of another source revision")
+
+    def own_checkpoint(self):
+        """The newest checkpoint in the work dir that this very case wrote (same
+        fingerprint: config, bed, case and replicate; same source revision) and that can
+        be read; None when there is none. Others are skipped with a log line."""
+        return next(self._own_checkpoints(), None)
+
+    def _checkpoint_path(self, step: int) -> Path:
+        return self.work_dir / f"checkpoint_{int(step):012d}.h5"
+
+    def _resume_point(self, resume, coupling, snap_steps):
+        """The state to continue from: ``(sim, recorder, timings, path)`` of the newest
+        checkpoint that can be read back (``resume`` True: the newest of the work dir,
+        refused when it is another case's; ``"auto"``: this case's own), or None. A
+        checkpoint that cannot be read is skipped for the one before it and removed."""
+        candidates = self._own_checkpoints() if resume == "auto" else reversed(self._checkpoints())
+        fresh = coupling.state() if coupling is not None else None  # undone if a file fails half-read
+        for path in candidates:
+            try:
+                loaded = self._load_checkpoint(path, coupling, snap_steps)
+            except _Unreadable as exc:
+                log.warning("checkpoint %s cannot be read (%s): skipped for the one before it, and removed",
+                            path, exc)
+                path.unlink(missing_ok=True)
+                if coupling is not None:
+                    coupling.restore(fresh)
+                continue
+            return (*loaded, path)
         return None
 
     def execute(self, resume=False) -> dict:
@@ -190,6 +236,7 @@ class CaseRun:
         t_wall0 = time.perf_counter()
         self.work_dir.mkdir(parents=True, exist_ok=True)
         sim, coupling = self._setup()
+        interrupt.reinstall()  # meshing with gmsh reset SIGTERM's handler to the default
         duration = self.run.duration()
         out_every = max(1, int(round(self.run.leakage.output_interval / sim.dt)))
         # A whole number of output intervals, so the last sample is the end.
@@ -205,14 +252,10 @@ class CaseRun:
         snap_steps[-1] = n_total
         timings = {"seepage": 0.0, "measure": 0.0, "checkpoint": 0.0}
         recorder = None
-        if resume == "auto":
-            own = self.own_checkpoint()
-            ckpts = [own] if own is not None else []
-        else:
-            ckpts = self._checkpoints() if resume else []
-        if ckpts:
-            sim, recorder, timings = self._load_checkpoint(ckpts[-1], coupling, snap_steps)
-            log.info("resumed from %s at step %d (t = %.3f s)", ckpts[-1].name, sim.step, sim.time)
+        point = self._resume_point(resume, coupling, snap_steps) if resume else None
+        if point is not None:
+            sim, recorder, timings, path = point
+            log.info("resumed from %s at step %d (t = %.3f s)", path.name, sim.step, sim.time)
         else:
             for old in self._checkpoints():
                 old.unlink()
@@ -239,52 +282,99 @@ class CaseRun:
             recorder(s)
             timings["measure"] += time.perf_counter() - t0
 
-        def checkpoint(s):
-            if s.step >= n_total:
-                return
+        saved = []  # the steps whose checkpoints this run wrote
+
+        def save(s):
             # A blow-up not yet caught by the periodic energy check must not become the
             # newest checkpoint (the two newest are kept; the older good one would go).
             s.check_energy()
             t0 = time.perf_counter()
-            self._save_checkpoint(s, recorder, coupling, timings)
+            try:
+                self._save_checkpoint(s, recorder, coupling, timings)
+            except WriteError as exc:
+                before = [c for c in self._checkpoints() if c != self._checkpoint_path(s.step)]
+                raise WriteError(exc.path, exc.cause, (
+                    f"no partial checkpoint is left; the previous checkpoint {before[-1]} is kept: once there is "
+                    f"room, the same command with --auto-resume (or --resume --work-dir {self.work_dir}) continues "
+                    f"from it" if before else "no partial checkpoint is left; no earlier checkpoint exists")) from exc
+            saved.append(s.step)
             timings["checkpoint"] += time.perf_counter() - t0
+
+        def checkpoint(s):
+            if s.step < n_total:
+                save(s)
+
+        def stop(s, boundary=True):
+            # As an observer: last at its step, after the step's coupling, samples and
+            # checkpoint. Between two kernel calls (``boundary`` False: a call that ended
+            # early for a neighbour-list rebuild): only at a step no observer is due at.
+            sig = interrupt.requested()
+            if sig is None or s.step >= n_total:
+                return
+            if not boundary and any(s.step % interval == 0 for interval in intervals):
+                return
+            if not saved or saved[-1] != s.step:
+                save(s)
+            path = self._checkpoint_path(s.step)
+            raise interrupt.Interrupted(sig, (
+                f"case {self.case_name} stopped at step {s.step} of {n_total} (t = {s.time:.6g} s); checkpoint "
+                f"{path} written: the same command with --auto-resume (or --resume --work-dir {self.work_dir}) "
+                f"continues from it"))
 
         observers = [(out_every, measure_), (ckpt_every, checkpoint)]
         if coupling is not None:
             observers.insert(0, (check_every, couple))
+        intervals = [interval for interval, _ in observers]
+        # A stop request is polled only where the run already pauses between kernel calls
+        # (after the finest observer, and after a kernel call cut short by a rebuild), so
+        # the chunks of kernel calls, and with them the result, are those of a run without.
+        observers.append((min(intervals), stop))
         bar = None
         if self.progress:
             from tqdm import tqdm
             bar = tqdm(total=n_total, initial=sim.step, unit="step", mininterval=5.0,
                        desc=f"case {self.case_name}", smoothing=0.1, dynamic_ncols=False, ncols=100)
+
+        def progress(done):
+            if bar is not None:
+                bar.update(done)
+            if interrupt.requested() is not None:
+                stop(sim, boundary=False)
+
         t_run0 = time.perf_counter()
         try:
-            sim.run(n_total - sim.step, observers=observers, progress=bar.update if bar else None)
+            sim.run(n_total - sim.step, observers=observers, progress=progress)
         except RunFailedError as exc:
-            if bar:
-                bar.close()
             kept = self._checkpoints()
             log.error("case %s failed at step %d (t = %.4g s): %s; %s", self.case_name, sim.step, sim.time, exc,
                       f"last good checkpoint kept: {kept[-1]} (continue with --resume --work-dir {self.work_dir})"
                       if kept else "no checkpoint was reached yet")
             raise
-        if bar:
-            bar.close()
+        finally:
+            if bar:
+                bar.close()
         run_seconds = time.perf_counter() - t_run0
         timings["dem"] = run_seconds - timings["seepage"] - timings["measure"] - timings["checkpoint"]
-        summary = self._write(sim, recorder, coupling, timings, n_total, duration,
-                              time.perf_counter() - t_wall0)
+        try:
+            summary = self._write(sim, recorder, coupling, timings, n_total, duration,
+                                  time.perf_counter() - t_wall0)
+        except WriteError as exc:
+            kept = self._checkpoints()
+            raise WriteError(exc.path, exc.cause, exc.detail + (
+                f"; the case's checkpoints stay in {self.work_dir}: once there is room, the same command with "
+                f"--auto-resume continues from the newest ({kept[-1].name})" if kept else "")) from exc
         for old in self._checkpoints():
             old.unlink()
         return summary
 
     # ------------------------------------------------------------------ checkpoints
     def _save_checkpoint(self, sim, recorder, coupling, timings):
-        path = self.work_dir / f"checkpoint_{sim.step:012d}.h5"
+        path = self._checkpoint_path(sim.step)
         with atomic_h5(path) as f:
             f.attrs["kind"] = CHECKPOINT_KIND
             f.attrs["fingerprint"] = self.fingerprint
             f.attrs["git_revision"] = self._revision
+            f.attrs["kernel_digest"] = KERNEL_DIGEST
             f.attrs["timings_json"] = json.dumps(timings)
             sim.write_state(f.create_group("state"))
             recorder.write(f.create_group("recorder"))
@@ -293,21 +383,35 @@ class CaseRun:
             old.unlink()
 
     def _load_checkpoint(self, path, coupling, snap_steps):
-        with open_artefact(path, CHECKPOINT_KIND, "checkpoint") as f:
+        """``(sim, recorder, timings)`` from a checkpoint; ``_Unreadable`` when the file
+        cannot be read back, ``ConfigError`` when it is another case's."""
+        try:
+            f = open_artefact(path, CHECKPOINT_KIND, "checkpoint")
+        except ConfigError as exc:
+            if exc.value == str(path) and Path(path).is_file():
+                raise _Unreadable(exc.allowed) from None
+            raise
+        with f:
             if f.attrs.get("fingerprint") != self.fingerprint:
                 raise ConfigError("checkpoint", str(path),
                                   "a checkpoint of this case's configuration (its config or bed differs); "
                                   "rerun without --resume")
-            sim = Simulation.read_state(f["state"])
-            timings = json.loads(f.attrs["timings_json"])
-            read_coupling_state(f["coupling"], coupling)
-            recorder = Recorder.__new__(Recorder)
-            rec_new = Recorder(self.run, self.sim0, coupling, self.paper_dt, snap_steps, case=self.case)
-            recorder.__dict__.update(rec_new.__dict__)
-            recorder.surface_x = f["recorder/surface/x"][()]
-            recorder.h0 = f["recorder/surface/h0"][()]
-            recorder.counts0 = f["recorder/fabric/counts0"][()]
-            recorder.restore(f["recorder"])
+            try:
+                return self._read_checkpoint(f, coupling, snap_steps)
+            except (OSError, KeyError, ValueError, TypeError) as exc:
+                raise _Unreadable(f"{type(exc).__name__}: {exc}") from None
+
+    def _read_checkpoint(self, f, coupling, snap_steps):
+        sim = Simulation.read_state(f["state"])
+        timings = json.loads(f.attrs["timings_json"])
+        read_coupling_state(f["coupling"], coupling)
+        recorder = Recorder.__new__(Recorder)
+        rec_new = Recorder(self.run, self.sim0, coupling, self.paper_dt, snap_steps, case=self.case)
+        recorder.__dict__.update(rec_new.__dict__)
+        recorder.surface_x = f["recorder/surface/x"][()]
+        recorder.h0 = f["recorder/surface/h0"][()]
+        recorder.counts0 = f["recorder/fabric/counts0"][()]
+        recorder.restore(f["recorder"])
         return sim, recorder, timings
 
     # ------------------------------------------------------------------ artefact

@@ -45,7 +45,7 @@ from ..dem import Particles, Simulation, Walls
 from ..errors import ConfigError
 from ..measure.porosity import porosity as raster_porosity
 from ..progress import bar as progress_bar
-from .bed import _draw_radii, expand_and_compact
+from .bed import _draw_radii, expand_and_compact, stop_poll
 from .mohr_coulomb import summarize
 
 log = logging.getLogger(__name__)
@@ -147,15 +147,16 @@ def run_shear_test(sample: Simulation, geom: dict, cfg: SceneConfig, sc: ShearCo
     sim.set_local_damping(cfg.bed.local_damping)
     t0 = time.perf_counter()
     done = 0
+    poll = stop_poll(sim, f"shear test at {sigma_n / 1e3:g} kPa")
     while done < sc.consolidation_steps:
-        sim.run(1000)
+        sim.run(1000, progress=poll)
         done += 1000
         f = sim.wall_force("top")[1]
         if abs(f / force - 1.0) < 0.2 * sc.servo_tolerance and sim.unbalanced_force_ratio() < 1e-4:
             break
     consolidation_steps = done
     sim.set_local_damping(0.0)
-    sim.run(2000)
+    sim.run(2000, progress=poll)
     a = sim.p.alive
     m = 2.0 * d
     top = sim.walls.index("top")
@@ -179,7 +180,7 @@ def run_shear_test(sample: Simulation, geom: dict, cfg: SceneConfig, sc: ShearCo
         f_sum = 0.0
         for ks in subs:
             z0 = sim.wgeom[top, 1]
-            sim.run(ks)
+            sim.run(ks, progress=poll)
             speed = -(sim.wgeom[top, 1] - z0) / (ks * sim.dt)  # along the servo direction
             f_sub = target - speed / gain
             f_sum += f_sub * ks
