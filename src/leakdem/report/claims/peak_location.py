@@ -38,7 +38,7 @@ ZONE_TEXT = {
     "haunch": "beside the pipe, below its springline",
     "flank": "beside the pipe, springline to crown",
     "shoulders": f"above the crown, within {WINDOW_HALF_WIDTH_D:g} D of the defect's vertical",
-    "below invert": "below the pipe's invert",
+    "below invert": "below the height of the pipe's invert (beside or under it)",
     "side wall": f"within {WALL_D:g} D of a side wall",
     "surface": f"within {SURFACE_D:g} D of the initial surface",
     "far field": "elsewhere (above the crown farther out, not near a wall)",
@@ -110,7 +110,9 @@ def write_peak_location(study: Study, path, peak_rule: str = DEFAULT_PEAK_RULE):
              "- **circles above the pipe**: the paper's peak, the default horizon rule: "
              + PEAK_RULES["above_pipe"] + ".", "",
              "Zones (the first that applies): " + "; ".join(f"*{k}*: {v}" for k, v in ZONE_TEXT.items())
-             + f" (D = {D:g} m). Each zone column is the share of samples (%) whose peak lies there.", ""]
+             + f" (D = {D:g} m). Each zone column is the share of samples (%) whose peak lies there; \"on the "
+             "window's lowest row\" is the share whose peak is the lowest row of circles of the paper's window (at the "
+             "crown's height), where a peak pressed against the pipe sits.", ""]
     try:
         by = horizons_by_rule(study)
     except Missing as exc:
@@ -142,14 +144,17 @@ def write_peak_location(study: Study, path, peak_rule: str = DEFAULT_PEAK_RULE):
                   + (f" (t <= {t_h:.3g} s)" if which == "all" and math.isfinite(t_h) else "")
                   + (f" ({t_h:.3g} s, +- half the moving-average window)" if which == "horizon" else ""), "",
                   "| case | seed | peak | samples | " + " | ".join(ZONES)
-                  + " | peak (kPa) | z (m) median | above the crown (D) median |",
-                  "|" + "---|" * (len(ZONES) + 7)]
+                  + " | on the window's lowest row | peak (kPa) | z (m) median | above the crown (D) median |",
+                  "|" + "---|" * (len(ZONES) + 8)]
         for r in runs:
             tr = peak_tracks(r, g)
             ts = r.series("t")
             half = 0.5 * smoothing_window(ts)
             xa = r.axis(g)[0]
+            w = peak_window(r, g)
+            cell = float(np.median(np.diff(r.fine_stress()[1])))
             for name, (v, px, pz) in tr.items():
+                low = (np.abs(pz - w.z_min) <= 0.5 * cell + 1e-9) & (np.abs(px - w.x_axis) <= w.half_width + 1e-9)
                 zones = zone_of(px, pz, g, r.surface0(), xa)
                 vs = smooth(ts, v, smoothing_window(ts))
                 if which == "all":
@@ -168,6 +173,7 @@ def write_peak_location(study: Study, path, peak_rule: str = DEFAULT_PEAK_RULE):
                 crown = float(g["pipe_z"]) + 0.5 * D
                 parts.append(f"| {' = '.join(r.names)} | {r.seed} | {name} | {sh['n']} | "
                              + " | ".join("" if not math.isfinite(sh[k]) else f"{100 * sh[k]:.0f}" for k in ZONES)
+                             + f" | {100 * float(np.mean(low[sel])) if sel.any() else math.nan:.0f}"
                              + f" | {val / 1e3:.1f} | {zmed:.2f} | {(zmed - crown) / D:.2f} |")
         parts.append("")
     parts += [f"The peak column: over the leakage, the largest value of the definition's {smoothing_window(runs[0].series('t')) if runs else 1:g} s "
