@@ -105,7 +105,8 @@ CLAIMS = [
     (c4, Claim("C4", "after onset, vertical stress low above the defect and high at the two shoulders",
                "qualitative",
                "baseline at 1/3, 2/3 of the horizon and at it (Figure 9 b-d), circles averaged over the 1 s window: "
-               "the circle above the opening at the shoulders' mean height < 0.5 x the mean of the two shoulders "
+               "the circle above the opening at the shoulders' mean height (or the lowest valid one above it: at the "
+               "crown's height a circle over the opening overlaps the pipe) < 0.5 x the mean of the two shoulders "
                "(our reading of 'drops markedly'), with soil above the opening at that height, one shoulder on each "
                "side and each above its own circle's initial stress ('increases on both sides'). Shoulders: the "
                "largest valid circle (radius 0.2 pipe diameters, fine stress map) each side of the defect's "

@@ -72,7 +72,8 @@ def averaged_circles(run: Run, t: float, g: dict):
     k = run.sample_index(t)
     key = ("averaged_circles", k, half)
     if key not in run._cache:
-        run._cache[key] = np.nanmean(maps[max(0, k - half):k + half + 1], axis=0)
+        # invalid circles are NaN at every sample and stay NaN
+        run._cache[key] = np.mean(maps[max(0, k - half):k + half + 1], axis=0)
     return x, z, run._cache[key], valid, w, note
 
 
@@ -100,17 +101,29 @@ def _circle_value(run: Run, t: float, g: dict, xv: float, zv: float) -> float:
     return float(m[iz, ix]) if valid[iz, ix] else math.nan
 
 
+def _above(run: Run, t: float, g: dict, xv: float, zv: float) -> tuple[float, float]:
+    """``(Pa, z)``: the circle over the defect's vertical at height ``zv``, or the lowest
+    valid one above it (a circle at the crown's height over the opening overlaps the pipe)."""
+    x, z, m, valid, _, _ = averaged_circles(run, t, g)
+    ix = int(np.argmin(np.abs(x - xv)))
+    rows = np.flatnonzero(valid[:, ix] & (z >= zv - 0.5 * (z[1] - z[0] if z.size > 1 else 0.0)))
+    if not math.isfinite(zv) or rows.size == 0:
+        return math.nan, math.nan
+    return float(m[rows[0], ix]), float(z[rows[0]])
+
+
 def _c4_reading(run: Run, t: float, g: dict) -> dict:
     sh = shoulders_at(run, t, g)
     (sl, xl, zl), (sr, xr, zr) = sh["left"], sh["right"]
     w = sh["window"]
     zrow = 0.5 * (zl + zr)
-    above = _circle_value(run, t, g, w.x_axis, zrow)
+    above, z_above = _above(run, t, g, w.x_axis, zrow)
     sx, shh, _ = run.surface_at(t)
-    soil = math.isfinite(zrow) and float(np.interp(w.x_axis, sx, shh)) >= zrow + w.radius
+    soil = math.isfinite(z_above) and float(np.interp(w.x_axis, sx, shh)) >= z_above + w.radius
     rise = (sl > _circle_value(run, 0.0, g, xl, zl)) and (sr > _circle_value(run, 0.0, g, xr, zr))
     ratio = above / (0.5 * (sl + sr)) if math.isfinite(above) else math.nan
-    return {"ratio": ratio, "soil": soil, "rise": rise, "sides": bool(xl < w.x_axis < xr), "sh": sh}
+    return {"ratio": ratio, "soil": soil, "rise": rise, "sides": bool(xl < w.x_axis < xr), "sh": sh,
+            "z": zrow, "z_above": z_above}
 
 
 def c4(ev: Evaluation):
@@ -134,7 +147,8 @@ def c4(ev: Evaluation):
         oks.append(ok)
         parts.append(f"{lab} (t = {t:.3g} s): above the defect / shoulder mean = {ratio:.2f}"
                      + (f" +- {rng:.2f}" if rng is not None else "")
-                     + ("" if math.isfinite(ratio) else " (no valid circle above the defect at the shoulders' height)")
+                     + (f" (shoulders at z = {rd['z']:.2f} m, above the defect at {rd['z_above']:.2f} m)"
+                        if math.isfinite(ratio) else " (no valid circle above the defect at or above the shoulders' height)")
                      + ("" if rd["soil"] else ", no soil above the defect at the shoulders' height")
                      + ("" if rd["rise"] else ", a shoulder not above its initial stress")
                      + ("" if rd["sides"] else ", shoulders not on both sides"))
@@ -220,7 +234,7 @@ def anchor_horizon(ev: Evaluation):
     reps = ", ".join(f"{x:.3g}" for x in ev.horizon.replicate_times) if ev.horizon.replicate_times else "-"
     ours = (f"baseline peak ({rule}): surge {kpa(s)}, at the reading time {kpa(f)} ({100 * fall:.1f} % down; "
             f"{100 * PAPER_FALL:.1f} % at the calibrated horizon by construction); replicate horizons {reps} s; "
-            f"the surge beside the paper's {PAPER_SURGE_PA / 1e3:.0f} kPa: {band.text(1e-3, 'kPa')}")
+            f"the surge stated beside the paper's {PAPER_SURGE_PA / 1e3:.0f} kPa")
     return Verdict(ours, band.contains(PAPER_SURGE_PA), s, band.u, PAPER_SURGE_PA,
                    uncertainty=band.text(1e-3, "kPa"),
                    unmeasurable="" if band.measured else f"the surge's replicate spread: {note}")
