@@ -72,14 +72,20 @@ def summarise(name, path, folder, g):
         th = calibrated_horizon([r]).t
     except Missing:
         th = math.nan
-    sh = 0.5 * (r.series("shoulder_left_szz") + r.series("shoulder_right_szz"))
-    shs = smooth(t, sh, smoothing_window(t))
+    from leakdem.report.claims.stress import shoulders_at
+    from leakdem.report.horizon import above_pipe_peak, smoothed_peak
+    # The paper's shoulder surge is its peak above the pipe (77 vs 76 kPa): the horizon's
+    # peak (measurement circles above the pipe), on its moving average.
+    _, ys = smoothed_peak(r)
+    k = int(np.nanargmax(ys))
     pk = smooth(t, r.series("peak_szz"), smoothing_window(t))
     row = {"run": name, "inflow_m2s": mean_inflow(r, th if math.isfinite(th) else t[-1]),
-           "shoulder_surge_pa": float(np.nanmax(shs)), "domain_peak_surge_pa": float(np.nanmax(pk)),
-           "horizon_s": th, "jammed": bool(r.opening_jammed())}
-    row["shoulder_surge_z_m"] = float(np.interp(t[int(np.nanargmax(shs))], t,
-                                                0.5 * (r.series("shoulder_left_z") + r.series("shoulder_right_z"))))
+           "shoulder_surge_pa": float(ys[k]), "shoulder_surge_z_m": float(above_pipe_peak(r)[0].z[k]),
+           "domain_peak_surge_pa": float(np.nanmax(pk)), "horizon_s": th, "jammed": bool(r.opening_jammed())}
+    if math.isfinite(th):
+        sh = shoulders_at(r, th, r.geometry())
+        row["shoulders_at_horizon_pa"] = float(np.nanmean([sh["left"][0], sh["right"][0]]))
+        row["shoulder_z_at_horizon_m"] = float(np.nanmean([sh["left"][2], sh["right"][2]]))
     for k in ("max_settlement", "removed_mass", "pit_width"):
         row[f"{k}_at_horizon"] = float(np.interp(th, t, r.series(k))) if math.isfinite(th) else math.nan
     row.update({f"peak share: {k}": v for k, v in zone_shares(r, g).items()})
@@ -137,13 +143,16 @@ def main(argv=None) -> int:
              f"its calibrated horizon ({q0:.3g} m^2/s over the {width:g} m top: {flux0:.3g} m/s); every run on the "
              f"profile's bed (seed {cfg['bed']['seed']}) and calibration, {args.duration_fraction:g} of the profile's "
              "leakage duration. Surges on the horizon's 1 s moving average.", "",
-             "| run | top flux (m/s) | mean inflow (m^2/s) | shoulder surge | at z | domain peak surge | horizon | "
-             "settlement there | eroded there | peak above crown / upper half / lower half |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| run | top flux (m/s) | mean inflow (m^2/s) | shoulder surge | at z | shoulders at the horizon | at z | "
+             "recorded domain peak surge | horizon | settlement there | eroded there | "
+             "recorded domain peak above crown / upper half / lower half |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         shares = " / ".join(f"{100 * r[k]:.0f} %" for k in r if k.startswith("peak share"))
         lines.append(f"| {r['run']} | {r['top_flux_ms']:.3g} | {r['inflow_m2s']:.3g} | "
                      f"{r['shoulder_surge_pa'] / 1e3:.1f} kPa | {r['shoulder_surge_z_m']:.2f} m | "
+                     f"{r.get('shoulders_at_horizon_pa', math.nan) / 1e3:.1f} kPa | "
+                     f"{r.get('shoulder_z_at_horizon_m', math.nan):.2f} m | "
                      f"{r['domain_peak_surge_pa'] / 1e3:.1f} kPa | {r['horizon_s']:.2f} s | "
                      f"{r['max_settlement_at_horizon']:.3f} m | {r['removed_mass_at_horizon']:,.0f} kg/m | {shares} |")
     lines += ["", "The paper: shoulder surge 77 kPa at z 2.5 m, domain peak 76 kPa (Figures 9, 17)."]

@@ -61,11 +61,21 @@ def test_extrapolation_to_scale_one_is_exact_for_a_line_and_uses_the_finest_rung
     assert e["slope"] == pytest.approx(0.5)
 
 
-def test_the_extrapolation_carries_the_finest_rungs_spread():
+def test_the_extrapolation_carries_the_rungs_spread():
+    # A perfect line through rungs of three runs each, 10 % range: the intercept's error is
+    # the rung means' errors (5 % of the mean / sqrt 3) through the line, nothing from scatter.
     stats = {s: {"q": (2.0 + 0.5 * (s - 1.0), 0.1, 3)} for s in (4.0, 3.0, 2.0)}
     e = extrapolate(stats, "q")
-    # a perfect line: the uncertainty is half the finest rung's range (10 % of 2.5)
-    assert e["u"] == pytest.approx(0.5 * 0.1 * 2.5, rel=1e-9)
+    assert e["se"] == pytest.approx(0.0, abs=1e-9)
+    s = np.array([2.0, 3.0, 4.0])
+    sig = 0.05 * (2.0 + 0.5 * (s - 1.0)) / math.sqrt(3.0)
+    A = np.stack([np.ones(3), s - 1.0], axis=1)
+    want = math.sqrt(np.linalg.inv(A.T @ np.diag(1 / sig ** 2) @ A)[0, 0])
+    assert e["u"] == pytest.approx(want, rel=1e-9)
+    # a rung of one run borrows the others' spread; scatter about the line adds to u
+    stats[2.0] = {"q": (2.0 + 0.5 * 1.0 + 0.2, math.nan, 1)}
+    e2 = extrapolate(stats, "q")
+    assert e2["se"] > 0 and e2["u"] > e2["se"]
 
 
 def test_rung_statistics_leave_jammed_runs_out():

@@ -47,13 +47,14 @@ QUANTITIES = {
     "max_settlement": ("max_settlement", "m", "max settlement"),
     "pit_width": ("pit_width", "m", "pit width"),
     "removed_mass": ("removed_mass", "kg/m", "eroded mass"),
-    "peak_szz": ("peak_szz", "Pa", "domain peak vertical stress"),
+    "peak_szz": (None, "Pa", "peak vertical stress above the pipe (the horizon's)"),
     "shoulder_szz": (None, "Pa", "shoulder vertical stress (mean of both sides)"),
+    "domain_peak_szz": ("peak_szz", "Pa", "recorded domain peak vertical stress"),
     "R_H": ("R_H", "1", "R_H"),
     "R_V": ("R_V", "1", "R_V"),
     "horizon": (None, "s", "own calibrated horizon (paper time)"),
 }
-SMOOTHED = ("peak_szz", "shoulder_szz")
+SMOOTHED = ("domain_peak_szz",)
 LEVEL_FRACTIONS = (0.25, 0.5, 0.75, 1.0)
 COST = ("cpu_seconds", "wall_seconds", "particle_steps", "n_particles_initial", "steps")
 
@@ -172,8 +173,14 @@ def _state(run, t) -> dict:
             continue
         y = run.series(name)
         out[q] = _smoothed(run, ts, y, t) if q in SMOOTHED else float(np.interp(t, ts, y))
-    sh = 0.5 * (run.series("shoulder_left_szz") + run.series("shoulder_right_szz"))
-    out["shoulder_szz"] = _smoothed(run, ts, sh, t)
+    # The peak the horizon reads and the shoulders the claims read (measurement circles
+    # above the pipe, on the horizon's moving average: leakdem.report.horizon, claims.stress).
+    from .claims.stress import shoulders_at
+    from .horizon import smoothed_peak
+    tp, yp = smoothed_peak(run)
+    out["peak_szz"] = float(np.interp(t, tp, yp))
+    sh = shoulders_at(run, t, run.geometry())
+    out["shoulder_szz"] = float(np.nanmean([sh["left"][0], sh["right"][0]]))
     if run.has("fabric/counts_domain"):
         from .claims import retention
         _, out["R_H"], out["R_V"], _ = retention(run, t)
@@ -289,27 +296,37 @@ def rung_stats(runs: list[dict], reading: str) -> dict:
 def extrapolate(stats: dict, quantity: str, n_finest: int = 3) -> dict:
     """Value at scale 1 from a line in s through the finest ``n_finest`` rungs.
 
-    Returns value, uncertainty (fit standard error of the intercept combined with the
-    finest rung's half-range), the rungs used, and the slope."""
-    pts = [(s, d[quantity][0], d[quantity][1]) for s, d in stats.items() if math.isfinite(d[quantity][0])]
+    Each rung's mean carries its standard error, std / sqrt(n) with the std estimated as
+    half the rung's range (a rung of one run takes the median relative spread of the rungs
+    with several); the intercept's uncertainty ``u`` combines that error, propagated through
+    the weighted line, with the scatter of the rung means about the line (the unweighted
+    fit's standard error, where three or more rungs leave a degree of freedom)."""
+    pts = [(s, d[quantity][0], d[quantity][1], d[quantity][2]) for s, d in stats.items()
+           if math.isfinite(d[quantity][0])]
     pts = sorted(pts)[:n_finest]
     if len(pts) < 2:
-        return {"value": math.nan, "u": math.nan, "rungs": [p[0] for p in pts], "slope": math.nan}
+        return {"value": math.nan, "u": math.nan, "rungs": [p[0] for p in pts], "slope": math.nan, "se": math.nan}
     s = np.array([p[0] for p in pts])
     y = np.array([p[1] for p in pts])
+    rel = np.array([p[2] for p in pts], float)
+    n = np.array([p[3] for p in pts], float)
+    pooled = [r for r, k in zip(rel, n) if k > 1 and math.isfinite(r)]
+    all_spreads = [d[quantity][1] for d in stats.values() if d[quantity][2] > 1 and math.isfinite(d[quantity][1])]
+    fill = float(np.median(pooled or all_spreads)) if (pooled or all_spreads) else math.nan
+    rel = np.where(np.isfinite(rel) & (n > 1), rel, fill)
+    sigma = 0.5 * rel * np.abs(y) / np.sqrt(np.maximum(n, 1.0))
     A = np.stack([np.ones_like(s), s - 1.0], axis=1)
     coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-    dof = len(pts) - 2
     se = math.nan
-    if dof > 0:
+    if len(pts) > 2:
         res = y - A @ coef
-        cov = float(res @ res) / dof * np.linalg.inv(A.T @ A)
-        se = math.sqrt(cov[0, 0])
-    finest_spread = pts[0][2] if math.isfinite(pts[0][2]) else 0.0
-    half_range = 0.5 * finest_spread * abs(pts[0][1])
-    u = math.sqrt((se if math.isfinite(se) else 0.0) ** 2 + half_range ** 2)
-    if not math.isfinite(se) and half_range == 0:
-        u = math.nan
+        se = math.sqrt(float(res @ res) / (len(pts) - 2) * np.linalg.inv(A.T @ A)[0, 0])
+    v_prop = math.nan
+    if np.all(np.isfinite(sigma)) and np.all(sigma > 0):
+        W = np.diag(1.0 / sigma ** 2)
+        v_prop = float(np.linalg.inv(A.T @ W @ A)[0, 0])
+    parts = [v for v in (v_prop, se * se if math.isfinite(se) else math.nan) if math.isfinite(v)]
+    u = math.sqrt(sum(parts)) if parts else math.nan
     return {"value": float(coef[0]), "u": u, "rungs": [float(x) for x in s], "slope": float(coef[1]), "se": se}
 
 
@@ -440,22 +457,32 @@ def _markdown(runs, summary, profile, paper_step_seconds, lad) -> str:
                   f"({'within' if math.isfinite(z) and abs(z) <= 2 else 'outside'} two standard errors)."]
     L += ["", "## Carried to scale 1 (matched state)", "",
           "A line in s through the finest three rungs, read at s = 1 (first-order Richardson); uncertainty: the "
-          "intercept's standard error and the finest rung's half-range. The profile scale's deviation from it "
-          "is its discretisation error (discretisation.csv).", "",
-          f"| quantity | scale {summary['profile_scale']:g} | finest rungs | at scale 1 | +- | profile error |",
-          "|---|---|---|---|---|---|"]
+          "rung means' standard errors (half-range / sqrt(runs); a rung of one run takes the median spread of the "
+          "others) through the weighted line, with the scatter of the means about the line. The profile scale's "
+          "deviation from it is its discretisation error (discretisation.csv); 'within' when that deviation is "
+          "inside the profile rung's own spread plus the extrapolation's uncertainty.", "",
+          f"| quantity | scale {summary['profile_scale']:g} | finest rungs | at scale 1 | +- | profile error | "
+          "within the noise? |", "|---|---|---|---|---|---|---|"]
     near = min(own, key=lambda s: abs(s - summary["profile_scale"])) if own else None
     for q, e in summary["extrapolated"].items():
         unit = QUANTITIES[q][1]
         L.append(f"| {QUANTITIES[q][2]} | {_fmt(own[near][q][0], unit) if near is not None else '-'} | "
                  f"{', '.join(format(s, 'g') for s in e['rungs'])} | {_fmt(e['value'], unit)} | "
-                 f"{_fmt(e['u'], unit)} | {_pct(summary['profile_error'][q])} |")
+                 f"{_fmt(e['u'], unit)} | {_pct(summary['profile_error'][q])} | {_within(own, near, e, q)} |")
     h1 = summary["extrapolated"]["horizon"]
     if math.isfinite(paper_step_seconds):
         L += ["", "## The paper's 3e6 steps at scale 1", "",
               f"3e6 paper-style steps at scale 1 are {paper_step_seconds:.1f} s; the calibrated horizon carried "
               f"to scale 1 is {_fmt(h1['value'], 's')} +- {_fmt(h1['u'], 's')} of paper time."]
     return "\n".join(L) + "\n"
+
+
+def _within(own, near, e, q) -> str:
+    if near is None or not math.isfinite(e["value"]) or not math.isfinite(e["u"]):
+        return "-"
+    m, spread, _ = own[near][q]
+    tol = e["u"] + (0.5 * spread * abs(m) if math.isfinite(spread) else 0.0)
+    return "yes" if abs(m - e["value"]) <= tol else "no"
 
 
 def _plot(runs, summary, path):
