@@ -233,7 +233,8 @@ def anchor_horizon(ev: Evaluation):
     fall = 1.0 - f / s
     reps = ", ".join(f"{x:.3g}" for x in ev.horizon.replicate_times) if ev.horizon.replicate_times else "-"
     ours = (f"baseline peak ({rule}): surge {kpa(s)}, at the reading time {kpa(f)} ({100 * fall:.1f} % down; "
-            f"{100 * PAPER_FALL:.1f} % at the calibrated horizon by construction); replicate horizons {reps} s; "
+            f"the calibrated horizon is the median time at which the replicates' peaks have fallen "
+            f"{100 * PAPER_FALL:.1f} %, by construction); replicate horizons {reps} s; "
             f"the surge stated beside the paper's {PAPER_SURGE_PA / 1e3:.0f} kPa")
     return Verdict(ours, band.contains(PAPER_SURGE_PA), s, band.u, PAPER_SURGE_PA,
                    uncertainty=band.text(1e-3, "kPa"),
