@@ -62,6 +62,13 @@ class _Unreadable(Exception):
     """A checkpoint file that cannot be read back (cut short, corrupt)."""
 
 
+def _why(exc) -> str:
+    """The reason in a refusal of ``open_artefact`` (what follows 'expected ...; ')."""
+    if isinstance(exc, ConfigError):
+        return str(exc.allowed).split("; ", 1)[-1]
+    return str(exc)
+
+
 def case_fingerprint(run: RunConfig, case, bed_path) -> str:
     """Hash of everything a case's result depends on (guards resuming a foreign checkpoint)."""
     with h5py.File(bed_path, "r") as f:
@@ -174,10 +181,11 @@ class CaseRun:
             return []
         return sorted(self.work_dir.glob("checkpoint_*.h5"))
 
-    def _own_checkpoints(self):
+    def _own_checkpoints(self, unreadable=None):
         """The checkpoints in the work dir that this very case wrote (same fingerprint:
         config, bed, case and replicate; same source revision and kernel digest) and
-        whose attributes can be read, newest first. Others are skipped with a log line."""
+        whose attributes can be read, newest first. Others are skipped with a log line;
+        ``unreadable(path, why)``, when given, is told of each that cannot be read."""
         from ..io import git_revision
         revision = git_revision()
         for path in reversed(self._checkpoints()):
@@ -187,7 +195,11 @@ class CaseRun:
                     same_code = (f.attrs.get("git_revision", revision) == revision
                                  and f.attrs.get("kernel_digest", KERNEL_DIGEST) == KERNEL_DIGEST)
             except (ConfigError, OSError) as exc:
-                log.warning("checkpoint %s cannot be read, skipped (%s)", path.name, exc)
+                why = _why(exc)
+                if unreadable is not None:
+                    unreadable(path, why)
+                else:
+                    log.warning("checkpoint %s cannot be read, skipped (%s)", path.name, why)
                 continue
             if mine and same_code:
                 yield path
@@ -209,15 +221,17 @@ class CaseRun:
         checkpoint that can be read back (``resume`` True: the newest of the work dir,
         refused when it is another case's; ``"auto"``: this case's own), or None. A
         checkpoint that cannot be read is skipped for the one before it and removed."""
-        candidates = self._own_checkpoints() if resume == "auto" else reversed(self._checkpoints())
+        def skip(path, why):
+            log.warning("checkpoint %s cannot be read (%s): skipped for the one before it, and removed", path, why)
+            path.unlink(missing_ok=True)
+
+        candidates = self._own_checkpoints(skip) if resume == "auto" else reversed(self._checkpoints())
         fresh = coupling.state() if coupling is not None else None  # undone if a file fails half-read
         for path in candidates:
             try:
                 loaded = self._load_checkpoint(path, coupling, snap_steps)
             except _Unreadable as exc:
-                log.warning("checkpoint %s cannot be read (%s): skipped for the one before it, and removed",
-                            path, exc)
-                path.unlink(missing_ok=True)
+                skip(path, exc)
                 if coupling is not None:
                     coupling.restore(fresh)
                 continue
@@ -389,7 +403,7 @@ class CaseRun:
             f = open_artefact(path, CHECKPOINT_KIND, "checkpoint")
         except ConfigError as exc:
             if exc.value == str(path) and Path(path).is_file():
-                raise _Unreadable(exc.allowed) from None
+                raise _Unreadable(_why(exc)) from None
             raise
         with f:
             if f.attrs.get("fingerprint") != self.fingerprint:
