@@ -14,7 +14,7 @@
 # your site wants them. Other batch systems: replace the three commands, e.g.
 #   Torque: qsub -N smk.{rule} -l nodes=1:ppn={threads},mem={resources.mem_mb}mb,walltime={resources.runtime}:00 -j oe -o {log}.cluster -V
 #   SGE:    qsub -terse -cwd -V -N smk.{rule} -pe smp {threads} -l h_vmem={resources.mem_mb}M,h_rt={resources.runtime}:00 -j y -o {log}.cluster
-#   LSF:    bsub -J smk.{rule} -n {threads} -M {resources.mem_mb}M -W {resources.runtime} -o {log}.cluster
+#   LSF:    bsub -J smk.{rule} -n {threads} -M {resources.mem_mb}M -W {resources.runtime} -wa TERM -wt 2 -o {log}.cluster
 # with a status command that prints exactly one of running, success, failed for a job id
 # (pbs-status.py shows how) and the system's cancel command.
 
@@ -28,6 +28,17 @@ cluster-generic-submit-cmd: >-
   -l walltime={resources.runtime}:00
   -j oe -o {log}.cluster -V
 cluster-generic-status-cmd: pbs-status.py
+# Grace period. PBS Pro / OpenPBS sends SIGTERM to a job at its walltime and SIGKILL the
+# queue's kill_delay later (PBS's default 10 s; an administrator sets it per queue, e.g.
+# `qmgr -c "set queue workq kill_delay = 120"`); qsub has no option to signal earlier.
+# `leakdem case` stops at its next safe step on SIGTERM, writes a checkpoint of it and
+# exits 143, and the retry resumes there (--auto-resume). That takes about 1 s at
+# particle_scale 3 (measured: a checkpoint of 18.8 MB in 0.7-0.8 s, SIGTERM to exit
+# 1.0 s) and ~20 s at the paper's scale (estimated: 180-320 MB), so a queue running
+# paper-scale cases needs kill_delay >= 60 s; with 10 s such a case is killed before its
+# checkpoint is written and its retry resumes from the last periodic checkpoint instead
+# (leakage.checkpoint_interval). LSF signals earlier itself: `-wa TERM -wt 2` (above)
+# sends SIGTERM 2 minutes before the run limit.
 cluster-generic-cancel-cmd: qdel
 jobs: 50                          # jobs queued or running at once
 seconds-between-status-checks: 30
