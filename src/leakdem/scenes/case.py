@@ -65,7 +65,9 @@ class _Unreadable(Exception):
 def _why(exc) -> str:
     """The reason in a refusal of ``open_artefact`` (what follows 'expected ...; ')."""
     if isinstance(exc, ConfigError):
-        return str(exc.allowed).split("; ", 1)[-1]
+        why = str(exc.allowed).split("; ", 1)[-1]
+        inner = "it cannot be read ("
+        return why[len(inner):-1] if why.startswith(inner) and why.endswith(")") else why
     return str(exc)
 
 
