@@ -194,6 +194,9 @@ def test_sigterm_at_a_random_moment_of_a_wet_case_then_the_retry_resumes(tiny, t
     assert "--auto-resume" in (REPO / "workflow" / "rules" / "cases.smk").read_text()
     assert main(["-q", *argv, "--out", str(out)]) == EXIT_OK
     n = assert_same_artefact(ref, out)
+    from leakdem._kernel_cache import DIGEST
+    with h5py.File(out) as f:  # the kernels' digest, beside the git revision
+        assert f.attrs["kernel_digest"] == DIGEST and "git_revision" in f.attrs
     print(f"SIGTERM {delay:.3f} s after the first kernel call, at step {where['signal_step']}; checkpoint at "
           f"step {stopped} ({stopped - where['signal_step']} steps later; {out_every} steps per output "
           f"interval); resumed there, 0 steps repeated; {n} datasets equal")

@@ -309,6 +309,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_convergence_parser(sub)
     add_ladder_parser(sub)
     add_sweep_parser(sub)
+    for parser in sub.choices.values():  # every subcommand's help ends with the exit statuses
+        if not parser.epilog:
+            parser.epilog = EXIT_CODES
     return ap
 
 
