@@ -535,18 +535,25 @@ def add_convergence_parser(sub) -> None:
     c.set_defaults(func=cmd_convergence)
 
 
+def parse_runs(items, plan) -> dict:
+    """``{name: artefact}`` from the ``--run NAME=ARTEFACT`` options of a study's command;
+    a name the plan does not have is refused by the option."""
+    paths = {}
+    for item in items:
+        name, sep, path = item.partition("=")
+        if not sep or name not in plan:
+            raise ConfigError("--run", item, f"NAME=ARTEFACT with NAME one of {sorted(plan)}")
+        paths[name] = path
+    return paths
+
+
 def cmd_convergence(args) -> int:
     import yaml
 
     config = yaml.safe_load(args.config.read_text())
     conv = ConvergenceConfig.from_dict(config.get("convergence"))
     plan = plan_variants(config, conv)
-    paths = {}
-    for item in args.run:
-        name, sep, path = item.partition("=")
-        if not sep or name not in plan:
-            raise ConfigError("--run", item, f"NAME=ARTEFACT with NAME one of {sorted(plan)}")
-        paths[name] = path
+    paths = parse_runs(args.run, plan)
     missing = sorted(set(plan) - set(paths))
     if missing:
         raise ConfigError("--run", sorted(paths), f"every planned run; missing {missing}")

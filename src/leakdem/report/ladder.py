@@ -36,7 +36,7 @@ import numpy as np
 
 from ..config import section_from_dict
 from ..errors import ConfigError
-from .convergence import Variant
+from .convergence import Variant, parse_runs
 
 __all__ = ["LadderConfig", "plan_ladder", "read_ladder_run", "fit_time_exponent", "extrapolate",
            "summarise_ladder", "write_ladder", "QUANTITIES", "BEVERLOO_EXPONENT"]
@@ -209,10 +209,15 @@ def read_ladder_run(path, scale: float, benchmark=None) -> dict:
     with h5py.File(path, "r") as f:
         for k in COST:
             out[k] = float(f.attrs.get(k, math.nan)) if k != "cpu_seconds" else math.nan
-    if benchmark is not None and Path(benchmark).exists():
-        import pandas as pd
-        b = pd.read_csv(benchmark, sep="\t")
-        out["cpu_seconds"] = float(b["cpu_time"].iloc[-1])
+    # A run the ladder reuses from its profile (results/<profile>/cases/KEY.h5) has its
+    # benchmark beside the profile's own (results/<profile>/benchmarks/cases/KEY.tsv).
+    own_bench = Path(path).parent.parent / "benchmarks" / "cases" / f"{Path(path).stem}.tsv"
+    for b_path in (benchmark, own_bench):
+        if b_path is not None and Path(b_path).exists():
+            import pandas as pd
+            b = pd.read_csv(b_path, sep="\t")
+            out["cpu_seconds"] = float(b["cpu_time"].iloc[-1])
+            break
     out["_run"] = r
     return out
 
@@ -544,12 +549,7 @@ def cmd_ladder(args) -> int:
     config = yaml.safe_load(args.config.read_text())
     lad = LadderConfig.from_dict(config.get("ladder"))
     plan = plan_ladder(config, lad)
-    paths = {}
-    for item in args.run:
-        name, sep, path = item.partition("=")
-        if not sep or name not in plan:
-            raise ConfigError("--run", item, f"NAME=ARTEFACT with NAME one of {sorted(plan)}")
-        paths[name] = path
+    paths = parse_runs(args.run, plan)
     if len({plan[n].value for n in paths}) < 3:
         raise ConfigError("--run", sorted(paths), "runs of at least three rungs")
     bench = args.benchmark_dir
