@@ -439,16 +439,19 @@ def _markdown(runs, summary, profile, paper_step_seconds, lad) -> str:
                 cells.append(_fmt(m, unit) + (f" (+-{100 * sp / 2:.1f} %)" if math.isfinite(sp) else ""))
             L.append(f"| {rung_label(s)} | {n} | " + " | ".join(cells) + " |")
         L.append("")
-    L += ["## Cost of every rung", "", "| scale | disks | runs | CPU s per run | particle-steps per run |",
-          "|---|---|---|---|---|"]
+    L += ["## Cost of every rung", "",
+          "Per run, as it ran (a run reused from the profile lasts the profile's whole leakage duration).", "",
+          "| scale | disks | runs | paper s run | CPU s per run | particle-steps per run |",
+          "|---|---|---|---|---|---|"]
     for s in sorted({r["scale"] for r in runs}, reverse=True):
         rr = [r for r in runs if r["scale"] == s]
         cpu = [r["cpu_seconds"] for r in rr if math.isfinite(r.get("cpu_seconds", math.nan))]
         ps = [r["particle_steps"] for r in rr if math.isfinite(r.get("particle_steps", math.nan))]
         nd = [r["n_particles_initial"] for r in rr if math.isfinite(r.get("n_particles_initial", math.nan))]
-        L.append(f"| {rung_label(s)} | {int(np.median(nd)):,} | {len(rr)} | "
+        span = np.mean([r["t_end"] * s ** BEVERLOO_EXPONENT for r in rr])
+        L.append(f"| {rung_label(s)} | {int(np.median(nd)):,} | {len(rr)} | {span:.0f} | "
                  f"{(f'{np.mean(cpu):,.0f}' if cpu else '-')} | {(f'{np.mean(ps):.3g}' if ps else '-')} |"
-                 if nd else f"| {rung_label(s)} | - | {len(rr)} | - | - |")
+                 if nd else f"| {rung_label(s)} | - | {len(rr)} | {span:.0f} | - | - |")
     L += ["", "## The time law", "",
           "t_scaled = c * s^-alpha at fixed eroded mass, settlement (25, 50, 75, 100 % of the median at the "
           "horizons) and at the own horizon; least squares on log t, one intercept per level; +- one standard "
