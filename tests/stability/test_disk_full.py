@@ -19,7 +19,7 @@ from leakdem.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_WRITE_FAILED, main
 from leakdem.errors import InstabilityError
 from leakdem.scenes.case import CaseRun
 
-from test_signals import assert_same_artefact  # noqa: E402  (this folder is on sys.path)
+from test_signals import assert_same_artefact, one_revision  # noqa: E402,F401  (this folder is on sys.path)
 
 ENOSPC = OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 

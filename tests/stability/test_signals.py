@@ -3,7 +3,7 @@
 A case stops at its next safe step after the signal, writes a checkpoint of that step and
 exits with 143 (SIGTERM) or 130 (SIGINT); the same command with --auto-resume continues
 from it and writes an artefact whose every dataset equals, bit for bit, that of a run
-never stopped (attributes too, but wall-clock ones). Bed, shear and calibrate keep no
+never stopped (attributes too, but the wall-clock and provenance ones). Bed, shear and calibrate keep no
 checkpoint: they stop between two kernel calls with the same statuses and write nothing.
 """
 from __future__ import annotations
@@ -27,21 +27,35 @@ from leakdem.dem import Simulation
 from leakdem.scenes.case import CaseRun
 
 REPO = Path(__file__).resolve().parents[2]
-# Attributes that hold wall-clock time or memory, the only ones two runs may differ in.
+# Attributes that hold wall-clock time or memory, or provenance (which code, which
+# versions): the only ones two runs may differ in.
 WALL_CLOCK = {"wall_seconds", "timings_json", "peak_rss_mb"}
+PROVENANCE = {"git_revision", "kernel_digest", "leakdem_version", "versions", "numba_threads"}
 SEED = 20261222
+# The revision every run here records: a commit made in the checkout while a test runs
+# must not make its resumed run "of another source revision".
+REVISION = "test-revision"
+
+
+@pytest.fixture(autouse=True)
+def one_revision():
+    """(A monkeypatch of its own: the tests' ``monkeypatch.undo()`` leaves it in place.)"""
+    import leakdem.io
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(leakdem.io, "git_revision", lambda: REVISION)
+        yield
 
 
 def contents(path) -> tuple[dict, dict]:
     """Every dataset (name -> array) and every attribute ((object, name) -> value) but the
-    wall-clock ones."""
+    wall-clock and provenance ones."""
     data, attrs = {}, {}
     with h5py.File(path, "r") as f:
         def visit(name, obj):
             if isinstance(obj, h5py.Dataset):
                 data[name] = obj[()]
             for k, v in obj.attrs.items():
-                if k not in WALL_CLOCK:
+                if k not in WALL_CLOCK | PROVENANCE:
                     attrs[(name, k)] = v
         visit("/", f)
         f.visititems(visit)
@@ -136,6 +150,8 @@ def test_a_second_signal_stops_at_once():
 # after the first kernel call; where the run stood then is printed for the test.
 DRIVER = textwrap.dedent('''
     import json, os, signal, sys, threading
+    import leakdem.io
+    leakdem.io.git_revision = lambda: "test-revision"  # as the tests' own runs record
     from leakdem.cli import main
     from leakdem.dem import Simulation
     delay, signame, report = float(sys.argv[1]), sys.argv[2], sys.argv[3]
@@ -196,7 +212,7 @@ def test_sigterm_at_a_random_moment_of_a_wet_case_then_the_retry_resumes(tiny, t
     n = assert_same_artefact(ref, out)
     from leakdem._kernel_cache import DIGEST
     with h5py.File(out) as f:  # the kernels' digest, beside the git revision
-        assert f.attrs["kernel_digest"] == DIGEST and "git_revision" in f.attrs
+        assert f.attrs["kernel_digest"] == DIGEST and f.attrs["git_revision"] == REVISION
     print(f"SIGTERM {delay:.3f} s after the first kernel call, at step {where['signal_step']}; checkpoint at "
           f"step {stopped} ({stopped - where['signal_step']} steps later; {out_every} steps per output "
           f"interval); resumed there, 0 steps repeated; {n} datasets equal")
