@@ -152,6 +152,7 @@ def write_peak_location(study: Study, path, peak_rule: str = DEFAULT_PEAK_RULE):
             half = 0.5 * smoothing_window(ts)
             xa = r.axis(g)[0]
             w = peak_window(r, g)
+            jammed = r.has("removed/t") and r.opening_jammed()
             cell = float(np.median(np.diff(r.fine_stress()[1])))
             for name, (v, px, pz) in tr.items():
                 low = (np.abs(pz - w.z_min) <= 0.5 * cell + 1e-9) & (np.abs(px - w.x_axis) <= w.half_width + 1e-9)
@@ -171,7 +172,7 @@ def write_peak_location(study: Study, path, peak_rule: str = DEFAULT_PEAK_RULE):
                 sh = _shares(zones, sel)
                 zmed = float(np.nanmedian(pz[sel])) if sel.any() and np.isfinite(pz[sel]).any() else math.nan
                 crown = float(g["pipe_z"]) + 0.5 * D
-                parts.append(f"| {' = '.join(r.names)} | {r.seed} | {name} | {sh['n']} | "
+                parts.append(f"| {' = '.join(r.names)}{' (jammed)' if jammed else ''} | {r.seed} | {name} | {sh['n']} | "
                              + " | ".join("" if not math.isfinite(sh[k]) else f"{100 * sh[k]:.0f}" for k in ZONES)
                              + f" | {100 * float(np.mean(low[sel])) if sel.any() else math.nan:.0f}"
                              + f" | {val / 1e3:.1f} | {zmed:.2f} | {(zmed - crown) / D:.2f} |")
