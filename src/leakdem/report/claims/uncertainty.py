@@ -107,9 +107,12 @@ def _combine(rel_rep, rel_disc, factor=1.0):
     return math.sqrt((factor * rel_rep) ** 2 + (rel_disc or 0.0) ** 2)
 
 
-def _note(rep_note, disc, quantity, own: bool):
-    who = "the baseline's replicates" if own else "the baseline's relative spread"
-    return f"{who}: {rep_note}; {disc.note(quantity)}"
+def _note(rel_rep, rep_note, disc, quantity, own: bool):
+    if rel_rep is None:
+        rep = rep_note
+    else:
+        rep = f"baseline replicates' range {100 * rel_rep:.1f} %" + ("" if own else " (the baseline's, for this case)")
+    return f"{rep}; {disc.note(quantity)}"
 
 
 def single(value: float, rel_rep: float | None, rep_note: str, disc: Discretisation, quantity: str,
@@ -117,11 +120,11 @@ def single(value: float, rel_rep: float | None, rep_note: str, disc: Discretisat
     """One case's value; ``rel_rep`` its relative replicate spread (the baseline's: ``own``
     says whether this value is the baseline's own)."""
     rel = _combine(rel_rep, disc.get(quantity))
-    return Band(value, abs(value) * rel, _note(rep_note, disc, quantity, own))
+    return Band(value, abs(value) * rel, _note(rel_rep, rep_note, disc, quantity, own))
 
 
 def change(r: float, rel_rep: float | None, rep_note: str, disc: Discretisation, quantity: str) -> Band:
     """A relative change between two cases, ``r = a / b - 1``: replicate part sqrt(2) x the
     relative spread (two realisations), discretisation once."""
     rel = _combine(rel_rep, disc.get(quantity), math.sqrt(2.0))
-    return Band(r, abs(1.0 + r) * rel, "two cases, sqrt(2) x " + _note(rep_note, disc, quantity, False))
+    return Band(r, abs(1.0 + r) * rel, "two cases: sqrt(2) x " + _note(rel_rep, rep_note, disc, quantity, True))
