@@ -49,4 +49,5 @@ rule all:
     input:
         REPORT,
         CLAIMS,
+        PEAK_LOCATION,
         FIGURE_FILES,
