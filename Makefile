@@ -46,6 +46,7 @@ DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/runs/fig06_defa
                results/default/figures/fig07_displacement_maps.png:docs/runs/fig07_default.png:make+reproduce \
                results/default/claims_vs_horizon.png:docs/runs/claims_vs_horizon_default.png:make+reproduce \
                results/default/claims.md:docs/runs/claims_default.md:make+reproduce \
+               results/default/peak_location.md:docs/runs/peak_location.md:make+reproduce \
                results/default/convergence/convergence.md:docs/runs/convergence_default.md:snakemake+-j2+convergence \
                results/default/convergence/convergence.png:docs/runs/convergence_default.png:snakemake+-j2+convergence \
                results/sleep_study/convergence/convergence.md:docs/runs/convergence_sleep_default.md:snakemake+-j2+convergence+--configfile+config/config.yaml+config/examples/sleep_study.yaml \
