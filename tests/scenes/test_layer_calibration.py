@@ -122,7 +122,7 @@ def test_a_layer_calibrates_to_its_own_target_and_a_stale_artefact_is_refused(tm
     # `leakdem calibrate --layer 1` searches towards the layer's target.
     seen = {}
 
-    def fake_run(cfg, sc, cal):
+    def fake_run(cfg, sc, cal, workers=1):
         seen["target"], seen["friction"] = cal.target_deg, cfg.contact.friction
         raise RuntimeError("stop before any simulation")
 

@@ -2,6 +2,7 @@
 above it, no water, an opening too narrow to erode, particles thrown out of the box, and
 a bed emptied around the opening. Each run finishes (or is refused before any work), stays
 finite and keeps its mass balance."""
+import dataclasses
 import logging
 
 import h5py
@@ -148,8 +149,11 @@ def test_particles_thrown_out_of_the_box_are_logged_as_escaped(tiny, monkeypatch
 def test_bed_emptied_around_the_opening(tiny):
     """No particle within 3 mean diameters of the opening's centre: the fluid cells there
     are empty (porosity clipped to n_max), the sand above falls into the void, the run
-    finishes with finite fields, heads within the fixed heads and mass balance."""
+    finishes with finite fields, heads within the fixed heads and mass balance. Centre
+    binning, whose cells see only the disks whose centres they hold (the kernel porosity
+    spreads the neighbours' area 4 diameters into the void)."""
     run = tiny.run()
+    run = dataclasses.replace(run, seepage=dataclasses.replace(run.seepage, porosity_method="centre"))
     g = run.scene.geometry
     d = run.scene.particles.mean_diameter
     sim = load_bed_state(tiny.bed)

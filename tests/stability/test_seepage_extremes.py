@@ -40,7 +40,10 @@ GAMMA_W = 1000.0 * 9.81
 
 @pytest.fixture(scope="module")
 def params():
-    run = RunConfig.from_dict({"particles": {"particle_scale": 3.0},
+    # The centre binning: its raw porosity overshoots both bounds in cells near a disk's
+    # size, which is what these extremes exercise (the default kernel porosity is smooth:
+    # tests/seepage/test_seepage_kernel.py).
+    run = RunConfig.from_dict({"particles": {"particle_scale": 3.0}, "seepage": {"porosity_method": "centre"},
                                "cases": {"x": {"defect_width": 0.10, "gwl": 4.0}}})
     p = seepage_params(run, run.cases["x"], run.opening_width(run.cases["x"]))
     assert p.defect_width == pytest.approx(0.30) and p.gwl == 4.0 and p.width == 8.0

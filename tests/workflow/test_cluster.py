@@ -129,7 +129,7 @@ def test_generic_profile_runs_a_sweep_through_submit_and_status(tmp_path):
         raise AssertionError(f"cluster run failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}\n{logs}")
     reqs = {r["N"]: r for r in _requests(env)}
     assert set(reqs) == {"smk.calibrate", "smk.bed", "smk.case", "smk.sweep"}
-    assert reqs["smk.calibrate"]["resources"]["ncpus"] == "1"
+    assert reqs["smk.calibrate"]["resources"]["ncpus"] == "2"      # two normal stresses at a time
     assert reqs["smk.bed"]["resources"]["ncpus"] == "2"            # the rule's threads
     assert reqs["smk.case"]["resources"]["ncpus"] == "1"
     for r in reqs.values():
@@ -200,7 +200,7 @@ def test_profile_names_only_existing_rules_and_resources(profile):
     # Every rule that runs a simulation or reads the artefacts declares what it needs;
     # the study tables are small.
     for rule, res in rules.items():
-        if rule not in ("all", "sweep", "convergence"):
+        if rule not in ("all", "sweep", "convergence", "ladder"):
             assert res == {"mem_mb", "runtime"}, rule
 
 

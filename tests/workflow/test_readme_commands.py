@@ -51,6 +51,7 @@ keeps this list equal to what is parsed):
     snakemake -j2 --configfile my-sweep.yaml sweep   (documented as failing)
     snakemake -j2 --configfile FILE --config overwrite=true
     snakemake -j1 results/default/bed.h5
+    snakemake --unlock --configfile config/smoke.yaml
     snakemake --profile profiles/slurm --configfile config/paper.yaml
     snakemake --profile profiles/slurm sweep --configfile my-sweep.yaml
     snakemake --profile profiles/slurm -n
@@ -60,6 +61,7 @@ keeps this list equal to what is parsed):
     leakdem case --help
     leakdem info case2.h5 [--json]
     leakdem info ARTEFACT.h5
+    leakdem info FILE
     make test, make reproduce, make test PYTHON=python3.12, make reproduce CORES=8,
     make install, make install PYTHON=python3.13, make bench, make docs, make docs-figures,
     make docs-table
