@@ -141,3 +141,15 @@ def test_the_ladder_target_plans_its_own_runs_and_reuses_the_profiles(workflow_c
     assert counts["ladder_bed"] == 13
     assert counts["case"] == 4
     assert counts["ladder"] == 1
+
+
+def test_the_fine_profile_is_the_default_at_the_ladders_scale_2(workflow_copy):
+    fine = yaml.safe_load((REPO / "config" / "fine.yaml").read_text())
+    default = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    assert fine["particles"]["particle_scale"] == 2.0 and fine["profile"] == "fine"
+    for key in ("profile", "description", "particles"):
+        fine.pop(key), default.pop(key)
+    assert fine == default  # nothing else differs
+    counts = job_counts(run_snakemake(workflow_copy, "-n", "--configfile", "config/fine.yaml", "--quiet",
+                                      "rules").stdout)
+    assert counts["case"] == 8 and counts["bed"] == 1 and counts["bed_replicate"] == 3
