@@ -398,10 +398,11 @@ def write_ladder(runs: list[dict], summary: dict, out_dir, profile: str = "", pa
             row[k] = r.get(k, math.nan)
         rows.append(row)
     pd.DataFrame(rows).to_csv(out / "ladder.csv", index=False)
-    disc = []
+    from .claims.uncertainty import QUANTITIES as CLAIM_QUANTITIES
+    disc = []  # the quantities the claims read (the recorded domain peak is not one)
     for q, e in summary["extrapolated"].items():
         err = summary["profile_error"][q]
-        if math.isfinite(err):
+        if math.isfinite(err) and q in CLAIM_QUANTITIES:
             disc.append({"quantity": q, "rel_error": err,
                          "source": f"ladder: particle_scale {summary['profile_scale']:g} against the line through "
                                    f"scales {', '.join(format(s, 'g') for s in e['rungs'])} at 1"})
