@@ -522,17 +522,22 @@ def add_convergence_parser(sub) -> None:
                     "deviations in %) and convergence.png (CPU seconds against deviation). The runs "
                     "expected are planned from the config's 'convergence' section; every one must "
                     "be given with --run.")
+    add_study_arguments(c, "particle_scale-2", "convergence.csv, convergence.md and convergence.png")
+    c.set_defaults(func=cmd_convergence)
+
+
+def add_study_arguments(c, example: str, outputs: str) -> None:
+    """The options every study's command takes: the config, its runs, where its outputs go
+    and the runs' benchmark files."""
     c.add_argument("--config", required=True, type=Path,
                    help="the profile's effective config (YAML; results/<profile>/config.yaml)")
     c.add_argument("--run", action="append", default=[], metavar="NAME=ARTEFACT",
-                   help="one run of the study (name as planned, e.g. particle_scale-2) and its case "
+                   help=f"one run of the study (name as planned, e.g. {example}) and its case "
                         "artefact (.h5); repeat for every run")
-    c.add_argument("--out-dir", required=True, type=Path,
-                   help="where convergence.csv, convergence.md and convergence.png go")
+    c.add_argument("--out-dir", required=True, type=Path, help=f"where {outputs} go")
     c.add_argument("--benchmark-dir", type=Path,
                    help="Snakemake benchmark files case_NAME.tsv, for the CPU seconds of each run "
                         "(without it the CPU column is empty)")
-    c.set_defaults(func=cmd_convergence)
 
 
 def parse_runs(items, plan) -> dict:

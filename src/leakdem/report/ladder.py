@@ -36,7 +36,7 @@ import numpy as np
 
 from ..config import section_from_dict
 from ..errors import ConfigError
-from .convergence import Variant, parse_runs
+from .convergence import Variant, add_study_arguments, parse_runs
 
 __all__ = ["LadderConfig", "plan_ladder", "read_ladder_run", "fit_time_exponent", "extrapolate",
            "summarise_ladder", "write_ladder", "QUANTITIES", "BEVERLOO_EXPONENT"]
@@ -283,10 +283,9 @@ def rung_stats(runs: list[dict], reading: str) -> dict:
         flow = [r for r in runs if r["scale"] == s and not r["jammed"] and r.get(reading)]
         d = {}
         for q in QUANTITIES:
-            vals = np.array([r[reading].get(q, math.nan) if q != "horizon" or reading != "own" else r["horizon"]
-                             for r in flow], float)
-            if reading == "own" and q == "horizon":
-                vals = np.array([r["horizon"] for r in flow], float)
+            # the own horizon is a result of the run, not of its state at a reading time
+            own_horizon = reading == "own" and q == "horizon"
+            vals = np.array([r["horizon"] if own_horizon else r[reading].get(q, math.nan) for r in flow], float)
             vals = vals[np.isfinite(vals)]
             if vals.size:
                 m = float(vals.mean())
@@ -537,13 +536,7 @@ def add_ladder_parser(sub) -> None:
         description="The particle-size ladder (workflow target `ladder`): every run read at its own calibrated "
                     "horizon and at a matched paper time, the time law's exponent fitted, every result carried "
                     "to scale 1. Writes ladder.csv, ladder.md, ladder.png and discretisation.csv.")
-    c.add_argument("--config", required=True, type=Path,
-                   help="the profile's effective config (YAML; results/<profile>/config.yaml)")
-    c.add_argument("--run", action="append", default=[], metavar="NAME=ARTEFACT",
-                   help="one run of the ladder (name as planned, e.g. s2-r0) and its case artefact; repeat")
-    c.add_argument("--out-dir", required=True, type=Path, help="where the outputs go")
-    c.add_argument("--benchmark-dir", type=Path,
-                   help="Snakemake benchmark files case_NAME.tsv, for each run's CPU seconds")
+    add_study_arguments(c, "s2-r0", "ladder.csv, ladder.md, ladder.png and discretisation.csv")
     c.set_defaults(func=cmd_ladder)
 
 
