@@ -86,3 +86,6 @@ ladder:
   replicates: 3
   rung_replicates: {"3": 4, "1.5": 1}   # scale 3: the default run's four; 1.5: one packing (about 1.5 CPU h)
   paper_duration: 32.0          # paper s = scaled s x particle_scale^1.5
+  anchor_particle_scale: 1.0    # the anchor (target `anchor`): case 2 at the paper's disks, first packing
+  anchor_paper_duration: 4.0    # paper s
+  anchor_checkpoint_interval: 0.25   # scaled s between its checkpoints (about 12,000 steps at scale 1)

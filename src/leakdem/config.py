@@ -174,6 +174,9 @@ LIMITS = {
     # Checked by the ladder's own section (leakdem.report.ladder.LadderConfig).
     "ladder.replicates": _ge(1, _INT1),
     "ladder.paper_duration": _gt(0, "paper seconds > 0"),
+    "ladder.anchor_particle_scale": _gt(0, "a particle scale > 0"),
+    "ladder.anchor_paper_duration": _gt(0, "paper seconds > 0"),
+    "ladder.anchor_checkpoint_interval": _gt(0, "scaled seconds > 0"),
 }
 
 # The keys that take names, and the names they take (contact.dashpot_mode and

@@ -16,6 +16,41 @@ from . import __version__
 from ._kernel_cache import DIGEST as KERNEL_DIGEST
 
 
+# What a case computes does not depend on these: reading, reporting and the command line.
+NOT_RUN_CODE = ("report", "cli", "export", "verify", "docs.py", "bench.py", "helpformat.py", "__main__.py")
+
+
+def run_sources(root: Path | None = None) -> list[Path]:
+    """Every source file a simulation's trajectory can depend on: the package but for
+    ``NOT_RUN_CODE``."""
+    root = Path(__file__).resolve().parent if root is None else Path(root)
+    return sorted(p for p in root.rglob("*.py")
+                  if "__pycache__" not in p.parts and p.relative_to(root).parts[0] not in NOT_RUN_CODE)
+
+
+_RUN_DIGEST = {}
+
+
+def run_digest(root: Path | None = None) -> str:
+    """sha256 (16 hex) over the relative path and bytes of every ``run_sources`` file.
+
+    A checkpoint resumes only under the same run digest: a commit that touches the docs,
+    the reports or the CLI leaves a long run's checkpoints valid, an edit of the physics
+    does not (the git revision alone would invalidate them at every commit)."""
+    import hashlib
+    key = str(root)
+    if key not in _RUN_DIGEST:
+        base = Path(__file__).resolve().parent if root is None else Path(root)
+        h = hashlib.sha256()
+        for path in run_sources(base):
+            h.update(path.relative_to(base).as_posix().encode())
+            h.update(b"\0")
+            h.update(path.read_bytes())
+            h.update(b"\0")
+        _RUN_DIGEST[key] = h.hexdigest()[:16]
+    return _RUN_DIGEST[key]
+
+
 def git_revision() -> str:
     """The source tree's git revision, or ``unknown`` outside a checkout."""
     here = Path(__file__).resolve().parent
@@ -37,6 +72,7 @@ def provenance(config: dict, seed: int | None = None) -> dict:
         "git_revision": git_revision(),
         # The compiled kernels' sources (leakdem._kernel_cache): uncommitted edits show here.
         "kernel_digest": KERNEL_DIGEST,
+        "run_digest": run_digest(),
         "config_json": json.dumps(config, sort_keys=True, default=_jsonable),
         "seed": -1 if seed is None else int(seed),
         "numba_threads": int(numba.get_num_threads()),

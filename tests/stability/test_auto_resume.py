@@ -77,3 +77,45 @@ def test_another_cases_checkpoint_is_not_resumed(tiny, tmp_path, monkeypatch, ca
     CaseRun(run, "dry", tiny.bed, ref, work_dir=tmp_path / "w2", progress=False).execute()
     _same(ref, tmp_path / "x.h5")
     assert summary["steps"] > 0
+
+
+def test_a_commit_that_leaves_the_run_code_resumes_and_an_edit_of_it_does_not(tiny, tmp_path, monkeypatch,
+                                                                              caplog):
+    """A long run resumes across commits that touch the docs, reports or CLI (same run
+    digest, other git revision), and not across an edit of the code that computes it."""
+    run = tiny.run()
+    work = tmp_path / "w"
+    _fail_after_checkpoints(monkeypatch, 1)
+    with pytest.raises(InstabilityError):
+        CaseRun(run, "dry", tiny.bed, tmp_path / "x.h5", work_dir=work, progress=False).execute()
+    monkeypatch.undo()
+    (ck,) = work.glob("checkpoint_*.h5")
+    with h5py.File(ck, "r+") as f:
+        digest = f.attrs["run_digest"]
+        f.attrs["git_revision"] = "f" * 40  # committed since, outside the run code
+    cr = CaseRun(run, "dry", tiny.bed, tmp_path / "x.h5", work_dir=work, progress=False)
+    assert cr.own_checkpoint() == ck
+    with h5py.File(ck, "r+") as f:
+        f.attrs["run_digest"] = "0" * 16 if digest != "0" * 16 else "1" * 16  # the physics edited since
+    with caplog.at_level("INFO"):
+        assert cr.own_checkpoint() is None
+    assert "of other run code" in caplog.text
+
+
+def test_the_run_digest_covers_the_physics_and_not_the_reports(tmp_path):
+    import shutil
+
+    from leakdem import io
+    root = tmp_path / "leakdem"
+    shutil.copytree(io.run_sources()[0].parent, root, ignore=shutil.ignore_patterns("__pycache__"))
+    names = {p.relative_to(root).as_posix() for p in io.run_sources(root)}
+    assert {"dem/kernels.py", "seepage/coupling.py", "scenes/case.py", "config.py"} <= names
+    assert not any(n.startswith(("report/", "cli/")) for n in names)
+    d0 = io.run_digest(root)
+    (root / "report" / "ladder.py").write_text("# edited\n")
+    io._RUN_DIGEST.clear()
+    assert io.run_digest(root) == d0
+    with open(root / "seepage" / "coupling.py", "a") as f:
+        f.write("\n# edited\n")
+    io._RUN_DIGEST.clear()
+    assert io.run_digest(root) != d0

@@ -30,7 +30,7 @@ REPO = Path(__file__).resolve().parents[2]
 # Attributes that hold wall-clock time or memory, or provenance (which code, which
 # versions): the only ones two runs may differ in.
 WALL_CLOCK = {"wall_seconds", "timings_json", "peak_rss_mb"}
-PROVENANCE = {"git_revision", "kernel_digest", "leakdem_version", "versions", "numba_threads"}
+PROVENANCE = {"git_revision", "kernel_digest", "run_digest", "leakdem_version", "versions", "numba_threads"}
 SEED = 20261222
 # The revision every run here records: a commit made in the checkout while a test runs
 # must not make its resumed run "of another source revision".

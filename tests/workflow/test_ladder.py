@@ -10,8 +10,8 @@ from snakemake.utils import validate
 
 from conftest import REPO, job_counts, run_snakemake
 from leakdem.errors import ConfigError
-from leakdem.report.ladder import (LadderConfig, extrapolate, fit_time_exponent, plan_ladder, rung_stats,
-                                   BEVERLOO_EXPONENT)
+from leakdem.report.ladder import (LadderConfig, extrapolate, fit_time_exponent, plan_anchor, plan_ladder,
+                                   rung_stats, BEVERLOO_EXPONENT)
 
 
 def _run(scale, alpha, rate=1000.0, jitter=1.0, jammed=False):
@@ -115,10 +115,34 @@ def test_the_plan_gives_every_rung_its_packings_and_the_paper_duration():
     ({"replicates": 0}, "ladder.replicates"),
     ({"rung_replicates": {"7": 1}}, "ladder.rung_replicates.7"),
     ({"paper_duration": 0.0}, "ladder.paper_duration"),
+    ({"anchor_particle_scale": 0.0}, "ladder.anchor_particle_scale"),
+    ({"anchor_paper_duration": -1.0}, "ladder.anchor_paper_duration"),
+    ({"anchor_checkpoint_interval": "often"}, "ladder.anchor_checkpoint_interval"),
 ])
 def test_bad_ladder_settings_are_refused_by_name(data, key):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         LadderConfig.from_dict(data)
+
+
+def test_the_anchor_is_the_ladders_case_at_the_paper_disks_checkpointed_often():
+    cfg = _config()
+    lad = LadderConfig.from_dict({"anchor_particle_scale": 1.0, "anchor_paper_duration": 4.0,
+                                  "anchor_checkpoint_interval": 0.25})
+    (name, v), = plan_anchor(cfg, lad).items()
+    from leakdem.config import RunConfig
+    run = RunConfig.from_dict(v.config)
+    assert name == "anchor-s1" and v.value == 1.0 and v.config["bed"]["seed"] == cfg["bed"]["seed"]
+    assert run.duration() == pytest.approx(4.0) and run.leakage.checkpoint_interval == 0.25
+    assert list(v.config["cases"]) == [lad.case]
+    # the same run as the ladder's first packing would be at that scale, but for its length
+    rung = plan_ladder(cfg, LadderConfig(particle_scale=[1.0, 2.0, 3.0]))["s1-r0"]
+    assert {k: x for k, x in v.config.items() if k != "leakage"} == \
+        {k: x for k, x in rung.config.items() if k != "leakage"}
+
+
+def test_the_anchor_target_runs_its_own_bed_and_case_after_the_ladder(workflow_copy):
+    counts = job_counts(run_snakemake(workflow_copy, "-n", "anchor", "--quiet", "rules").stdout)
+    assert counts["anchor"] == 1 and counts["ladder_case"] == 14 and counts["ladder_bed"] == 14
 
 
 def test_a_dry_case_cannot_be_laddered():

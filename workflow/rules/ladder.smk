@@ -7,23 +7,26 @@
 # e.g. `snakemake -j2 results/default/ladder/cases/s2-r0.h5`.
 # Not part of the default target: the fine rungs cost hours on two cores (ladder.md).
 
-from leakdem.report.ladder import LadderConfig, plan_ladder
+from leakdem.report.ladder import LadderConfig, plan_anchor, plan_ladder
 
 LAD = f"{R}/ladder"
 LAD_STUDY = LadderConfig.from_dict(config["ladder"])
 try:
     LAD_PLAN = plan_ladder(config, LAD_STUDY)
+    ANCHOR_PLAN = plan_anchor(config, LAD_STUDY)
     LAD_ERROR = ""
 except ConfigError as exc:
-    LAD_PLAN, LAD_ERROR = {}, str(exc)
-for _v in LAD_PLAN.values() if not (LAD_ERROR or DRY_RUN) else ():
+    LAD_PLAN, ANCHOR_PLAN, LAD_ERROR = {}, {}, str(exc)
+# Every run the ladder's bed and case rules make: the rungs and the anchor.
+LAD_ALL = {**LAD_PLAN, **ANCHOR_PLAN}
+for _v in LAD_ALL.values() if not (LAD_ERROR or DRY_RUN) else ():
     _write_effective_config(f"{LAD}/configs/{_v.name}.yaml", _v.config)
 
 
 def _ladder_reused(name):
     """The profile's own artefact of this run, where the profile runs the same case at the
     same scale with at least this many packings; else None."""
-    v = LAD_PLAN[name]
+    v = LAD_ALL[name]
     case = LAD_STUDY.case
     if not math.isclose(v.value, float(config["particles"]["particle_scale"])) or case not in CASE_KEYS:
         return None
@@ -32,7 +35,7 @@ def _ladder_reused(name):
 
 
 LAD_RUNS = {n: (_ladder_reused(n) or f"{LAD}/cases/{n}.h5") for n in LAD_PLAN}
-LAD_OWN = [n for n in LAD_PLAN if _ladder_reused(n) is None]
+LAD_OWN = [n for n in LAD_ALL if _ladder_reused(n) is None]
 
 wildcard_constraints:
     rung="|".join(re.escape(n) for n in LAD_OWN) or "no-run",
@@ -43,7 +46,7 @@ def lad_config(wc):
 
 
 def lad_run(wc):
-    return RunConfig.from_dict(LAD_PLAN[wc.rung].config)
+    return RunConfig.from_dict(LAD_ALL[wc.rung].config)
 
 
 rule ladder_bed:
@@ -55,7 +58,7 @@ rule ladder_bed:
     params:
         config=lad_config,
         calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
-        settings=lambda wc: LAD_PLAN[wc.rung].settings,
+        settings=lambda wc: LAD_ALL[wc.rung].settings,
     threads: 1
     resources:
         mem_mb=ARTEFACT_MEM_MB,
@@ -80,7 +83,7 @@ rule ladder_case:
         calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
         case=LAD_STUDY.case,
         work=lambda wc: f"{LAD}/work/{wc.rung}",
-        settings=lambda wc: LAD_PLAN[wc.rung].settings,
+        settings=lambda wc: LAD_ALL[wc.rung].settings,
     # One core per run: two runs share the two cores, and the cost is a single-core figure.
     threads: 1
     resources:
@@ -92,12 +95,16 @@ rule ladder_case:
         f"{LAD}/benchmarks/case_{{rung}}.tsv"
     shell:
         ENV + " leakdem case --config {params.config} --bed {input.bed} {params.calibration} --case {params.case}"
-        " --threads {threads} --work-dir {params.work} --out {output} > {log} 2>&1"
+        " --threads {threads} --work-dir {params.work} --auto-resume --out {output} > {log} 2>&1"
 
 
 if LAD_ERROR:
 
     rule ladder:
+        run:
+            raise ValueError(f"bad input: {LAD_ERROR}")
+
+    rule anchor:
         run:
             raise ValueError(f"bad input: {LAD_ERROR}")
 
@@ -114,9 +121,35 @@ else:
         params:
             config=CFG,
             runs=" ".join(f"--run {n}={p}" for n, p in LAD_RUNS.items()),
-            settings=json.dumps(LAD_STUDY.to_dict(), sort_keys=True),
+            settings=json.dumps({k: v for k, v in LAD_STUDY.to_dict().items() if not k.startswith("anchor_")},
+                                sort_keys=True),
         log:
             f"{LAD}/logs/ladder.log",
         shell:
             "MPLBACKEND=Agg leakdem ladder --config {params.config} {params.runs} --out-dir {LAD}"
             " --benchmark-dir {LAD}/benchmarks > {log} 2>&1"
+
+    # The anchor (`snakemake -j2 anchor`): the case at ladder.anchor_particle_scale against the
+    # ladder's prediction at every paper time. Hours at scale 1: its checkpoints (every
+    # ladder.anchor_checkpoint_interval) carry a stopped run over; while it runs,
+    # `leakdem anchor ... --anchor-work-dir results/<profile>/ladder/work/anchor-s1` reads
+    # how far it has got.
+    (ANCHOR_NAME,) = ANCHOR_PLAN
+
+    rule anchor:
+        input:
+            runs=list(LAD_RUNS.values()),
+            anchor=_ladder_reused(ANCHOR_NAME) or f"{LAD}/cases/{ANCHOR_NAME}.h5",
+        output:
+            md=f"{LAD}/anchor/anchor.md",
+            csv=f"{LAD}/anchor/anchor.csv",
+            png=f"{LAD}/anchor/anchor.png",
+        params:
+            config=CFG,
+            runs=" ".join(f"--run {n}={p}" for n, p in LAD_RUNS.items()),
+            settings=json.dumps(LAD_STUDY.to_dict(), sort_keys=True),
+        log:
+            f"{LAD}/logs/anchor.log",
+        shell:
+            "MPLBACKEND=Agg leakdem anchor --config {params.config} {params.runs} --anchor {input.anchor}"
+            " --out-dir {LAD}/anchor > {log} 2>&1"

@@ -918,6 +918,24 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 28.0
+      anchor_particle_scale:
+        description: 'particle scale of the anchor (target `anchor`): the ladder''s case, first packing, at
+          the paper''s disks (1) or near them, run for anchor_paper_duration and compared, time by time, with
+          what the ladder predicts there'
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+      anchor_paper_duration:
+        description: length of the anchor run in the paper's seconds (s)
+        type: number
+        exclusiveMinimum: 0
+        default: 4.0
+      anchor_checkpoint_interval:
+        description: 'scaled seconds between the anchor''s checkpoints (s); at scale 1 a checkpoint every 0.25 s
+          is about 12,000 steps of 146k disks, minutes of work kept when the run is stopped'
+        type: number
+        exclusiveMinimum: 0
+        default: 0.25
   description:
     description: free text describing the profile, copied into the report
     type: string

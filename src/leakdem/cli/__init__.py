@@ -300,6 +300,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.set_defaults(func=cmd_verify)
 
     from ..report.convergence import add_convergence_parser
+    from ..report.anchor import add_anchor_parser
     from ..report.ladder import add_ladder_parser
     from .report import add_report_parsers, add_sweep_parser
     from .shear import add_calibrate_parser, add_shear_parser
@@ -308,6 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_report_parsers(sub)
     add_convergence_parser(sub)
     add_ladder_parser(sub)
+    add_anchor_parser(sub)
     add_sweep_parser(sub)
     for parser in sub.choices.values():  # every subcommand's help ends with the exit statuses
         if not parser.epilog:

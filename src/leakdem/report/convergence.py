@@ -172,7 +172,8 @@ class Variant:
     @property
     def settings(self) -> str:
         """What its result depends on, as sorted JSON (the workflow's rerun trigger)."""
-        c = {k: v for k, v in self.config.items() if k not in ("convergence", "sweep", "description",
+        # The studies' own sections set each run's keys (duration, scale, seed), not its result.
+        c = {k: v for k, v in self.config.items() if k not in ("convergence", "sweep", "ladder", "description",
                                                                   "profile", "shear")}
         c["replicate"] = self.replicate
         return json.dumps(c, sort_keys=True)

@@ -38,7 +38,7 @@ from ..config import section_from_dict
 from ..errors import ConfigError
 from .convergence import Variant, add_study_arguments, parse_runs
 
-__all__ = ["LadderConfig", "plan_ladder", "read_ladder_run", "fit_time_exponent", "extrapolate",
+__all__ = ["LadderConfig", "plan_ladder", "plan_anchor", "anchor_name", "read_ladder_run", "fit_time_exponent", "extrapolate",
            "summarise_ladder", "write_ladder", "QUANTITIES", "BEVERLOO_EXPONENT"]
 
 BEVERLOO_EXPONENT = 1.5
@@ -66,7 +66,10 @@ class LadderConfig:
     case : the case run at every rung (a key of ``cases``, with water); particle_scale :
     the rungs (-; 1 is the paper's disks); replicates : packings per rung; rung_replicates :
     packings of single rungs (scale as a string -> count), overriding ``replicates``;
-    paper_duration : length of every run in paper seconds (scaled time x s^1.5).
+    paper_duration : length of every run in paper seconds (scaled time x s^1.5);
+    anchor_particle_scale, anchor_paper_duration, anchor_checkpoint_interval : the anchor
+    (target ``anchor``), the case on the first packing at the paper's disks, its length
+    in paper seconds and the scaled seconds between its checkpoints.
     """
 
     case: str = "2"
@@ -74,6 +77,9 @@ class LadderConfig:
     replicates: int = 3
     rung_replicates: dict = field(default_factory=dict)
     paper_duration: float = 28.0
+    anchor_particle_scale: float = 1.0
+    anchor_paper_duration: float = 4.0
+    anchor_checkpoint_interval: float = 0.25
 
     def __post_init__(self):
         scales = self.particle_scale
@@ -94,6 +100,12 @@ class LadderConfig:
                 raise ConfigError(f"ladder.rung_replicates.{key}", n, "an integer >= 1")
         if isinstance(self.paper_duration, bool) or not self.paper_duration > 0:
             raise ConfigError("ladder.paper_duration", self.paper_duration, "paper seconds > 0")
+        for key, what in (("anchor_particle_scale", "a particle scale > 0"),
+                          ("anchor_paper_duration", "paper seconds > 0"),
+                          ("anchor_checkpoint_interval", "scaled seconds > 0")):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+                raise ConfigError(f"ladder.{key}", v, what)
 
     @classmethod
     def from_dict(cls, data) -> "LadderConfig":
@@ -118,12 +130,33 @@ def rung_label(scale: float) -> str:
     return format(float(scale), "g")
 
 
+def anchor_name(lad: LadderConfig) -> str:
+    return f"anchor-s{rung_label(lad.anchor_particle_scale)}"
+
+
+def plan_anchor(config: dict, lad: LadderConfig) -> dict[str, Variant]:
+    """The anchor by name (``anchor-s<scale>``): the ladder's case on its first packing at
+    ``anchor_particle_scale``, lasting ``anchor_paper_duration`` paper seconds, with a
+    checkpoint every ``anchor_checkpoint_interval`` scaled seconds (a run of hours that
+    resumes across stops)."""
+    base = _case_base(config, lad)
+    base["leakage"]["checkpoint_interval"] = float(lad.anchor_checkpoint_interval)
+    name = anchor_name(lad)
+    return {name: _variant(base, name, lad.anchor_particle_scale, 0, lad.anchor_paper_duration, config)}
+
+
 def plan_ladder(config: dict, lad: LadderConfig) -> dict[str, Variant]:
     """Every run of the ladder by name (``s<scale>-r<k>``): the profile's config with the
     one case, the rung's particle scale, bed seed ``bed.seed + k`` and a duration of
     ``paper_duration`` paper seconds (``leakage.duration`` set so that the run lasts
     paper_duration / s^1.5 scaled seconds under any time scaling of the profile)."""
-    from ..config import RunConfig
+    base = _case_base(config, lad)
+    return {f"s{rung_label(s)}-r{k}": _variant(base, f"s{rung_label(s)}-r{k}", s, k, lad.paper_duration, config)
+            for s in lad.particle_scale for k in range(lad.packings(s))}
+
+
+def _case_base(config: dict, lad: LadderConfig) -> dict:
+    """The profile's config with the ladder's one case, one replicate and no sweep."""
     if lad.case not in config["cases"]:
         raise ConfigError("ladder.case", lad.case, f"one of the configured cases {sorted(config['cases'])}")
     if config["cases"][lad.case]["gwl"] <= 0:
@@ -132,18 +165,20 @@ def plan_ladder(config: dict, lad: LadderConfig) -> dict[str, Variant]:
     base["cases"] = {lad.case: {k: v for k, v in config["cases"][lad.case].items() if k != "replicates"}}
     base["leakage"] = dict(base["leakage"], replicates=1)
     base["sweep"] = {}
-    plan = {}
-    for s in lad.particle_scale:
-        for k in range(lad.packings(s)):
-            cfg = copy.deepcopy(base)
-            cfg["particles"] = dict(cfg["particles"], particle_scale=float(s))
-            cfg["bed"] = dict(cfg["bed"], seed=int(config["bed"]["seed"]) + k)
-            cfg["leakage"]["duration"] = 0.0
-            run = RunConfig.from_dict(cfg)
-            cfg["leakage"]["duration"] = lad.paper_duration / float(s) ** BEVERLOO_EXPONENT * run.time_factor()
-            name = f"s{rung_label(s)}-r{k}"
-            plan[name] = Variant(name, "particle_scale", float(s), cfg, replicate=k, own_bed=True)
-    return plan
+    return base
+
+
+def _variant(base: dict, name: str, scale: float, k: int, paper_duration: float, config: dict) -> Variant:
+    """One run: ``base`` at particle scale ``scale`` on packing k (bed seed bed.seed + k),
+    lasting ``paper_duration`` paper seconds."""
+    from ..config import RunConfig
+    cfg = copy.deepcopy(base)
+    cfg["particles"] = dict(cfg["particles"], particle_scale=float(scale))
+    cfg["bed"] = dict(cfg["bed"], seed=int(config["bed"]["seed"]) + k)
+    cfg["leakage"]["duration"] = 0.0
+    run = RunConfig.from_dict(cfg)
+    cfg["leakage"]["duration"] = paper_duration / float(scale) ** BEVERLOO_EXPONENT * run.time_factor()
+    return Variant(name, "particle_scale", float(scale), cfg, replicate=k, own_bed=True)
 
 
 # ---------------------------------------------------------------------------- one run
@@ -346,6 +381,7 @@ def summarise_ladder(runs: list[dict], profile_scale: float, alpha_reading: floa
     own = rung_stats(runs, "own")
     matched = rung_stats(runs, "matched")
     law = fit_time_exponent(runs)
+    collapse = collapse_fits(runs, profile_scale)
     extra = {q: extrapolate(own, q) for q in QUANTITIES}
     errors = {}
     d_prof = own.get(min(own, key=lambda s: abs(s - profile_scale))) if own else None
@@ -354,8 +390,22 @@ def summarise_ladder(runs: list[dict], profile_scale: float, alpha_reading: floa
             errors[q] = math.nan
             continue
         errors[q] = abs(d_prof[q][0] - e["value"]) / abs(e["value"])
-    return {"t_paper": t_paper, "own": own, "matched": matched, "law": law, "extrapolated": extra,
-            "profile_error": errors, "profile_scale": profile_scale}
+    return {"t_paper": t_paper, "own": own, "matched": matched, "law": law, "collapse": collapse,
+            "extrapolated": extra, "profile_error": errors, "profile_scale": profile_scale}
+
+
+COLLAPSE_QUANTITIES = {"eroded mass": ("removed_mass",), "settlement": ("max_settlement",),
+                       "both": ("removed_mass", "max_settlement")}
+
+
+def collapse_fits(runs, profile_scale: float, n_boot: int | None = None) -> dict:
+    """The whole-curve fits of the time law (:mod:`leakdem.report.time_law`) on every rung
+    and on the rungs up to the profile's scale: ``{rungs: {quantity: CollapseFit}}``."""
+    from .time_law import N_BOOT, fit_by_collapse
+    n = N_BOOT if n_boot is None else n_boot
+    return {subset: {label: fit_by_collapse(runs, qs, n_boot=n, max_scale=ms)
+                     for label, qs in COLLAPSE_QUANTITIES.items()}
+            for subset, ms in (("all rungs", None), (f"rungs up to scale {profile_scale:g}", profile_scale))}
 
 
 # ---------------------------------------------------------------------------- outputs
@@ -463,6 +513,22 @@ def _markdown(runs, summary, profile, paper_step_seconds, lad) -> str:
         z = (a - BEVERLOO_EXPONENT) / se if math.isfinite(se) and se > 0 else math.nan
         L += ["", f"Beverloo's exponent is {BEVERLOO_EXPONENT}; the fit gives {a:.2f} +- {se:.2f} "
                   f"({'within' if math.isfinite(z) and abs(z) <= 2 else 'outside'} two standard errors)."]
+    L += ["", "### Whole curves collapsed", "",
+          "The exponent that makes the rungs' mean curves in paper time (scaled time x s^alpha) agree best: "
+          "alpha from 1 to 2 in steps of 0.01 minimising the mean variance between rung means over a common "
+          "window, over the curve's squared mean; +- the standard deviation of the fit over a bootstrap of each "
+          "rung's packings (leakdem.report.time_law). 'spread' is that measure at the fitted alpha and at 1.5.", "",
+          "| rungs | from | alpha | +- | window (paper s) | spread at alpha | spread at 1.5 | 1.5 within 2 +-? |",
+          "|---|---|---|---|---|---|---|---|"]
+    for subset, fits in summary.get("collapse", {}).items():
+        for label, f in fits.items():
+            if not math.isfinite(f["alpha"]):
+                L.append(f"| {subset} | {label} | - | - | - | - | - | - |")
+                continue
+            ok = abs(f["alpha"] - BEVERLOO_EXPONENT) <= 2 * f["se"] if math.isfinite(f["se"]) else None
+            L.append(f"| {subset} ({', '.join(format(s, 'g') for s in f['rungs'])}) | {label} | {f['alpha']:.2f} | "
+                     f"{f['se']:.2f} | {f['window_s']:.1f} | {f['spread_at'][format(f['alpha'], 'g')]:.4f} | "
+                     f"{f['spread_at']['1.5']:.4f} | {'-' if ok is None else ('yes' if ok else 'no')} |")
     L += ["", "## Carried to scale 1 (matched state)", "",
           "A line in s through the finest three rungs, read at s = 1 (first-order Richardson); uncertainty: the "
           "rung means' standard errors (half-range / sqrt(runs); a rung of one run takes the median spread of the "
@@ -497,10 +563,11 @@ def _plot(runs, summary, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    a_fit = summary["law"]["all"][0]
     exps = [("Beverloo, s^1.5", BEVERLOO_EXPONENT)]
+    fine = list(summary.get("collapse", {}).values())[-1:] or [{}]
+    a_fit = fine[0].get("both", {}).get("alpha", math.nan)
     if math.isfinite(a_fit):
-        exps.append((f"fitted, s^{a_fit:.2f}", a_fit))
+        exps.append((f"collapse fit (finest rungs), s^{a_fit:.2f}", a_fit))
     fig, axes = plt.subplots(2, len(exps), figsize=(5.5 * len(exps), 7), squeeze=False)
     scales = sorted({r["scale"] for r in runs})
     cmap = plt.get_cmap("viridis")
@@ -560,6 +627,8 @@ def cmd_ladder(args) -> int:
     write_ladder(runs, summary, args.out_dir, profile=config.get("profile", ""), paper_step_seconds=step_s, lad=lad)
     (Path(args.out_dir) / "ladder.json").write_text(json.dumps(
         {"t_paper": summary["t_paper"], "law": summary["law"],
+         "collapse": {k: {q: {x: f[x] for x in ("alpha", "se", "window_s", "rungs", "n_runs", "spread_at")}
+                          for q, f in v.items()} for k, v in summary["collapse"].items()},
          "extrapolated": {q: {k: v for k, v in e.items()} for q, e in summary["extrapolated"].items()},
          "profile_error": summary["profile_error"], "paper_3e6_steps_s": step_s}, indent=1, default=float))
     return 0

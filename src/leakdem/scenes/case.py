@@ -152,8 +152,9 @@ class CaseRun:
                               f"a bed of this run's {mine.n} layer materials (particles.layers[*].contact); "
                               f"it has {theirs.n} material(s) of other values")
         self.fingerprint = case_fingerprint(run, self.case, self.bed_path) + f"-r{replicate}"
-        from ..io import git_revision
+        from ..io import git_revision, run_digest
         self._revision = git_revision()
+        self._run_digest = run_digest()
         # Seconds per equivalent paper step: the paper-style step, shortened by the time
         # scaling of scaled openings (1 without it).
         self.time_factor = run.time_factor()
@@ -185,17 +186,19 @@ class CaseRun:
 
     def _own_checkpoints(self, unreadable=None):
         """The checkpoints in the work dir that this very case wrote (same fingerprint:
-        config, bed, case and replicate; same source revision and kernel digest) and
-        whose attributes can be read, newest first. Others are skipped with a log line;
+        config, bed, case and replicate; the same run code: run digest and kernel digest,
+        or the git revision for a checkpoint older than the run digest) and whose
+        attributes can be read, newest first. Others are skipped with a log line;
         ``unreadable(path, why)``, when given, is told of each that cannot be read."""
-        from ..io import git_revision
-        revision = git_revision()
         for path in reversed(self._checkpoints()):
             try:
                 with open_artefact(path, CHECKPOINT_KIND, "checkpoint") as f:
                     mine = f.attrs.get("fingerprint") == self.fingerprint
-                    same_code = (f.attrs.get("git_revision", revision) == revision
-                                 and f.attrs.get("kernel_digest", KERNEL_DIGEST) == KERNEL_DIGEST)
+                    if "run_digest" in f.attrs:
+                        same_code = f.attrs["run_digest"] == self._run_digest
+                    else:
+                        same_code = f.attrs.get("git_revision", self._revision) == self._revision
+                    same_code = same_code and f.attrs.get("kernel_digest", KERNEL_DIGEST) == KERNEL_DIGEST
             except (ConfigError, OSError) as exc:
                 why = _why(exc)
                 if unreadable is not None:
@@ -207,11 +210,11 @@ class CaseRun:
                 yield path
             else:
                 log.info("checkpoint %s is %s, not resumed", path.name,
-                         "of other settings" if not mine else "of another source revision")
+                         "of other settings" if not mine else "of other run code (run or kernel digest)")
 
     def own_checkpoint(self):
         """The newest checkpoint in the work dir that this very case wrote (same
-        fingerprint: config, bed, case and replicate; same source revision) and that can
+        fingerprint: config, bed, case and replicate; same run code) and that can
         be read; None when there is none. Others are skipped with a log line."""
         return next(self._own_checkpoints(), None)
 
@@ -390,6 +393,7 @@ class CaseRun:
             f.attrs["kind"] = CHECKPOINT_KIND
             f.attrs["fingerprint"] = self.fingerprint
             f.attrs["git_revision"] = self._revision
+            f.attrs["run_digest"] = self._run_digest
             f.attrs["kernel_digest"] = KERNEL_DIGEST
             f.attrs["timings_json"] = json.dumps(timings)
             sim.write_state(f.create_group("state"))

@@ -1,0 +1,305 @@
+"""The anchor: the ladder's case at the paper's disks, against what the ladder predicts.
+
+The ladder carries each result to scale 1 from coarser rungs; the anchor runs the case at
+``ladder.anchor_particle_scale`` (1: the paper's 146k disks, no time scaling) for
+``ladder.anchor_paper_duration`` paper seconds and is the test of that carrying. At each
+sampled paper time tau of the anchor, every flowing ladder run is read at its scaled time
+tau / s^alpha, each rung's runs are averaged, and the rung means are carried to the
+anchor's scale by the ladder's line in s through its finest three rungs
+(:func:`leakdem.report.ladder.extrapolate`, with its uncertainty). That is done for
+Beverloo's alpha = 1.5 and for the exponent fitted by collapsing the curves
+(:mod:`leakdem.report.time_law`).
+
+The prediction passes at tau when it lies within the noise floor of the anchor's value:
+the range over mean of the profile scale's packings at the same paper time (the default
+run's noise floor, read at tau instead of at the horizon). Where it does not, the
+deviation is reported.
+
+A run of hours may not have finished: the anchor is then read from its newest checkpoint
+(the series recorded so far), and the tables say how far it got.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+from .study import Missing, Run, _attrs
+
+__all__ = ["CheckpointRun", "open_anchor", "anchor_curves", "predict", "compare", "write_anchor"]
+
+# Quantities compared: series name or None (computed) -> (unit, label).
+ANCHOR_QUANTITIES = {
+    "removed_mass": ("kg/m", "eroded mass"),
+    "max_settlement": ("m", "max settlement"),
+    "peak_szz": ("Pa", "peak vertical stress above the pipe"),
+}
+# The stress peak is noisy sample to sample: both sides are smoothed over the same paper time.
+PEAK_SMOOTH_PAPER_S = 0.5
+# Paper times the table reports (s); the figure shows every sample.
+REPORT_TIMES = (0.5, 1.0, 2.0, 3.0, 4.0)
+
+
+class CheckpointRun(Run):
+    """A case's checkpoint read as a partial run: what its recorder holds so far."""
+
+    def __init__(self, path, config: dict):
+        from ..scenes.case import CHECKPOINT_KIND
+        from ..artefacts import open_artefact
+        self.path = Path(path)
+        self.names, self.replicate_paths = [], []
+        with open_artefact(self.path, CHECKPOINT_KIND, "checkpoint") as f:
+            self.attrs = _attrs(f)
+        self.attrs["config_json"] = json.dumps(config)
+        self._cache = {}
+
+    def has(self, path: str) -> bool:
+        import h5py
+        with h5py.File(self.path, "r") as f:
+            return f"recorder/{path}" in f
+
+    def data(self, path: str) -> np.ndarray:
+        import h5py
+        if path not in self._cache:
+            with h5py.File(self.path, "r") as f:
+                key = f"recorder/{path}"
+                if key not in f:
+                    raise Missing(f"{self.path.name} has no dataset /{key}")
+                self._cache[path] = np.asarray(f[key][()])
+        return self._cache[path]
+
+
+def open_anchor(artefact, work_dir, config: dict) -> tuple[Run, bool]:
+    """``(run, finished)``: the anchor's artefact when it exists, else its newest checkpoint
+    in ``work_dir`` that can be read."""
+    if artefact is not None and Path(artefact).exists():
+        return Run(artefact), True
+    ckpts = sorted(Path(work_dir).glob("checkpoint_*.h5")) if work_dir is not None else []
+    for path in reversed(ckpts):
+        try:
+            return CheckpointRun(path, config), False
+        except (ConfigError, OSError):
+            continue
+    raise Missing(f"the anchor has neither an artefact ({artefact}) nor a readable checkpoint in {work_dir}")
+
+
+def _smooth_paper(t_paper, y):
+    from .horizon import smooth
+    return smooth(t_paper, y, PEAK_SMOOTH_PAPER_S)
+
+
+def anchor_curves(run: Run, scale: float, alpha: float) -> dict:
+    """Paper time (scaled time x scale^alpha) and the compared quantities of one run."""
+    from .horizon import peak_series
+    t = run.series("t")
+    tp = t * scale ** alpha
+    out = {"t": tp, "removed_mass": run.series("removed_mass"), "max_settlement": run.series("max_settlement")}
+    out["peak_szz"] = _smooth_paper(tp, peak_series(run))
+    return out
+
+
+def predict(runs: list[dict], tau: np.ndarray, alpha: float, scale: float = 1.0) -> dict:
+    """The ladder's value at paper times ``tau`` carried to ``scale``: ``{quantity:
+    (value, u, rungs)}`` with arrays over tau; a rung counts at tau only where all its
+    flowing runs reach tau / s^alpha."""
+    from .ladder import extrapolate
+    flow = [r for r in runs if not r["jammed"]]
+    curves = [(r["scale"], anchor_curves(r["_run"], r["scale"], alpha), r["t_end"] * r["scale"] ** alpha)
+              for r in flow]
+    out = {}
+    for q in ANCHOR_QUANTITIES:
+        val, u = np.full(len(tau), math.nan), np.full(len(tau), math.nan)
+        rungs_used = []
+        for k, tk in enumerate(tau):
+            stats = {}
+            for s in sorted({c[0] for c in curves}):
+                ys = [np.interp(tk, c[1]["t"], c[1][q]) for c in curves if c[0] == s and c[2] >= tk]
+                if len(ys) == len([c for c in curves if c[0] == s]) and ys:
+                    m = float(np.mean(ys))
+                    spread = float(np.ptp(ys) / abs(m)) if len(ys) > 1 and m != 0 else math.nan
+                    stats[s] = {q: (m, spread, len(ys))}
+            e = extrapolate(stats, q) if len(stats) >= 2 else {"value": math.nan, "u": math.nan, "rungs": []}
+            if math.isfinite(e["value"]) and scale != 1.0:
+                e["value"] += e.get("slope", 0.0) * (scale - 1.0)
+            val[k], u[k] = e["value"], e["u"]
+            rungs_used.append(e["rungs"])
+        out[q] = (val, u, rungs_used)
+    return out
+
+
+def noise_floor(runs: list[dict], tau: np.ndarray, profile_scale: float, alpha: float = 1.5) -> dict:
+    """Range over mean of the profile scale's flowing packings at paper times ``tau``."""
+    flow = [r for r in runs if not r["jammed"] and math.isclose(r["scale"], profile_scale)]
+    curves = [anchor_curves(r["_run"], r["scale"], alpha) for r in flow]
+    out = {}
+    for q in ANCHOR_QUANTITIES:
+        ys = np.array([np.interp(tau, c["t"], c[q]) for c in curves]) if curves else np.zeros((0, len(tau)))
+        m = ys.mean(axis=0) if len(ys) else np.full(len(tau), math.nan)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out[q] = np.ptp(ys, axis=0) / np.abs(m) if len(ys) > 1 else np.full(len(tau), math.nan)
+    return out
+
+
+def compare(anchor: Run, anchor_scale: float, runs: list[dict], profile_scale: float, alphas: dict) -> dict:
+    """The anchor's curves, the ladder's predictions for each named exponent and the
+    noise floor, on the anchor's own samples."""
+    a = anchor_curves(anchor, anchor_scale, 1.5)  # at scale 1 the exponent does not matter
+    tau = a["t"]
+    keep = tau > 0
+    tau = tau[keep]
+    a = {k: np.asarray(v)[keep] for k, v in a.items()}
+    preds = {name: predict(runs, tau, alpha, anchor_scale) for name, alpha in alphas.items()
+             if math.isfinite(alpha)}
+    return {"tau": tau, "anchor": a, "pred": preds, "alphas": alphas,
+            "noise": noise_floor(runs, tau, profile_scale)}
+
+
+def _row_at(cmp, t):
+    tau = cmp["tau"]
+    if tau.size == 0 or t > tau[-1] + 1e-9:
+        return None
+    return int(np.argmin(np.abs(tau - t)))
+
+
+def _fmt(v, unit):
+    if not math.isfinite(v):
+        return "-"
+    return {"Pa": f"{v / 1e3:.1f} kPa", "kg/m": f"{v:,.0f} kg/m", "m": f"{v:.3f} m"}.get(unit, f"{v:.3g}")
+
+
+def write_anchor(cmp: dict, out_dir, meta: dict) -> dict:
+    """anchor.md, anchor.csv and anchor.png; returns the verdict per report time."""
+    import pandas as pd
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for k, t in enumerate(cmp["tau"]):
+        row = {"paper_s": float(t)}
+        for q in ANCHOR_QUANTITIES:
+            row[f"anchor_{q}"] = float(cmp["anchor"][q][k])
+            row[f"noise_{q}"] = float(cmp["noise"][q][k])
+            for name, p in cmp["pred"].items():
+                row[f"{name}_{q}"] = float(p[q][0][k])
+                row[f"{name}_{q}_u"] = float(p[q][1][k])
+        rows.append(row)
+    pd.DataFrame(rows).to_csv(out / "anchor.csv", index=False)
+    verdicts = {}
+    L = ["# The anchor at the paper's disks", "",
+         f"Case {meta['case']} at particle scale {meta['scale']:g} ({meta.get('n_particles', '-')} disks), "
+         f"first packing, {'finished' if meta['finished'] else 'not finished: read from its newest checkpoint'}; "
+         f"paper time reached {meta['t_reached']:.2f} s of {meta['duration']:g} s "
+         f"({meta.get('steps', '-')} steps, {meta.get('cpu_note', 'cost not recorded')}).", "",
+         "The ladder's prediction at each paper time: every flowing ladder run read at paper time / s^alpha, each "
+         "rung averaged, a line in s through its finest three rungs read at the anchor's scale (+- its "
+         "uncertainty). It passes where |anchor - prediction| is within the noise floor: the range over mean of "
+         f"the scale-{meta['profile_scale']:g} packings at the same paper time. The peak is smoothed over "
+         f"{PEAK_SMOOTH_PAPER_S:g} paper s on both sides.", ""]
+    for name, alpha in cmp["alphas"].items():
+        if name not in cmp["pred"]:
+            continue
+        L += [f"## Predicted with alpha = {alpha:.2f} ({name})", "",
+              "| paper s | quantity | anchor | ladder's prediction | +- | deviation | noise floor | within? |",
+              "|---|---|---|---|---|---|---|---|"]
+        for t in REPORT_TIMES:
+            k = _row_at(cmp, t)
+            if k is None:
+                continue
+            for q, (unit, label) in ANCHOR_QUANTITIES.items():
+                a = float(cmp["anchor"][q][k])
+                p, u = float(cmp["pred"][name][q][0][k]), float(cmp["pred"][name][q][1][k])
+                nf = float(cmp["noise"][q][k])
+                dev = (a - p) / abs(p) if math.isfinite(p) and p != 0 else math.nan
+                ok = (abs(dev) <= nf) if math.isfinite(dev) and math.isfinite(nf) else None
+                verdicts[(name, float(cmp["tau"][k]), q)] = (a, p, u, dev, nf, ok)
+                L.append(f"| {cmp['tau'][k]:.2f} | {label} | {_fmt(a, unit)} | {_fmt(p, unit)} | {_fmt(u, unit)} | "
+                         f"{'-' if not math.isfinite(dev) else f'{100 * dev:+.1f} %'} | "
+                         f"{'-' if not math.isfinite(nf) else f'{100 * nf:.1f} %'} | "
+                         f"{'-' if ok is None else ('yes' if ok else 'no')} |")
+        L.append("")
+    (out / "anchor.md").write_text("\n".join(L) + "\n")
+    _plot(cmp, out / "anchor.png", meta)
+    return verdicts
+
+
+def _plot(cmp, path, meta):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(ANCHOR_QUANTITIES), figsize=(4.6 * len(ANCHOR_QUANTITIES), 3.8))
+    styles = {0: "--", 1: ":"}
+    for ax, (q, (unit, label)) in zip(axes, ANCHOR_QUANTITIES.items()):
+        f = 1e-3 if unit == "Pa" else 1.0
+        tau = cmp["tau"]
+        ax.plot(tau, cmp["anchor"][q] * f, "k-", lw=1.5, label=f"anchor, scale {meta['scale']:g}")
+        for j, (name, p) in enumerate(cmp["pred"].items()):
+            v, u = p[q][0] * f, p[q][1] * f
+            ax.plot(tau, v, styles.get(j, "-"), lw=1.2, label=f"ladder, alpha {cmp['alphas'][name]:.2f}")
+            ax.fill_between(tau, v - u, v + u, alpha=0.2)
+        ax.set_xlabel("paper time (s)")
+        ax.set_ylabel(f"{label} ({'kPa' if unit == 'Pa' else unit})")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------- CLI
+def add_anchor_parser(sub) -> None:
+    from ..helpformat import HelpFormatter
+    from .convergence import add_study_arguments
+    c = sub.add_parser(
+        "anchor", help="compare the anchor at the paper's disks with the ladder's prediction",
+        formatter_class=HelpFormatter,
+        description="The anchor (workflow target `anchor`): the ladder's case at ladder.anchor_particle_scale, "
+                    "against the ladder's runs carried to that scale at every paper time, with Beverloo's "
+                    "exponent and the one fitted by collapsing the curves. An unfinished anchor is read from "
+                    "the newest checkpoint in --anchor-work-dir. Writes anchor.md, anchor.csv and anchor.png.")
+    add_study_arguments(c, "s2-r0", "anchor.md, anchor.csv and anchor.png")
+    c.add_argument("--anchor", type=Path, required=True, help="the anchor's case artefact (.h5), when finished")
+    c.add_argument("--anchor-work-dir", type=Path,
+                   help="the anchor's work dir, whose newest checkpoint is read while the artefact does not exist")
+    c.set_defaults(func=cmd_anchor)
+
+
+def cmd_anchor(args) -> int:
+    import yaml
+    from .ladder import LadderConfig, plan_anchor, plan_ladder, read_ladder_run
+    from .time_law import fit_by_collapse
+    config = yaml.safe_load(args.config.read_text())
+    lad = LadderConfig.from_dict(config.get("ladder"))
+    plan = plan_ladder(config, lad)
+    (anchor_variant,) = plan_anchor(config, lad).values()
+    from .convergence import parse_runs
+    paths = parse_runs(args.run, plan)
+    if len({plan[n].value for n in paths}) < 3:
+        raise ConfigError("--run", sorted(paths), "runs of at least three rungs")
+    runs = [read_ladder_run(p, plan[n].value) for n, p in paths.items()]
+    profile_scale = float(config["particles"]["particle_scale"])
+    anchor, finished = open_anchor(args.anchor, args.anchor_work_dir, anchor_variant.config)
+    fit = fit_by_collapse(runs, max_scale=profile_scale, n_boot=0)
+    cmp = compare(anchor, lad.anchor_particle_scale, runs, profile_scale,
+                  {"Beverloo": 1.5, f"collapse of the rungs up to scale {profile_scale:g}": fit["alpha"]})
+    t = anchor.series("t")
+    meta = {"case": lad.case, "scale": lad.anchor_particle_scale, "finished": finished,
+            "t_reached": float(t[-1]) * lad.anchor_particle_scale ** 1.5, "duration": lad.anchor_paper_duration,
+            "profile_scale": profile_scale}
+    if finished:
+        a = anchor.attrs
+        meta.update(n_particles=f"{int(a.get('n_particles_initial', 0)):,}", steps=f"{int(a.get('steps', 0)):,}",
+                    cpu_note=f"{float(a.get('wall_seconds', math.nan)) / 60:.0f} min wall, "
+                             f"{float(a.get('particle_steps', math.nan)):.3g} particle-steps")
+    else:
+        step = anchor.series("step")
+        meta.update(steps=f"{int(step[-1]):,} so far")
+        try:
+            timings = json.loads(anchor.attrs.get("timings_json", "{}"))
+            wall = float(timings.get("wall_s", timings.get("wall", math.nan)))
+            if math.isfinite(wall):
+                meta["cpu_note"] = f"{wall / 60:.0f} min wall so far"
+        except (TypeError, ValueError):
+            pass
+    write_anchor(cmp, args.out_dir, meta)
+    return 0

@@ -1,0 +1,126 @@
+"""The time law fitted by collapsing whole curves, and the anchor's comparison with the
+ladder's prediction, against synthetic runs whose exponent and limit are known."""
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from leakdem.report import anchor as anchor_mod
+from leakdem.report.time_law import fit_by_collapse
+
+
+def _run(scale, alpha, jitter=1.0, settle_alpha=None, limit=(1000.0, 0.01), slope=(100.0, 0.002)):
+    """Eroded mass and settlement growing in paper time t s^alpha at a rate linear in s."""
+    t = np.linspace(0.0, 32.0 / scale ** 1.5, 321)
+    rate_m = (limit[0] + slope[0] * (scale - 1.0)) * jitter
+    rate_s = (limit[1] + slope[1] * (scale - 1.0)) * jitter
+    sa = alpha if settle_alpha is None else settle_alpha
+    return {"scale": float(scale), "jammed": False, "t_end": float(t[-1]),
+            "curves": {"t": t, "removed_mass": rate_m * t * scale ** alpha,
+                       "max_settlement": rate_s * (t * scale ** sa) ** 2}}
+
+
+@pytest.mark.parametrize("alpha", [1.2, 1.5, 1.8])
+def test_the_collapse_recovers_the_exponent_of_synthetic_runs(alpha):
+    runs = [_run(s, alpha, jitter=j, slope=(0.0, 0.0)) for s in (5.0, 4.0, 3.0, 2.0) for j in (0.97, 1.0, 1.03)]
+    for qs in (("removed_mass",), ("max_settlement",), ("removed_mass", "max_settlement")):
+        f = fit_by_collapse(runs, qs, n_boot=20)
+        assert f["alpha"] == pytest.approx(alpha, abs=0.011), qs
+        assert f["se"] < 0.05
+        assert f["spread_at"][format(f["alpha"], "g")] <= min(f["spread"]) + 1e-15
+
+
+def test_the_collapse_gives_each_quantity_its_own_exponent_and_the_joint_one_between():
+    runs = [_run(s, 1.5, settle_alpha=1.1, slope=(0.0, 0.0), jitter=j)
+            for s in (4.0, 3.0, 2.0) for j in (0.98, 1.02)]
+    fm = fit_by_collapse(runs, ("removed_mass",), n_boot=10)
+    fs = fit_by_collapse(runs, ("max_settlement",), n_boot=10)
+    fb = fit_by_collapse(runs, ("removed_mass", "max_settlement"), n_boot=10)
+    assert fm["alpha"] == pytest.approx(1.5, abs=0.01)
+    assert fs["alpha"] == pytest.approx(1.1, abs=0.01)
+    assert 1.1 < fb["alpha"] < 1.5 and fb["spread_at"][format(fb["alpha"], "g")] > 0
+
+
+def test_a_rate_that_grows_with_the_scale_reads_as_a_larger_exponent():
+    # Not separable from the law: a rate 10 % higher per unit of s looks like s^(alpha + ~0.25).
+    runs = [_run(s, 1.2) for s in (5.0, 4.0, 3.0, 2.0)]
+    assert fit_by_collapse(runs, ("removed_mass",), n_boot=5)["alpha"] > 1.35
+
+
+def test_the_coarse_rungs_can_be_left_out_and_too_few_rungs_give_no_fit():
+    runs = [_run(s, 1.5, slope=(0.0, 0.0)) for s in (3.0, 2.5, 2.0)] + [_run(5.0, 1.0)]
+    assert fit_by_collapse(runs, ("removed_mass",), n_boot=5, max_scale=3.0)["alpha"] == pytest.approx(1.5, abs=0.02)
+    assert math.isnan(fit_by_collapse(runs[:2], ("removed_mass",), n_boot=5)["alpha"])
+
+
+class _Curves:
+    """Stands in for a case artefact: the series the anchor reads."""
+
+    def __init__(self, t, mass, settle, peak):
+        self._s = {"t": t, "removed_mass": mass, "max_settlement": settle, "peak": peak}
+
+    def series(self, name):
+        return self._s[name]
+
+
+@pytest.fixture
+def no_peak_rule(monkeypatch):
+    from leakdem.report import horizon
+    monkeypatch.setattr(horizon, "peak_series", lambda run, rule=None: run.series("peak"))
+
+
+def _ladder_run(scale, alpha=1.5, jitter=1.0):
+    """Eroded mass, settlement and peak in paper time, each linear in s with a known value at 1."""
+    t = np.linspace(0.0, 32.0 / scale ** alpha, 641)
+    tau = t * scale ** alpha
+    f = (1.0 + 0.1 * (scale - 1.0)) * jitter
+    r = _Curves(t, 300.0 * tau * f, 0.02 * tau * f, 60e3 * f + 0 * tau)
+    return {"scale": float(scale), "jammed": False, "t_end": float(t[-1]), "_run": r}
+
+
+def test_the_prediction_is_the_ladders_line_read_at_scale_one(no_peak_rule):
+    runs = [_ladder_run(s, jitter=j) for s in (5.0, 3.0, 2.5, 2.0) for j in (0.98, 1.0, 1.02)]
+    tau = np.array([1.0, 2.0, 4.0])
+    p = anchor_mod.predict(runs, tau, 1.5)
+    np.testing.assert_allclose(p["removed_mass"][0], 300.0 * tau, rtol=1e-9)
+    np.testing.assert_allclose(p["max_settlement"][0], 0.02 * tau, rtol=1e-9)
+    np.testing.assert_allclose(p["peak_szz"][0], 60e3, rtol=1e-9)
+    assert p["removed_mass"][2][0] == [2.0, 2.5, 3.0]  # the finest three rungs
+    assert np.all(p["removed_mass"][1] > 0)  # the packings' spread gives an uncertainty
+
+
+def test_an_anchor_on_the_line_passes_and_one_off_it_fails(no_peak_rule, tmp_path):
+    runs = [_ladder_run(s, jitter=j) for s in (4.0, 3.0, 2.5, 2.0) for j in (0.95, 1.0, 1.05)]
+    t = np.linspace(0.0, 4.0, 81)
+    on = _Curves(t, 300.0 * t, 0.02 * t, 60e3 + 0 * t)
+    cmp = anchor_mod.compare(on, 1.0, runs, 3.0, {"Beverloo": 1.5})
+    v = anchor_mod.write_anchor(cmp, tmp_path / "on", {"case": "2", "scale": 1.0, "finished": True,
+                                                        "t_reached": 4.0, "duration": 4.0, "profile_scale": 3.0})
+    assert v and all(ok for *_, ok in v.values())
+    # the noise floor is the scale-3 packings' range over mean: 10 %
+    assert {round(nf, 6) for *_, nf, _ in v.values()} == {0.1}
+    off = _Curves(t, 1.3 * 300.0 * t, 0.02 * t, 60e3 + 0 * t)  # 30 % more eroded mass
+    v2 = anchor_mod.write_anchor(anchor_mod.compare(off, 1.0, runs, 3.0, {"Beverloo": 1.5}), tmp_path / "off",
+                                 {"case": "2", "scale": 1.0, "finished": False, "t_reached": 4.0, "duration": 4.0,
+                                  "profile_scale": 3.0})
+    mass = [x for k, x in v2.items() if k[2] == "removed_mass"]
+    assert mass and all(x[-1] is False and x[3] == pytest.approx(0.3, rel=1e-6) for x in mass)
+    assert all(x[-1] for k, x in v2.items() if k[2] != "removed_mass")
+    text = (tmp_path / "off" / "anchor.md").read_text()
+    assert "not finished" in text and "+30.0 %" in text and (tmp_path / "off" / "anchor.png").exists()
+
+
+def test_an_unfinished_anchor_is_read_from_its_newest_checkpoint(tmp_path):
+    from leakdem.scenes.case import CHECKPOINT_KIND
+    work = tmp_path / "work"
+    work.mkdir()
+    for step, n in ((100, 3), (200, 5)):
+        with h5py.File(work / f"checkpoint_{step:012d}.h5", "w") as f:
+            f.attrs["kind"] = CHECKPOINT_KIND
+            f.create_dataset("recorder/series/t", data=np.linspace(0, 0.1 * (n - 1), n))
+    (work / "checkpoint_000000000300.h5").write_bytes(b"cut short")  # unreadable: skipped
+    run, finished = anchor_mod.open_anchor(tmp_path / "missing.h5", work, {"geometry": {}})
+    assert not finished and len(run.series("t")) == 5 and run.has("series/t")
+    with pytest.raises(anchor_mod.Missing):
+        anchor_mod.open_anchor(tmp_path / "missing.h5", tmp_path / "empty", {})
