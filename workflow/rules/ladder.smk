@@ -112,12 +112,14 @@ else:
 
     rule ladder:
         input:
-            list(LAD_RUNS.values()),
+            runs=list(LAD_RUNS.values()),
+            **CALIBRATION_INPUT,
         output:
             csv=f"{LAD}/ladder.csv",
             md=f"{LAD}/ladder.md",
             png=f"{LAD}/ladder.png",
             disc=f"{LAD}/discretisation.csv",
+            claims=f"{LAD}/ladder_claims.md",
         params:
             config=CFG,
             runs=" ".join(f"--run {n}={p}" for n, p in LAD_RUNS.items()),
@@ -127,7 +129,7 @@ else:
             f"{LAD}/logs/ladder.log",
         shell:
             "MPLBACKEND=Agg leakdem ladder --config {params.config} {params.runs} --out-dir {LAD}"
-            " --benchmark-dir {LAD}/benchmarks > {log} 2>&1"
+            " --benchmark-dir {LAD}/benchmarks " + CALIBRATION_ARG + " > {log} 2>&1"
 
     # The anchor (`snakemake -j2 anchor`): the case at ladder.anchor_particle_scale against the
     # ladder's prediction at every paper time. Hours at scale 1: its checkpoints (every

@@ -602,8 +602,10 @@ def add_ladder_parser(sub) -> None:
         formatter_class=HelpFormatter,
         description="The particle-size ladder (workflow target `ladder`): every run read at its own calibrated "
                     "horizon and at a matched paper time, the time law's exponent fitted, every result carried "
-                    "to scale 1. Writes ladder.csv, ladder.md, ladder.png and discretisation.csv.")
-    add_study_arguments(c, "s2-r0", "ladder.csv, ladder.md, ladder.png and discretisation.csv")
+                    "to scale 1, the baseline's claims judged on every rung. Writes ladder.csv, ladder.md, "
+                    "ladder.png, ladder_claims.md, ladder.json and discretisation.csv.")
+    add_study_arguments(c, "s2-r0", "ladder.csv, ladder.md, ladder.png, ladder_claims.md and discretisation.csv")
+    c.add_argument("--calibration", type=Path, help="the calibration artefact (the claims' model friction angle)")
     c.set_defaults(func=cmd_ladder)
 
 
@@ -625,6 +627,13 @@ def cmd_ladder(args) -> int:
     run1 = RunConfig.from_dict({k: v for k, v in cfg1.items() if k in RunConfig.SECTIONS})
     step_s = float(config["leakage"]["paper_steps"]) * paper_timestep(run1.scene)
     write_ladder(runs, summary, args.out_dir, profile=config.get("profile", ""), paper_step_seconds=step_s, lad=lad)
+    from .ladder_claims import claims_by_rung, write_ladder_claims
+    by_scale, configs = {}, {}
+    for n, p in paths.items():
+        by_scale.setdefault(plan[n].value, []).append(p)
+        configs.setdefault(plan[n].value, plan[n].config)
+    write_ladder_claims(claims_by_rung(by_scale, configs, args.calibration), summary, Path(args.out_dir) / "ladder_claims.md",
+                        profile_scale)
     (Path(args.out_dir) / "ladder.json").write_text(json.dumps(
         {"t_paper": summary["t_paper"], "law": summary["law"],
          "collapse": {k: {q: {x: f[x] for x in ("alpha", "se", "window_s", "rungs", "n_runs", "spread_at")}
