@@ -52,6 +52,9 @@ DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/runs/fig06_defa
                results/sleep_study/convergence/convergence.md:docs/runs/convergence_sleep_default.md:snakemake+-j2+convergence+--configfile+config/config.yaml+config/examples/sleep_study.yaml \
                results/default/ladder/ladder.md:docs/runs/ladder.md:snakemake+-j2+ladder \
                results/default/ladder/ladder.png:docs/runs/ladder.png:snakemake+-j2+ladder \
+               results/default/ladder/ladder_claims.md:docs/runs/ladder_claims.md:snakemake+-j2+ladder \
+               results/default/ladder/anchor/anchor.md:docs/runs/anchor.md:snakemake+-j2+anchor \
+               results/default/ladder/anchor/anchor.png:docs/runs/anchor.png:snakemake+-j2+anchor \
                results/default/inlet/inlet_study.md:docs/runs/inlet_study.md:python+benchmarks/inlet_study.py \
                results/verify/verify.md:docs/runs/verify.md:leakdem+verify \
                results/shoulder_defect/figures/figV1_settlement_by_defect.png:docs/runs/figV1_shoulder_defect.png:snakemake+-j2+--configfile+config/examples/shoulder_defect.yaml \

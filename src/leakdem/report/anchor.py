@@ -159,7 +159,8 @@ def compare(anchor: Run, anchor_scale: float, runs: list[dict], profile_scale: f
 
 def _row_at(cmp, t):
     tau = cmp["tau"]
-    if tau.size == 0 or t > tau[-1] + 1e-9:
+    half_sample = 0.5 * float(np.median(np.diff(tau))) if tau.size > 1 else 0.0
+    if tau.size == 0 or t > tau[-1] + half_sample:
         return None
     return int(np.argmin(np.abs(tau - t)))
 
@@ -294,6 +295,10 @@ def cmd_anchor(args) -> int:
     else:
         step = anchor.series("step")
         meta.update(steps=f"{int(step[-1]):,} so far")
+        import h5py
+        with h5py.File(anchor.path, "r") as f:
+            if "state/particles/r" in f:
+                meta["n_particles"] = f"{f['state/particles/r'].shape[0]:,}"
         try:
             timings = json.loads(anchor.attrs.get("timings_json", "{}"))
             wall = float(timings.get("wall_s", timings.get("wall", math.nan)))
