@@ -568,7 +568,7 @@ def _plot(runs, summary, path):
     a_fit = fine[0].get("both", {}).get("alpha", math.nan)
     if math.isfinite(a_fit):
         exps.append((f"collapse fit (finest rungs), s^{a_fit:.2f}", a_fit))
-    fig, axes = plt.subplots(2, len(exps), figsize=(5.5 * len(exps), 7), squeeze=False)
+    fig, axes = plt.subplots(2, len(exps) + 1, figsize=(5.5 * (len(exps) + 1), 7), squeeze=False)
     scales = sorted({r["scale"] for r in runs})
     cmap = plt.get_cmap("viridis")
     colour = {s: cmap(k / max(len(scales) - 1, 1)) for k, s in enumerate(scales)}
@@ -589,6 +589,17 @@ def _plot(runs, summary, path):
             if row == 0:
                 ax.set_title(label)
                 ax.legend(fontsize=7)
+    # The collapse measure against alpha: where each quantity's curves agree best.
+    for row, label in enumerate(("eroded mass", "settlement")):
+        ax = axes[row, len(exps)]
+        for subset, fits in summary.get("collapse", {}).items():
+            f = fits.get(label, {})
+            if f.get("spread"):
+                ax.semilogy(f["alphas"], f["spread"], lw=1.2, label=f"{subset}: {f['alpha']:.2f} +- {f['se']:.2f}")
+        ax.axvline(BEVERLOO_EXPONENT, color="k", lw=0.8, ls=":")
+        ax.set_xlabel("alpha (paper time = scaled time x s^alpha)")
+        ax.set_ylabel(f"spread between rungs, {label}")
+        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
