@@ -154,4 +154,4 @@ else:
             f"{LAD}/logs/anchor.log",
         shell:
             "MPLBACKEND=Agg leakdem anchor --config {params.config} {params.runs} --anchor {input.anchor}"
-            " --out-dir {LAD}/anchor > {log} 2>&1"
+            " --benchmark-dir {LAD}/benchmarks --out-dir {LAD}/anchor > {log} 2>&1"
