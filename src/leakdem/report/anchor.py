@@ -293,7 +293,8 @@ def cmd_anchor(args) -> int:
         bench = (args.benchmark_dir / f"case_{anchor_variant.name}.tsv") if args.benchmark_dir else None
         if bench is not None and bench.exists():
             import pandas as pd
-            cpu = f"{float(pd.read_csv(bench, sep='\t')['cpu_time'].iloc[-1]):,.0f} CPU s in its last attempt, "
+            cpu_s = float(pd.read_csv(bench, sep="\t")["cpu_time"].iloc[-1])
+            cpu = f"{cpu_s:,.0f} CPU s in its last attempt, "
         meta.update(n_particles=f"{int(a.get('n_particles_initial', 0)):,}", steps=f"{int(a.get('steps', 0)):,}",
                     cpu_note=cpu + f"{float(a.get('wall_seconds', math.nan)) / 60:.0f} min wall in its last attempt, "
                              f"{float(a.get('particle_steps', math.nan)):.3g} particle-steps")
