@@ -26,7 +26,7 @@ What is run, in a throw-away copy of the workflow (so nothing is written in the 
   manual's configuration page builds the table from it);
 - the cluster table's per-rule requests, checked against the dry runs' resources.
 
-Not run (listed in ``NOT_RUN``): simulations and installs (``leakdem bed/shear/calibrate/case/
+Not run (listed in ``NOT_RUN``): simulations, a running anchor's reading, installs (``leakdem bed/shear/calibrate/case/
 bench/export/sweep/verify``; ``tests/verify`` runs ``leakdem verify --quick``), benchmark
 scripts, ``make`` without ``-n``, ``pip``, ``git clone``, ``rm``).
 
@@ -47,6 +47,7 @@ keeps this list equal to what is parsed):
     snakemake -j2 convergence
     snakemake -j2 convergence --configfile config/config.yaml config/examples/sleep_study.yaml
     snakemake -j2 ladder
+    snakemake -j2 anchor
     snakemake -j2 sweep --configfile my-sweep.yaml
     snakemake -j2 --configfile my-sweep.yaml sweep   (documented as failing)
     snakemake -j2 --configfile FILE --config overwrite=true
@@ -96,7 +97,7 @@ RUN_PREFIXES = ("snakemake", "leakdem", "make", "python -m leakdem", "cp ", "tim
 # Documented but too costly or not local: simulations, installs, clones, removals.
 NOT_RUN = ("leakdem bed", "leakdem shear", "leakdem calibrate", "leakdem case  --config", "leakdem case --config", "leakdem case  ...",
            "leakdem bench", "leakdem export", "leakdem sweep", "leakdem figures", "leakdem claims",
-           "leakdem report", "leakdem convergence --config", "pip ", ".venv/bin/pip", "git clone", "rm ",
+           "leakdem report", "leakdem convergence --config", "leakdem anchor ...", "pip ", ".venv/bin/pip", "git clone", "rm ",
            "cffconvert", "python benchmarks/", "leakdem case ...", "leakdem verify", "NUMBA_NUM_THREADS=",
            "python docs/layered_column.py")
 

@@ -47,11 +47,10 @@ class CheckpointRun(Run):
     """A case's checkpoint read as a partial run: what its recorder holds so far."""
 
     def __init__(self, path, config: dict):
-        from ..scenes.case import CHECKPOINT_KIND
-        from ..artefacts import open_artefact
+        from ..artefacts import CASE_CHECKPOINT, open_artefact
         self.path = Path(path)
         self.names, self.replicate_paths = [], []
-        with open_artefact(self.path, CHECKPOINT_KIND, "checkpoint") as f:
+        with open_artefact(self.path, CASE_CHECKPOINT, "checkpoint") as f:
             self.attrs = _attrs(f)
         self.attrs["config_json"] = json.dumps(config)
         self._cache = {}
