@@ -53,6 +53,9 @@ DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/runs/fig06_defa
                results/default/ladder/ladder.md:docs/runs/ladder.md:snakemake+-j2+ladder \
                results/default/ladder/ladder.png:docs/runs/ladder.png:snakemake+-j2+ladder \
                results/default/ladder/ladder_claims.md:docs/runs/ladder_claims.md:snakemake+-j2+ladder \
+               results/default/ladder/ladder.csv:docs/runs/ladder.csv:snakemake+-j2+ladder \
+               results/default/ladder/discretisation.csv:docs/runs/discretisation.csv:snakemake+-j2+ladder \
+               results/default/ladder/anchor/anchor.csv:docs/runs/anchor.csv:snakemake+-j2+anchor \
                results/default/ladder/anchor/anchor.md:docs/runs/anchor.md:snakemake+-j2+anchor \
                results/default/ladder/anchor/anchor.png:docs/runs/anchor.png:snakemake+-j2+anchor \
                results/default/inlet/inlet_study.md:docs/runs/inlet_study.md:python+benchmarks/inlet_study.py \
