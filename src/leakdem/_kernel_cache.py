@@ -55,15 +55,20 @@ def kernel_sources(root: Path = PACKAGE) -> list[Path]:
     return sorted(out)
 
 
-def source_digest(root: Path = PACKAGE) -> str:
-    """sha256 over the relative path and bytes of every ``kernel_sources`` file (16 hex)."""
+def files_digest(paths, root: Path) -> str:
+    """sha256 over the path relative to ``root`` and the bytes of every file (16 hex)."""
     h = hashlib.sha256()
-    for path in kernel_sources(root):
+    for path in paths:
         h.update(path.relative_to(root).as_posix().encode())
         h.update(b"\0")
         h.update(path.read_bytes())
         h.update(b"\0")
     return h.hexdigest()[:16]
+
+
+def source_digest(root: Path = PACKAGE) -> str:
+    """The digest of every ``kernel_sources`` file."""
+    return files_digest(kernel_sources(root), root)
 
 
 def cache_parent(environ=None) -> Path:

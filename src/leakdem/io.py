@@ -37,17 +37,11 @@ def run_digest(root: Path | None = None) -> str:
     A checkpoint resumes only under the same run digest: a commit that touches the docs,
     the reports or the CLI leaves a long run's checkpoints valid, an edit of the physics
     does not (the git revision alone would invalidate them at every commit)."""
-    import hashlib
+    from ._kernel_cache import files_digest
     key = str(root)
     if key not in _RUN_DIGEST:
         base = Path(__file__).resolve().parent if root is None else Path(root)
-        h = hashlib.sha256()
-        for path in run_sources(base):
-            h.update(path.relative_to(base).as_posix().encode())
-            h.update(b"\0")
-            h.update(path.read_bytes())
-            h.update(b"\0")
-        _RUN_DIGEST[key] = h.hexdigest()[:16]
+        _RUN_DIGEST[key] = files_digest(run_sources(base), base)
     return _RUN_DIGEST[key]
 
 

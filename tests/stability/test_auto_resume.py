@@ -28,6 +28,18 @@ def _fail_after_checkpoints(monkeypatch, n):
     return count
 
 
+def _killed_after_one_checkpoint(tiny, tmp_path, monkeypatch):
+    """A tiny case run into tmp_path/w that dies after its first checkpoint: (run, work, checkpoint)."""
+    run = tiny.run()
+    work = tmp_path / "w"
+    _fail_after_checkpoints(monkeypatch, 1)
+    with pytest.raises(InstabilityError):
+        CaseRun(run, "dry", tiny.bed, tmp_path / "x.h5", work_dir=work, progress=False).execute()
+    monkeypatch.undo()
+    (ck,) = work.glob("checkpoint_*.h5")
+    return run, work, ck
+
+
 def _same(a_path, b_path):
     with h5py.File(a_path) as a, h5py.File(b_path) as b:
         for k in SERIES:
@@ -59,13 +71,7 @@ def test_a_retried_job_resumes_from_its_own_checkpoint(tiny, monkeypatch, caplog
 
 
 def test_another_cases_checkpoint_is_not_resumed(tiny, tmp_path, monkeypatch, caplog):
-    run = tiny.run()
-    work = tmp_path / "w"
-    _fail_after_checkpoints(monkeypatch, 1)
-    with pytest.raises(InstabilityError):
-        CaseRun(run, "dry", tiny.bed, tmp_path / "x.h5", work_dir=work, progress=False).execute()
-    monkeypatch.undo()
-    (ck,) = work.glob("checkpoint_*.h5")
+    run, work, ck = _killed_after_one_checkpoint(tiny, tmp_path, monkeypatch)
     with h5py.File(ck, "r+") as f:
         f.attrs["fingerprint"] = "0123456789abcdef-r0"  # as if written with other settings
     cr = CaseRun(run, "dry", tiny.bed, tmp_path / "x.h5", work_dir=work, progress=False)
@@ -83,13 +89,7 @@ def test_a_commit_that_leaves_the_run_code_resumes_and_an_edit_of_it_does_not(ti
                                                                               caplog):
     """A long run resumes across commits that touch the docs, reports or CLI (same run
     digest, other git revision), and not across an edit of the code that computes it."""
-    run = tiny.run()
-    work = tmp_path / "w"
-    _fail_after_checkpoints(monkeypatch, 1)
-    with pytest.raises(InstabilityError):
-        CaseRun(run, "dry", tiny.bed, tmp_path / "x.h5", work_dir=work, progress=False).execute()
-    monkeypatch.undo()
-    (ck,) = work.glob("checkpoint_*.h5")
+    run, work, ck = _killed_after_one_checkpoint(tiny, tmp_path, monkeypatch)
     with h5py.File(ck, "r+") as f:
         digest = f.attrs["run_digest"]
         f.attrs["git_revision"] = "f" * 40  # committed since, outside the run code
