@@ -109,6 +109,12 @@ def test_an_anchor_on_the_line_passes_and_one_off_it_fails(no_peak_rule, tmp_pat
     assert all(x[-1] for k, x in v2.items() if k[2] != "removed_mass")
     text = (tmp_path / "off" / "anchor.md").read_text()
     assert "not finished" in text and "+30.0 %" in text and (tmp_path / "off" / "anchor.png").exists()
+    # On the line at scale 1, every rung (s >= 2) lies above it: the anchor passes the line's
+    # test and lies below every ladder run at every sample.
+    n = len(cmp["tau"])
+    on_text = (tmp_path / "on" / "anchor.md").read_text()
+    assert f"- eroded mass: above every run at 0 of {n} samples, below every run at {n}." in on_text
+    assert "## Onset of erosion" in text and "| 1 (anchor) | 1 |" in text
 
 
 def test_an_unfinished_anchor_is_read_from_its_newest_checkpoint(tmp_path):
@@ -124,3 +130,49 @@ def test_an_unfinished_anchor_is_read_from_its_newest_checkpoint(tmp_path):
     assert not finished and len(run.series("t")) == 5 and run.has("series/t")
     with pytest.raises(anchor_mod.Missing):
         anchor_mod.open_anchor(tmp_path / "missing.h5", tmp_path / "empty", {})
+
+
+def test_the_envelope_counts_the_ladder_runs_at_or_above_the_anchor(no_peak_rule):
+    runs = [_ladder_run(s, jitter=j) for s in (4.0, 3.0, 2.0) for j in (0.9, 1.0, 1.1)]
+    runs.append({**_ladder_run(3.0, jitter=5.0), "jammed": True})  # counted apart: not in the range
+    tau = np.array([1.0, 2.0, 40.0])  # no run reaches 40 paper s
+    mass = np.array([300.0 * 1.25, 1.0, 0.0])  # above the largest run (1.1 x 1.3 at s 4: 1.43), below all
+    env = anchor_mod.envelope({"removed_mass": mass, "max_settlement": 0.02 * tau, "peak_szz": 60e3 + 0 * tau},
+                              runs, tau)
+    m = env["removed_mass"]
+    assert list(m["n"]) == [9, 9, 0] and math.isnan(m["lo"][2])
+    assert m["lo"][0] == pytest.approx(300.0 * 0.9 * 1.1) and m["hi"][0] == pytest.approx(300.0 * 1.1 * 1.3)
+    # 375 kg/m at 1 s: the runs at or above it are s 4 (1.3 x 0.9 .. 1.1: 351, 390, 429) and s 3 x 1.1 (396)
+    assert m["at_or_above"][0] == 3 and m["at_or_above"][1] == 9
+    np.testing.assert_allclose(m["rung_means"][2.0][:2], 300.0 * 1.1 * tau[:2])
+
+
+class _Log(_Curves):
+    """A run with a removal log: the onset is read from it, not from the coarse series."""
+
+    def __init__(self, times, masses, kinds):
+        t = np.linspace(0.0, 1.0, 3)
+        super().__init__(t, 0 * t, 0 * t, 0 * t)
+        self._d = {"removed/t": np.asarray(times, float), "removed/mass": np.asarray(masses, float),
+                   "removed/kind": np.asarray(kinds)}
+
+    def has(self, path):
+        return path in self._d
+
+    def data(self, path):
+        return self._d[path]
+
+
+def test_the_onset_is_read_from_the_removal_log_in_paper_time():
+    # unsorted times, one grain that left the domain (kind 2) and does not count
+    run = _Log([0.30, 0.10, 0.20, 0.05, 0.40], [60.0, 5.0, 50.0, 999.0, 200.0], [1, 1, 1, 2, 1])
+    on = anchor_mod.onset(run, 4.0)  # paper time = scaled x 8
+    assert on["first"] == pytest.approx(0.8)
+    assert on[10.0] == pytest.approx(1.6)  # 5 + 50 >= 10 at t 0.2
+    assert on[100.0] == pytest.approx(2.4)  # 115 at t 0.3
+    assert on[300.0] == pytest.approx(3.2)  # 315 at t 0.4
+    assert math.isnan(anchor_mod.onset(run, 4.0, masses=(1e4,))[1e4])
+    # without a log: the first sample of the series at or above each mass
+    t = np.linspace(0.0, 2.0, 21)
+    on = anchor_mod.onset(_Curves(t, 100.0 * t, 0 * t, 0 * t), 1.0)
+    assert on["first"] == pytest.approx(0.1) and on[100.0] == pytest.approx(1.0) and math.isnan(on[300.0])

@@ -15,6 +15,14 @@ the range over mean of the profile scale's packings at the same paper time (the 
 run's noise floor, read at tau instead of at the horizon). Where it does not, the
 deviation is reported.
 
+Two readings say what a miss is made of. The anchor against every ladder run
+(:func:`envelope`): the range of the flowing runs at each paper time, and how many lie at
+or above the anchor, so a miss that the line's extrapolation makes (three noisy rung means
+read far outside them) stands apart from one that no run of the ladder comes near. The
+onset (:func:`onset`): the paper time at which each run's eroded mass reaches a few fixed
+masses, from its removal log, so a start that comes later at coarse rungs stands apart
+from a rate that differs.
+
 A run of hours may not have finished: the anchor is then read from its newest checkpoint
 (the series recorded so far), and the tables say how far it got.
 """
@@ -22,6 +30,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +38,8 @@ import numpy as np
 from ..errors import ConfigError
 from .study import Missing, Run, _attrs
 
-__all__ = ["CheckpointRun", "open_anchor", "anchor_curves", "predict", "compare", "write_anchor"]
+__all__ = ["CheckpointRun", "open_anchor", "anchor_curves", "predict", "compare", "envelope", "onset",
+           "write_anchor"]
 
 # Quantities compared: series name or None (computed) -> (unit, label).
 ANCHOR_QUANTITIES = {
@@ -41,6 +51,9 @@ ANCHOR_QUANTITIES = {
 PEAK_SMOOTH_PAPER_S = 0.5
 # Paper times the table reports (s); the figure shows every sample.
 REPORT_TIMES = (0.5, 1.0, 2.0, 3.0, 4.0)
+# Eroded masses (kg/m) whose paper time of arrival the onset table gives: the first grains,
+# the first ~1 % and ~5 % of a collapse's erosion (thousands of kg/m, ladder.md).
+ONSET_MASSES = (10.0, 100.0, 300.0)
 
 
 class CheckpointRun(Run):
@@ -152,8 +165,63 @@ def compare(anchor: Run, anchor_scale: float, runs: list[dict], profile_scale: f
     a = {k: np.asarray(v)[keep] for k, v in a.items()}
     preds = {name: predict(runs, tau, alpha, anchor_scale) for name, alpha in alphas.items()
              if math.isfinite(alpha)}
+    flow = [r for r in runs if not r["jammed"]]
     return {"tau": tau, "anchor": a, "pred": preds, "alphas": alphas,
-            "noise": noise_floor(runs, tau, profile_scale)}
+            "noise": noise_floor(runs, tau, profile_scale), "envelope": envelope(a, runs, tau),
+            "onset": {"anchor": onset(anchor, anchor_scale),
+                      "runs": [(r["scale"], onset(r["_run"], r["scale"])) for r in flow]}}
+
+
+def envelope(anchor_curves_: dict, runs: list[dict], tau: np.ndarray, alpha: float = 1.5) -> dict:
+    """The anchor against every flowing ladder run at paper times ``tau`` (each run read at
+    tau / s^alpha): ``{quantity: {"lo", "hi", "n", "at_or_above", "rung_means"}}``, arrays
+    over tau except ``rung_means`` (``{scale: array}``); a run counts at tau only where it
+    reaches it."""
+    flow = [r for r in runs if not r["jammed"]]
+    curves = [(r["scale"], anchor_curves(r["_run"], r["scale"], alpha), r["t_end"] * r["scale"] ** alpha)
+              for r in flow]
+    out = {}
+    for q in ANCHOR_QUANTITIES:
+        a = np.asarray(anchor_curves_[q], float)
+        ys = np.array([np.where(tau <= c[2], np.interp(tau, c[1]["t"], c[1][q]), np.nan) for c in curves]) \
+            if curves else np.full((0, len(tau)), np.nan)
+        reached = np.isfinite(ys)
+        n = reached.sum(axis=0)
+        with warnings.catch_warnings():  # a time no run (of a rung) reaches is NaN, as meant
+            warnings.simplefilter("ignore", RuntimeWarning)
+            lo, hi = np.nanmin(ys, axis=0, initial=np.inf), np.nanmax(ys, axis=0, initial=-np.inf)
+            means = {s: np.nanmean(ys[[k for k, c in enumerate(curves) if c[0] == s]], axis=0)
+                     for s in sorted({c[0] for c in curves})}
+        out[q] = {"lo": np.where(n > 0, lo, np.nan), "hi": np.where(n > 0, hi, np.nan), "n": n,
+                  "at_or_above": (reached & (ys >= a)).sum(axis=0), "rung_means": means}
+    return out
+
+
+def onset(run: Run, scale: float, alpha: float = 1.5, masses=ONSET_MASSES) -> dict:
+    """Paper time (scaled x scale^alpha) at which the run's eroded mass first reaches each
+    of ``masses`` (kg/m), NaN if it never does; ``"first"``: the first eroded grain. Read
+    from the removal log (every eroded grain's time), or from the sampled series where
+    the run has no log (a checkpoint)."""
+    f = scale ** alpha
+    try:
+        has_log = run.has("removed/t") and run.has("removed/mass") and run.has("removed/kind")
+    except (AttributeError, OSError):
+        has_log = False
+    if has_log:
+        t, m, kind = run.data("removed/t"), run.data("removed/mass"), run.data("removed/kind")
+        er = kind == 1  # eroded into the pipe (not escaped from the domain)
+        order = np.argsort(t[er], kind="stable")
+        t, cum = t[er][order], np.cumsum(m[er][order])
+        out = {"first": float(t[0] * f) if t.size else math.nan}
+        for mass in masses:
+            k = int(np.searchsorted(cum, mass))
+            out[mass] = float(t[k] * f) if k < t.size else math.nan
+        return out
+    t, cum = run.series("t") * f, run.series("removed_mass")
+    out = {"first": float(t[np.argmax(cum > 0)]) if np.any(cum > 0) else math.nan}
+    for mass in masses:
+        out[mass] = float(t[np.argmax(cum >= mass)]) if np.any(cum >= mass) else math.nan
+    return out
 
 
 def _row_at(cmp, t):
@@ -184,6 +252,10 @@ def write_anchor(cmp: dict, out_dir, meta: dict) -> dict:
             for name, p in cmp["pred"].items():
                 row[f"{name}_{q}"] = float(p[q][0][k])
                 row[f"{name}_{q}_u"] = float(p[q][1][k])
+            if "envelope" in cmp:
+                e = cmp["envelope"][q]
+                row[f"runs_min_{q}"], row[f"runs_max_{q}"] = float(e["lo"][k]), float(e["hi"][k])
+                row[f"runs_n_{q}"], row[f"runs_at_or_above_{q}"] = int(e["n"][k]), int(e["at_or_above"][k])
         rows.append(row)
     pd.DataFrame(rows).to_csv(out / "anchor.csv", index=False)
     verdicts = {}
@@ -219,9 +291,70 @@ def write_anchor(cmp: dict, out_dir, meta: dict) -> dict:
                          f"{'-' if not math.isfinite(nf) else f'{100 * nf:.1f} %'} | "
                          f"{'-' if ok is None else ('yes' if ok else 'no')} |")
         L.append("")
+    L += _envelope_lines(cmp) + _onset_lines(cmp, meta)
     (out / "anchor.md").write_text("\n".join(L) + "\n")
     _plot(cmp, out / "anchor.png", meta)
     return verdicts
+
+
+def _envelope_lines(cmp) -> list:
+    """The anchor against the range of every flowing ladder run (Beverloo's time)."""
+    if "envelope" not in cmp:
+        return []
+    env, tau = cmp["envelope"], cmp["tau"]
+    L = ["## The anchor against every ladder run (alpha = 1.50)", "",
+         "Every flowing run of every rung read at paper time / s^1.5, without the line: the range of the runs, "
+         "how many lie at or above the anchor, and each rung's mean (finest first).", "",
+         "| paper s | quantity | anchor | ladder runs, min - max | runs at or above the anchor | rung means |",
+         "|---|---|---|---|---|---|"]
+    for t in REPORT_TIMES:
+        k = _row_at(cmp, t)
+        if k is None:
+            continue
+        for q, (unit, label) in ANCHOR_QUANTITIES.items():
+            e = env[q]
+            if not e["n"][k]:
+                continue
+            means = ", ".join(f"{s:g}: {_fmt(float(v[k]), unit)}" for s, v in sorted(e["rung_means"].items())
+                              if math.isfinite(float(v[k])))
+            L.append(f"| {tau[k]:.2f} | {label} | {_fmt(float(cmp['anchor'][q][k]), unit)} | "
+                     f"{_fmt(float(e['lo'][k]), unit)} - {_fmt(float(e['hi'][k]), unit)} | "
+                     f"{int(e['at_or_above'][k])} of {int(e['n'][k])} | {means} |")
+    L.append("")
+    for q, (unit, label) in ANCHOR_QUANTITIES.items():
+        e = env[q]
+        seen = e["n"] > 0
+        beyond = seen & (e["at_or_above"] == 0)
+        below = seen & (e["at_or_above"] == e["n"])
+        L.append(f"- {label}: above every run at {int(beyond.sum())} of {int(seen.sum())} samples, "
+                 f"below every run at {int(below.sum())}.")
+    return L + [""]
+
+
+def _onset_lines(cmp, meta) -> list:
+    """When each run's eroded mass reaches the onset masses, per rung and for the anchor."""
+    if "onset" not in cmp:
+        return []
+    keys = ("first",) + ONSET_MASSES
+    head = ["first grain"] + [f"{m:g} kg/m" for m in ONSET_MASSES]
+    L = ["## Onset of erosion (alpha = 1.50)", "",
+         "Paper time at which the eroded mass first reaches each mass (the removal log's grain times x s^1.5): "
+         "a rung's mean over its flowing runs (min - max). A start that comes later on coarser rungs shows "
+         "here as a shift that does not change the rate.", "",
+         "| scale | runs | " + " | ".join(head) + " |", "|---|---|" + "---|" * len(head)]
+
+    def cell(vals):
+        v = [x for x in vals if math.isfinite(x)]
+        if not v:
+            return "-"
+        return f"{np.mean(v):.2f} s" + (f" ({min(v):.2f} - {max(v):.2f})" if len(v) > 1 else "")
+
+    for s in sorted({sc for sc, _ in cmp["onset"]["runs"]}):
+        on = [o for sc, o in cmp["onset"]["runs"] if sc == s]
+        L.append(f"| {s:g} | {len(on)} | " + " | ".join(cell([o[k] for o in on]) for k in keys) + " |")
+    a = cmp["onset"]["anchor"]
+    L.append(f"| {meta['scale']:g} (anchor) | 1 | " + " | ".join(cell([a[k]]) for k in keys) + " |")
+    return L + [""]
 
 
 def _plot(cmp, path, meta):
@@ -233,6 +366,9 @@ def _plot(cmp, path, meta):
     for ax, (q, (unit, label)) in zip(axes, ANCHOR_QUANTITIES.items()):
         f = 1e-3 if unit == "Pa" else 1.0
         tau = cmp["tau"]
+        if "envelope" in cmp:
+            e = cmp["envelope"][q]
+            ax.fill_between(tau, e["lo"] * f, e["hi"] * f, color="0.85", lw=0, label="every ladder run, alpha 1.50")
         ax.plot(tau, cmp["anchor"][q] * f, "k-", lw=1.5, label=f"anchor, scale {meta['scale']:g}")
         for j, (name, p) in enumerate(cmp["pred"].items()):
             v, u = p[q][0] * f, p[q][1] * f
