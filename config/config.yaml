@@ -84,7 +84,7 @@ ladder:
   case: "2"
   particle_scale: [5.0, 4.0, 3.0, 2.5, 2.0, 1.5]
   replicates: 3
-  rung_replicates: {"3": 4, "1.5": 1}   # scale 3: the default run's four; 1.5: one packing (about 1.5 CPU h)
+  rung_replicates: {"3": 4, "1.5": 2}   # scale 3: the default run's four; 1.5: two packings (about 1.7 CPU h each)
   paper_duration: 32.0          # paper s = scaled s x particle_scale^1.5
   anchor_particle_scale: 1.0    # the anchor (target `anchor`): case 2 at the paper's disks, first packing
   anchor_paper_duration: 4.0    # paper s

@@ -142,7 +142,7 @@ def test_the_anchor_is_the_ladders_case_at_the_paper_disks_checkpointed_often():
 
 def test_the_anchor_target_runs_its_own_bed_and_case_after_the_ladder(workflow_copy):
     counts = job_counts(run_snakemake(workflow_copy, "-n", "anchor", "--quiet", "rules").stdout)
-    assert counts["anchor"] == 1 and counts["ladder_case"] == 14 and counts["ladder_bed"] == 14
+    assert counts["anchor"] == 1 and counts["ladder_case"] == 15 and counts["ladder_bed"] == 15
 
 
 def test_a_dry_case_cannot_be_laddered():
@@ -160,9 +160,9 @@ def test_power_time_scaling_divides_by_the_configured_exponent():
 def test_the_ladder_target_plans_its_own_runs_and_reuses_the_profiles(workflow_copy):
     out = run_snakemake(workflow_copy, "-n", "ladder", "--quiet", "rules").stdout
     counts = job_counts(out)
-    # scales 5, 4, 2.5, 2 with 3 packings and 1.5 with 1; scale 3 is the default run's case 2
-    assert counts["ladder_case"] == 13
-    assert counts["ladder_bed"] == 13
+    # scales 5, 4, 2.5, 2 with 3 packings and 1.5 with 2; scale 3 is the default run's case 2
+    assert counts["ladder_case"] == 14
+    assert counts["ladder_bed"] == 14
     assert counts["case"] == 4
     assert counts["ladder"] == 1
 
