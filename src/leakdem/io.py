@@ -45,15 +45,45 @@ def run_digest(root: Path | None = None) -> str:
     return _RUN_DIGEST[key]
 
 
+_REVISION = []
+
+
 def git_revision() -> str:
-    """The source tree's git revision, or ``unknown`` outside a checkout."""
-    here = Path(__file__).resolve().parent
+    """The source tree's git revision when this process first asked (at import), or
+    ``unknown`` outside a checkout: an artefact written after a commit made during its
+    run names the revision whose code ran, not the new one."""
+    if not _REVISION:
+        here = Path(__file__).resolve().parent
+        try:
+            out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
+                                 text=True, timeout=5)
+            _REVISION.append(out.stdout.strip() or "unknown")
+        except (OSError, subprocess.SubprocessError):
+            _REVISION.append("unknown")
+    return _REVISION[0]
+
+
+def host_cpu() -> dict:
+    """The processor the kernels were compiled for: numba compiles for the host's
+    instruction set, and another one (vector width, fused multiply-add) can round a
+    chaotic trajectory differently, so equal config and threads give equal output only on
+    the same CPU kind. ``llvm``: LLVM's name of the target; ``model``: the OS's."""
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
-                             text=True, timeout=5)
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+        import llvmlite.binding as llvm
+        from numba.core import config as numba_config
+        # NUMBA_CPU_NAME (e.g. "generic" for a cache shared by several machines) overrides the host.
+        target = numba_config.CPU_NAME or llvm.get_host_cpu_name()
+    except Exception:  # noqa: BLE001 - a missing name is recorded, not fatal
+        target = "unknown"
+    model = platform.processor() or "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": model, "llvm_cpu": target}
 
 
 def provenance(config: dict, seed: int | None = None) -> dict:
@@ -72,7 +102,7 @@ def provenance(config: dict, seed: int | None = None) -> dict:
         "numba_threads": int(numba.get_num_threads()),
         "versions": json.dumps({"python": platform.python_version(), "numpy": np.__version__,
                                 "numba": numba.__version__, "scipy": scipy.__version__,
-                                "h5py": h5py.__version__}),
+                                "h5py": h5py.__version__, **_HOST}),
     }
 
 
@@ -190,3 +220,10 @@ def write_dataset(group, name, data, units: str, description: str = ""):
     if description:
         ds.attrs["description"] = description
     return ds
+
+
+# Fixed when the package is imported, before any work: what an artefact records is the
+# code and host that computed it, however long the run.
+_HOST = host_cpu()
+git_revision()
+run_digest()
