@@ -37,8 +37,8 @@ docs: install
 
 # The run outputs the manual shows (docs/runs/), copied from finished runs in results/:
 # the default run (make reproduce), its speed/accuracy study (snakemake -j2 convergence),
-# its sleep study, the particle-size ladder (snakemake -j2 ladder), the seepage inlet study
-# (python benchmarks/inlet_study.py), the verification gallery (leakdem verify) and the
+# its sleep study, the particle-size ladder (snakemake -j2 ladder), the shoulder-height study
+# (python benchmarks/shoulder_height.py), the seepage inlet study (python benchmarks/inlet_study.py), the verification gallery (leakdem verify) and the
 # example profiles' figures V1-V4.
 # Each pair is copied when its run has made it; the others are listed with the command
 # that makes them, and the manual says they are missing until they are there.
@@ -58,6 +58,7 @@ DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/runs/fig06_defa
                results/default/ladder/anchor/anchor.csv:docs/runs/anchor.csv:snakemake+-j2+anchor \
                results/default/ladder/anchor/anchor.md:docs/runs/anchor.md:snakemake+-j2+anchor \
                results/default/ladder/anchor/anchor.png:docs/runs/anchor.png:snakemake+-j2+anchor \
+               results/default/shoulder_height.md:docs/runs/shoulder_height.md:python+benchmarks/shoulder_height.py \
                results/default/inlet/inlet_study.md:docs/runs/inlet_study.md:python+benchmarks/inlet_study.py \
                results/verify/verify.md:docs/runs/verify.md:leakdem+verify \
                results/shoulder_defect/figures/figV1_settlement_by_defect.png:docs/runs/figV1_shoulder_defect.png:snakemake+-j2+--configfile+config/examples/shoulder_defect.yaml \
