@@ -42,15 +42,8 @@ def state(run, t) -> dict:
 
 
 def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{os.cpu_count()} cores, {cpu}, {platform.system()} {platform.release()}"
+    from leakdem.io import host_cpu
+    return f"{os.cpu_count()} cores, {host_cpu()['cpu']}, {platform.system()} {platform.release()}"
 
 
 def revision() -> str:

@@ -232,6 +232,15 @@ def _row_at(cmp, t):
     return int(np.argmin(np.abs(tau - t)))
 
 
+def _report_rows(cmp):
+    """``(sample, quantity, unit, label)`` at every report time the anchor reached."""
+    for t in REPORT_TIMES:
+        k = _row_at(cmp, t)
+        if k is not None:
+            for q, (unit, label) in ANCHOR_QUANTITIES.items():
+                yield k, q, unit, label
+
+
 def _fmt(v, unit):
     if not math.isfinite(v):
         return "-"
@@ -275,21 +284,17 @@ def write_anchor(cmp: dict, out_dir, meta: dict) -> dict:
         L += [f"## Predicted with alpha = {alpha:.2f} ({name})", "",
               "| paper s | quantity | anchor | ladder's prediction | +- | deviation | noise floor | within? |",
               "|---|---|---|---|---|---|---|---|"]
-        for t in REPORT_TIMES:
-            k = _row_at(cmp, t)
-            if k is None:
-                continue
-            for q, (unit, label) in ANCHOR_QUANTITIES.items():
-                a = float(cmp["anchor"][q][k])
-                p, u = float(cmp["pred"][name][q][0][k]), float(cmp["pred"][name][q][1][k])
-                nf = float(cmp["noise"][q][k])
-                dev = (a - p) / abs(p) if math.isfinite(p) and p != 0 else math.nan
-                ok = (abs(dev) <= nf) if math.isfinite(dev) and math.isfinite(nf) else None
-                verdicts[(name, float(cmp["tau"][k]), q)] = (a, p, u, dev, nf, ok)
-                L.append(f"| {cmp['tau'][k]:.2f} | {label} | {_fmt(a, unit)} | {_fmt(p, unit)} | {_fmt(u, unit)} | "
-                         f"{'-' if not math.isfinite(dev) else f'{100 * dev:+.1f} %'} | "
-                         f"{'-' if not math.isfinite(nf) else f'{100 * nf:.1f} %'} | "
-                         f"{'-' if ok is None else ('yes' if ok else 'no')} |")
+        for k, q, unit, label in _report_rows(cmp):
+            a = float(cmp["anchor"][q][k])
+            p, u = float(cmp["pred"][name][q][0][k]), float(cmp["pred"][name][q][1][k])
+            nf = float(cmp["noise"][q][k])
+            dev = (a - p) / abs(p) if math.isfinite(p) and p != 0 else math.nan
+            ok = (abs(dev) <= nf) if math.isfinite(dev) and math.isfinite(nf) else None
+            verdicts[(name, float(cmp["tau"][k]), q)] = (a, p, u, dev, nf, ok)
+            L.append(f"| {cmp['tau'][k]:.2f} | {label} | {_fmt(a, unit)} | {_fmt(p, unit)} | {_fmt(u, unit)} | "
+                     f"{'-' if not math.isfinite(dev) else f'{100 * dev:+.1f} %'} | "
+                     f"{'-' if not math.isfinite(nf) else f'{100 * nf:.1f} %'} | "
+                     f"{'-' if ok is None else ('yes' if ok else 'no')} |")
         L.append("")
     L += _envelope_lines(cmp) + _onset_lines(cmp, meta)
     (out / "anchor.md").write_text("\n".join(L) + "\n")
@@ -307,19 +312,15 @@ def _envelope_lines(cmp) -> list:
          "how many lie at or above the anchor, and each rung's mean (finest first).", "",
          "| paper s | quantity | anchor | ladder runs, min - max | runs at or above the anchor | rung means |",
          "|---|---|---|---|---|---|"]
-    for t in REPORT_TIMES:
-        k = _row_at(cmp, t)
-        if k is None:
+    for k, q, unit, label in _report_rows(cmp):
+        e = env[q]
+        if not e["n"][k]:
             continue
-        for q, (unit, label) in ANCHOR_QUANTITIES.items():
-            e = env[q]
-            if not e["n"][k]:
-                continue
-            means = ", ".join(f"{s:g}: {_fmt(float(v[k]), unit)}" for s, v in sorted(e["rung_means"].items())
-                              if math.isfinite(float(v[k])))
-            L.append(f"| {tau[k]:.2f} | {label} | {_fmt(float(cmp['anchor'][q][k]), unit)} | "
-                     f"{_fmt(float(e['lo'][k]), unit)} - {_fmt(float(e['hi'][k]), unit)} | "
-                     f"{int(e['at_or_above'][k])} of {int(e['n'][k])} | {means} |")
+        means = ", ".join(f"{s:g}: {_fmt(float(v[k]), unit)}" for s, v in sorted(e["rung_means"].items())
+                          if math.isfinite(float(v[k])))
+        L.append(f"| {tau[k]:.2f} | {label} | {_fmt(float(cmp['anchor'][q][k]), unit)} | "
+                 f"{_fmt(float(e['lo'][k]), unit)} - {_fmt(float(e['hi'][k]), unit)} | "
+                 f"{int(e['at_or_above'][k])} of {int(e['n'][k])} | {means} |")
     L.append("")
     for q, (unit, label) in ANCHOR_QUANTITIES.items():
         e = env[q]
