@@ -64,10 +64,10 @@ def git_revision() -> str:
 
 
 def host_cpu() -> dict:
-    """The processor the kernels were compiled for: numba compiles for the host's
-    instruction set, and another one (vector width, fused multiply-add) can round a
-    chaotic trajectory differently, so equal config and threads give equal output only on
-    the same CPU kind. ``llvm``: LLVM's name of the target; ``model``: the OS's."""
+    """The processor the kernels were compiled for (numba compiles for the host's
+    instruction set; whether another one gives the same bits is not checked), so two
+    artefacts that differ can be told apart by their host. ``llvm_cpu``: LLVM's name of
+    the target; ``cpu``: the OS's name of the processor."""
     try:
         import llvmlite.binding as llvm
         from numba.core import config as numba_config
