@@ -37,7 +37,7 @@ docs: install
 
 # The run outputs the manual shows (docs/runs/), copied from finished runs in results/:
 # the default run (make reproduce), its speed/accuracy study (snakemake -j2 convergence),
-# its sleep study, the particle-size ladder (snakemake -j2 ladder), the shoulder-height study
+# the particle-size ladder (snakemake -j2 ladder), the shoulder-height study
 # (python benchmarks/shoulder_height.py), the seepage inlet study (python benchmarks/inlet_study.py), the verification gallery (leakdem verify) and the
 # example profiles' figures V1-V4.
 # Each pair is copied when its run has made it; the others are listed with the command
@@ -49,7 +49,6 @@ DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/runs/fig06_defa
                results/default/peak_location.md:docs/runs/peak_location.md:make+reproduce \
                results/default/convergence/convergence.md:docs/runs/convergence_default.md:snakemake+-j2+convergence \
                results/default/convergence/convergence.png:docs/runs/convergence_default.png:snakemake+-j2+convergence \
-               results/sleep_study/convergence/convergence.md:docs/runs/convergence_sleep_default.md:snakemake+-j2+convergence+--configfile+config/config.yaml+config/examples/sleep_study.yaml \
                results/default/ladder/ladder.md:docs/runs/ladder.md:snakemake+-j2+ladder \
                results/default/ladder/ladder.png:docs/runs/ladder.png:snakemake+-j2+ladder \
                results/default/ladder/ladder_claims.md:docs/runs/ladder_claims.md:snakemake+-j2+ladder \

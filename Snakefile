@@ -31,6 +31,10 @@ if isinstance(config.get("overwrite"), str):
 # Case names may be written unquoted in YAML (1: ...): make them strings before checking.
 if isinstance(config.get("cases"), dict):
     config["cases"] = {str(k): v for k, v in config["cases"].items()}
+# A key a later version removed is refused with its reason, before the schema's plain
+# "unexpected key".
+from leakdem.config import refuse_retired_keys
+refuse_retired_keys(config)
 validate(config, "workflow/schemas/config.schema.yaml")
 
 

@@ -72,7 +72,6 @@ convergence:
   coupling_interval: [400, 100, 25]
   mesh_factor: [1.0, 0.5, 0.25]
   stress_cell: [0.4, 0.2]
-  sleep_factor: [0.0, 1.0, 2.0]   # x both dem.sleep_* thresholds; 0: sleep off
   replicates: 4
   tolerance: 0.10
   duration_fraction: 0.5

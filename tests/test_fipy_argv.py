@@ -100,8 +100,7 @@ def test_the_documented_argvs_parse():
 
 def test_bench_leakage_with_a_cache_dir_runs(tmp_path):
     """The command of the issue at a coarse scale (about 3,600 disks, 0.005 s of case 2
-    with seepage, sleep off and on): FiPy is imported and solves; the bench prints both
-    records. The bench's cached bed is made here first, settled only roughly (a few
+    with seepage): FiPy is imported and solves; the bench prints its record. The bench's cached bed is made here first, settled only roughly (a few
     thousand steps instead of equilibrium: the bench times whatever bed it is given)."""
     from leakdem.config import SceneConfig
     from leakdem.scenes.bed import generate_bed, write_bed
@@ -119,9 +118,9 @@ def test_bench_leakage_with_a_cache_dir_runs(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "no such option" not in proc.stderr
     records = [json.loads(line) for line in proc.stdout.splitlines() if line.startswith("{")]
-    assert [r["name"] for r in records] == ["leakage_sleep_off", "leakage_sleep_on"]
-    assert all(r["steps"] > 0 for r in records)
-    assert (cache / "leakage" / f"leak_scale{scale:g}_sleep_off.h5").exists()
+    assert [r["name"] for r in records] == ["leakage"]
+    assert records[0]["steps"] > 0 and records[0]["particle_steps_per_s"] > 0
+    assert (cache / "leakage" / f"leak_scale{scale:g}.h5").exists()
 
 
 if __name__ == "__main__":  # pragma: no cover

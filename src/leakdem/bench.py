@@ -6,9 +6,8 @@ particle_steps_per_s, cpu_particle_steps_per_s, contacts_per_particle, rebuilds,
 peak_rss_mb``.
 
 ``run_leakage_benchmark``: a whole leakage case (case 2: W 15 cm, GWL 4 m, seepage on)
-for a fixed simulated time from the bed, with sleeping bodies off and on; effective
-throughput = all living disks x steps / wall time, the awake fraction over time, the
-results' distance between the two, and peak memory.
+for a fixed simulated time from the bed; effective throughput = all living disks x steps /
+wall time (whole case and DEM alone), the results at the end, and peak memory.
 """
 from __future__ import annotations
 
@@ -20,7 +19,6 @@ import time
 from pathlib import Path
 
 import numba
-import numpy as np
 
 from .config import SceneConfig
 from .scenes.bed import generate_bed, load_bed_state, write_bed
@@ -115,71 +113,56 @@ def run_benchmark(scale: float, threads=(1, 2), steps: int = 2000, cache_dir="re
     return records
 
 
-def _leakage_run(scale: float, sleep: bool, duration: float, bed_path: Path, out_dir: Path, threads: int,
-                 sleep_settings: dict | None = None):
+def _leakage_run(scale: float, duration: float, bed_path: Path, out_dir: Path, threads: int):
     """Case 2 of the default geometry on the cached bench bed (Table 2 material, seed 1);
-    returns the simulation at the end and the CPU seconds."""
+    returns the simulation at the end, the CPU seconds and the artefact's path."""
     from .config import RunConfig
     from .scenes.case import CaseRun
-    dem = {"sleep": sleep, **(sleep_settings or {})}
     run = RunConfig.from_dict({
-        "profile": "bench", "particles": {"particle_scale": scale}, "dem": dem,
+        "profile": "bench", "particles": {"particle_scale": scale},
         "leakage": {"duration": duration, "output_interval": 0.05, "checkpoint_interval": 1e9,
                     "snapshots": 4, "stress_cell": 0.4, "scale_opening_with_particles": True},
         "cases": {"2": {"defect_width": 0.15, "gwl": 4.0}}})
-    tag = "on" if sleep else "off"
     numba.set_num_threads(threads)
+    out = out_dir / f"leak_scale{scale:g}.h5"
     c0 = time.process_time()
-    case = CaseRun(run, "2", bed_path, out_dir / f"leak_scale{scale:g}_sleep_{tag}.h5",
-                   work_dir=out_dir / f"leak_scale{scale:g}_sleep_{tag}.work", progress=False)
+    case = CaseRun(run, "2", bed_path, out, work_dir=out_dir / f"leak_scale{scale:g}.work", progress=False)
     case.execute()
-    return case.sim, time.process_time() - c0
+    return case.sim, time.process_time() - c0, out
 
 
 def run_leakage_benchmark(scale: float = 2.0, duration: float = 1.0, threads: int = 2,
-                          cache_dir="results/bench", sleep_settings: dict | None = None, emit=print):
-    """Time case 2 for ``duration`` simulated seconds with sleep off, then on (same bed,
-    same thread count, one after the other); returns the two records."""
+                          cache_dir="results/bench", emit=print):
+    """Time case 2 for ``duration`` simulated seconds from the cached bench bed; returns
+    the record."""
     import h5py
     path = bed_for_scale(scale, cache_dir)
     out_dir = Path(cache_dir) / "leakage"
     out_dir.mkdir(parents=True, exist_ok=True)
-    records, before = [], numba.get_num_threads()
-    for sleep in (False, True):
-        t0 = time.perf_counter()
-        sim, cpu = _leakage_run(scale, sleep, duration, path, out_dir, threads, sleep_settings)
-        wall = time.perf_counter() - t0
-        with h5py.File(out_dir / f"leak_scale{scale:g}_sleep_{'on' if sleep else 'off'}.h5", "r") as f:
-            ser = {k: f["series"][k][()] for k in ("t", "awake_fraction", "removed_mass", "max_settlement",
-                                                   "pit_width", "peak_szz")}
-            dem_s = float(json.loads(f.attrs["timings_json"])["dem"])  # every case artefact has its timings
-        rec = {
-            "name": f"leakage_sleep_{'on' if sleep else 'off'}", "particle_scale": scale,
-            "n_particles": int(sim.p.alive.size), "threads": threads, "simulated_s": duration,
-            "steps": int(sim.step), "seconds": round(wall, 2), "cpu_seconds": round(cpu, 2),
-            "dem_seconds": round(dem_s, 2),
-            "particle_steps": int(sim.particle_steps), "rebuilds": int(sim.n_rebuilds),
-            "particle_steps_per_s": round(sim.particle_steps / wall),
-            "dem_particle_steps_per_s": round(sim.particle_steps / dem_s),
-            "awake_fraction": {f"{t:.2f}": round(float(a), 3) for t, a in
-                               zip(ser["t"][::max(1, len(ser["t"]) // 10)], ser["awake_fraction"][::max(1, len(ser["t"]) // 10)])},
-            "mean_awake_fraction": round(float(np.mean(ser["awake_fraction"][1:])), 3),
-            "removed_mass": round(float(ser["removed_mass"][-1]), 3),
-            "max_settlement": round(float(ser["max_settlement"][-1]), 4),
-            "pit_width": round(float(ser["pit_width"][-1]), 3),
-            "peak_szz": round(float(ser["peak_szz"][-1]), 1),
-            "peak_rss_mb": round(_peak_rss_mb(), 1),
-        }
-        records.append(rec)
-        emit(json.dumps(rec))
+    before = numba.get_num_threads()
+    t0 = time.perf_counter()
+    sim, cpu, out = _leakage_run(scale, duration, path, out_dir, threads)
+    wall = time.perf_counter() - t0
     numba.set_num_threads(before)
-    off, on = records
-    emit(f"sleep on / off: effective throughput x{on['particle_steps_per_s'] / off['particle_steps_per_s']:.2f} "
-         f"(whole case), x{on['dem_particle_steps_per_s'] / off['dem_particle_steps_per_s']:.2f} (DEM only); "
-         f"removed mass {on['removed_mass']:.3g} vs {off['removed_mass']:.3g} kg/m, settlement "
-         f"{on['max_settlement']:.3g} vs {off['max_settlement']:.3g} m, pit {on['pit_width']:.3g} vs {off['pit_width']:.3g} m, "
-         f"peak stress {on['peak_szz']:.4g} vs {off['peak_szz']:.4g} Pa")
-    return records
+    with h5py.File(out, "r") as f:
+        ser = {k: f["series"][k][()] for k in ("removed_mass", "max_settlement", "pit_width", "peak_szz")}
+        dem_s = float(json.loads(f.attrs["timings_json"])["dem"])  # every case artefact has its timings
+    rec = {
+        "name": "leakage", "particle_scale": scale,
+        "n_particles": int(sim.p.alive.size), "threads": threads, "simulated_s": duration,
+        "steps": int(sim.step), "seconds": round(wall, 2), "cpu_seconds": round(cpu, 2),
+        "dem_seconds": round(dem_s, 2),
+        "particle_steps": int(sim.particle_steps), "rebuilds": int(sim.n_rebuilds),
+        "particle_steps_per_s": round(sim.particle_steps / wall),
+        "dem_particle_steps_per_s": round(sim.particle_steps / dem_s),
+        "removed_mass": round(float(ser["removed_mass"][-1]), 3),
+        "max_settlement": round(float(ser["max_settlement"][-1]), 4),
+        "pit_width": round(float(ser["pit_width"][-1]), 3),
+        "peak_szz": round(float(ser["peak_szz"][-1]), 1),
+        "peak_rss_mb": round(_peak_rss_mb(), 1),
+    }
+    emit(json.dumps(rec))
+    return rec
 
 
 def format_table(records) -> str:

@@ -42,6 +42,25 @@ def _type_ok(value, tp) -> bool:
     return True
 
 
+# Keys a later version removed, each with the value whose behaviour the code kept (None:
+# the key acted only through a switch listed with its value). A config that sets one is
+# refused with the reason; a results folder recorded with the kept behaviour is accepted
+# as it is (``leakdem.profiles.settings_differences``).
+RETIRED_KEYS = {"dem.sleep": False, "dem.sleep_displacement": None, "dem.sleep_force": None,
+                "dem.sleep_dwell": None, "convergence.sleep_factor": None}
+RETIRED_WHY = ("nothing: sleeping bodies were removed after revision 62e49f6 (they moved results beyond the "
+               "noise and saved nothing; manual, The model, 'Sleeping bodies: removed'); delete the key")
+
+
+def refuse_retired_keys(raw: dict) -> None:
+    """Refuse any ``RETIRED_KEYS`` entry set in the raw config mapping, by name."""
+    for key in RETIRED_KEYS:
+        section, name = key.split(".", 1)
+        block = (raw or {}).get(section)
+        if isinstance(block, dict) and name in block:
+            raise ConfigError(key, block[name], RETIRED_WHY)
+
+
 def section_from_dict(cls, data, section: str):
     """Build dataclass ``cls`` from mapping ``data`` (missing keys take defaults)."""
     if data is None:
@@ -52,6 +71,8 @@ def section_from_dict(cls, data, section: str):
     names = {f.name for f in dataclasses.fields(cls)}
     for key, value in data.items():
         if key not in names:
+            if f"{section}.{key}" in RETIRED_KEYS:
+                raise ConfigError(f"{section}.{key}", value, RETIRED_WHY)
             raise ConfigError(f"{section}.{key}", value, f"one of the keys {sorted(names)}")
         if not _type_ok(value, hints[key]):
             raise ConfigError(f"{section}.{key}", value, f"a value of type {hints[key]}")
@@ -125,7 +146,6 @@ LIMITS = {
     "dem.timestep_safety": Limit(0.0, 1.0, low_strict=True, text="a fraction in (0, 1]"),
     "dem.skin_factor": _gt(0),
     "dem.threads": _ge(0, "0 (default) or a positive thread count"),
-    "dem.sleep_displacement": _gt(0), "dem.sleep_force": _gt(0), "dem.sleep_dwell": _gt(0),
     # Below hexagonal close packing (1 - pi / (2 sqrt 3) = 0.093) no disk packing of this
     # size range exists; above 0.3 a 2D bed is not stable under gravity.
     "bed.porosity": Limit(0.0931, 0.30, text="a 2D porosity in [0.0931, 0.30] (hexagonal close packing "
@@ -408,24 +428,14 @@ class ParticleConfig:
 @dataclass(frozen=True)
 class DemConfig:
     """Engine knobs: timestep safety factor (-), Verlet skin (fraction of mean radius),
-    numba threads, and the leakage stage's sleeping bodies (``sleep_policy``)."""
+    numba threads."""
 
     timestep_safety: float = 0.8
     skin_factor: float = 0.5
     threads: int = 0  # 0: numba's default
-    sleep: bool = False
-    sleep_displacement: float = 1e-3
-    sleep_force: float = 0.05
-    sleep_dwell: float = 0.05
 
     def __post_init__(self):
         check_limits("dem", self)
-
-    def sleep_policy(self):
-        """The leakage stage's ``SleepPolicy`` (README, Sleeping bodies)."""
-        from .dem.sleep import SleepPolicy
-        return SleepPolicy(enabled=self.sleep, displacement=self.sleep_displacement, force=self.sleep_force,
-                           dwell=self.sleep_dwell)
 
 
 @dataclass(frozen=True)

@@ -69,7 +69,10 @@ def settings_differences(old: dict, new: dict, ignore=IGNORED_KEYS,
     """``[(key, old value, new value), ...]`` for every leaf key that differs.
 
     A key the old record lacks whose new value is its default (``defaults``, flattened) is
-    a key added by a later version with the earlier behaviour as its default: no change."""
+    a key added by a later version with the earlier behaviour as its default: no change.
+    A key the new config lacks that a later version removed, recorded with the behaviour
+    the code kept (``config.RETIRED_KEYS``), is no change either."""
+    from .config import RETIRED_KEYS
     a, b = _flatten(old), _flatten(new)
     defaults = defaults or {}
     out = []
@@ -77,6 +80,8 @@ def settings_differences(old: dict, new: dict, ignore=IGNORED_KEYS,
         if any(k == i or k.startswith(i + ".") for i in ignore):
             continue
         va, vb = a.get(k, "<absent>"), b.get(k, "<absent>")
+        if k not in b and k in RETIRED_KEYS and RETIRED_KEYS[k] in (None, va):
+            continue
         dk = k if k in defaults else ("cases.*." + k.split(".", 2)[2] if k.startswith("cases.") and k.count(".") == 2
                                       else k)
         if k not in a and dk in defaults and json.dumps(vb, default=str) == json.dumps(defaults[dk], default=str):

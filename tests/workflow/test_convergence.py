@@ -36,8 +36,6 @@ def _profile(name="config.yaml"):
     ("stress_cell", "0.4", "list"),
     ("replicates", 1, "at least 2"),
     ("tolerance", 1.5, "(0, 1)"),
-    ("sleep_factor", [0.0, -1.0], ">= 0"),
-    ("sleep_factor", [0.0, float("inf")], ">= 0"),
     ("steps", 3, "one of the keys"),
 ])
 def test_bad_study_settings_are_refused_by_name(key, value, fragment):
@@ -55,8 +53,8 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
     assert set(plan) == {"base", "particle_scale-5", "particle_scale-4", "particle_scale-2.5",
                          "kernel_diameters-2", "kernel_diameters-4", "timestep_safety-0.5",
                          "timestep_safety-0.3", "coupling_interval-400", "coupling_interval-25",
-                         "mesh_factor-0.5", "mesh_factor-0.25", "stress_cell-0.2", "sleep_factor-1",
-                         "sleep_factor-2", "replicate-1", "replicate-2", "replicate-3"}
+                         "mesh_factor-0.5", "mesh_factor-0.25", "stress_cell-0.2",
+                         "replicate-1", "replicate-2", "replicate-3"}
     base = plan["base"].config
     assert list(base["cases"]) == ["2"]
     for name, v in plan.items():
@@ -68,9 +66,7 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
                 "coupling_interval": {("seepage", "coupling_interval")},
                 "mesh_factor": {("seepage", "cell_far_diameters"), ("seepage", "cell_defect_diameters")},
                 "kernel_diameters": {("seepage", "kernel_diameters")},
-                "stress_cell": {("leakage", "stress_cell")},
-                "sleep_factor": {("dem", "sleep")} | ({("dem", "sleep_displacement"), ("dem", "sleep_force")}
-                                                      if v.value != 1 else set())}[v.knob]
+                "stress_cell": {("leakage", "stress_cell")}}[v.knob]
         assert diff == want, name
         # Replicates are independent packings: their own bed, of the next seeds.
         assert v.own_bed == (v.knob in ("particle_scale", "replicate"))
@@ -79,24 +75,19 @@ def test_plan_varies_one_knob_at_a_time_and_shares_the_baseline():
     assert plan["replicate-2"].config["bed"]["seed"] == base["bed"]["seed"] + 2
     assert plan["replicate-2"].settings != plan["base"].settings
     assert len({v.settings for v in plan.values()}) == len(plan)
-    # Sleep off is the profile's (and the reference); factor 2 doubles both thresholds.
-    assert base["dem"]["sleep"] is False
-    s2 = plan["sleep_factor-2"].config["dem"]
-    assert s2["sleep"] is True and s2["sleep_displacement"] == 2 * base["dem"]["sleep_displacement"]
-    assert s2["sleep_force"] == 2 * base["dem"]["sleep_force"] and s2["sleep_dwell"] == base["dem"]["sleep_dwell"]
 
 
 def test_an_empty_list_leaves_a_knob_out_of_the_study(tmp_path):
-    # A study of one knob: the sleep thresholds against the replicates, nothing else.
+    # A study of one knob: the timestep against the replicates, nothing else.
     cfg = _profile()
-    conv = ConvergenceConfig.from_dict(dict(cfg["convergence"], particle_scale=[], timestep_safety=[],
-                                            coupling_interval=[], mesh_factor=[], kernel_diameters=[],
-                                            stress_cell=[]))
+    conv = ConvergenceConfig.from_dict(dict(cfg["convergence"], particle_scale=[], coupling_interval=[],
+                                            mesh_factor=[], kernel_diameters=[], stress_cell=[]))
     plan = plan_variants(cfg, conv)
-    assert set(plan) == {"base", "sleep_factor-1", "sleep_factor-2", "replicate-1", "replicate-2", "replicate-3"}
+    assert set(plan) == {"base", "timestep_safety-0.5", "timestep_safety-0.3", "replicate-1", "replicate-2",
+                         "replicate-3"}
     runs = {n: read_run(_artefact(tmp_path / f"{n}.h5", {m: 1.0 for m in METRICS}, 100.0, 1e9)) for n in plan}
     rows, _ = summarise(plan, runs, conv)
-    assert {r["knob"] for r in rows} == {"sleep_factor", "replicate"}
+    assert {r["knob"] for r in rows} == {"timestep_safety", "replicate"}
 
 
 def test_kernel_width_is_a_knob_of_the_kernel_porosity_only():
@@ -184,20 +175,20 @@ def test_deviations_noise_floor_and_recommendation(tmp_path):
 
 
 def test_a_run_that_loses_a_result_its_reference_has_is_outside_the_tolerance():
-    # Sleeping at twice the thresholds found no calibrated horizon where sleep off has one:
+    # A coarse coupling interval found no calibrated horizon where the finest has one:
     # that result is lost, not within the tolerance.
     assert _rel(math.nan, 3.54) == math.inf
     assert math.isnan(_rel(math.nan, math.nan)) and math.isnan(_rel(3.5, math.nan))
     rows = []
-    for run, value, cpu, horizon in (("base", 0.0, 340.0, 3.54), ("sleep_factor-2", 2.0, 250.0, math.nan)):
-        row = {"knob": "sleep_factor", "value": value, "run": run, "cpu_seconds": cpu, "wall_seconds": cpu}
+    for run, value, cpu, horizon in (("base", 25.0, 340.0, 3.54), ("coupling_interval-400", 400.0, 250.0, math.nan)):
+        row = {"knob": "coupling_interval", "value": value, "run": run, "cpu_seconds": cpu, "wall_seconds": cpu}
         row.update({f"dev_{m}": 0.0 for m in RESULTS})
         row["dev_horizon_s"] = _rel(horizon, 3.54)
         rows.append(row)
-    rec = recommend(rows, {m: 0.0 for m in RESULTS}, ConvergenceConfig(tolerance=0.1))["sleep_factor"]
-    assert rec["value"] == 0.0
-    assert rec["failing"] == {"sleep_factor-2": ["horizon_s"]}
-    assert rec["per_result"]["horizon_s"] == 0.0 and rec["per_result"]["removed_mass"] == 2.0
+    rec = recommend(rows, {m: 0.0 for m in RESULTS}, ConvergenceConfig(tolerance=0.1))["coupling_interval"]
+    assert rec["value"] == 25.0
+    assert rec["failing"] == {"coupling_interval-400": ["horizon_s"]}
+    assert rec["per_result"]["horizon_s"] == 25.0 and rec["per_result"]["removed_mass"] == 400.0
 
 
 def test_read_run_takes_cpu_seconds_from_the_snakemake_benchmark(tmp_path):
@@ -222,8 +213,8 @@ def test_read_run_refuses_a_foreign_file(tmp_path):
 def test_convergence_target_plans_every_run(workflow_copy):
     out = run_snakemake(workflow_copy, "-n", "convergence", "--quiet", "rules").stdout
     counts = job_counts(out)
-    # 14 + sleep_factor 1 and 2 (0, off, is the base) + kernel widths 2 and 4 (8 is the profile's)
-    assert counts["convergence_case"] == 18
+    # 14 + kernel widths 2 and 4 (8 is the profile's)
+    assert counts["convergence_case"] == 16
     assert counts["convergence_bed"] == 6  # particle scale 5, 4 and 2.5; the three replicates' packings
     assert counts["convergence"] == 1
     # A dry run writes no config; the run itself (here the variant's summary, -S) does.

@@ -117,3 +117,38 @@ def test_a_key_added_later_with_its_default_is_not_a_change():
     assert settings_differences(old, thick, defaults=defaults) == [("geometry.pipe_wall_thickness", "<absent>", 0.1)]
     # Without the defaults the added key counts, as before.
     assert settings_differences(old, same) == [("geometry.pipe_wall_thickness", "<absent>", 0.0)]
+
+
+def test_a_removed_key_recorded_with_the_behaviour_kept_is_not_a_change():
+    # Sleeping bodies were removed; the engine runs what sleep off ran. A record with sleep
+    # off (its thresholds then did nothing) is accepted; one with sleep on ran something
+    # this version cannot, and is a change.
+    new = {"dem": {"timestep_safety": 0.8}, "convergence": {"replicates": 4}}
+    off = {"dem": {"timestep_safety": 0.8, "sleep": False, "sleep_displacement": 0.001, "sleep_force": 0.05,
+                   "sleep_dwell": 0.05}, "convergence": {"replicates": 4, "sleep_factor": [0.0, 1.0, 2.0]}}
+    assert settings_differences(off, new) == []
+    on = {"dem": dict(off["dem"], sleep=True), "convergence": off["convergence"]}
+    assert settings_differences(on, new) == [("dem.sleep", True, "<absent>")]
+
+
+@pytest.mark.parametrize("section,key,value", [("dem", "sleep", False), ("dem", "sleep_force", 0.05),
+                                               ("convergence", "sleep_factor", [0.0, 1.0])])
+def test_a_removed_key_is_refused_by_name_with_its_reason(section, key, value):
+    from leakdem.config import RunConfig, refuse_retired_keys
+    raw = {section: {key: value}}
+    with pytest.raises(ConfigError) as exc:
+        refuse_retired_keys(raw)
+    assert f"{section}.{key}" in str(exc.value) and "removed" in str(exc.value)
+    if section == "dem":
+        with pytest.raises(ConfigError, match=rf"{section}\.{key}.*removed"):
+            RunConfig.from_dict(raw)
+    refuse_retired_keys({"dem": {"timestep_safety": 0.5}})  # a current key passes
+
+
+def test_the_workflow_refuses_a_removed_key_before_planning(workflow_copy):
+    cfg = yaml.safe_load((workflow_copy / "config/config.yaml").read_text())
+    cfg.setdefault("dem", {})["sleep"] = False
+    path = _write(workflow_copy, "old.yaml", cfg)
+    proc = run_snakemake(workflow_copy, "-n", "--configfile", path, check=False)
+    assert proc.returncode != 0
+    assert "dem.sleep" in proc.stdout + proc.stderr and "removed" in proc.stdout + proc.stderr

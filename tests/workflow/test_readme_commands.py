@@ -45,7 +45,6 @@ keeps this list equal to what is parsed):
     snakemake -j2 --configfile config/examples/shoulder_defect.yaml
     snakemake -j2 --configfile config/examples/two_layer.yaml
     snakemake -j2 convergence
-    snakemake -j2 convergence --configfile config/config.yaml config/examples/sleep_study.yaml
     snakemake -j2 ladder
     snakemake -j2 anchor
     snakemake -j2 sweep --configfile my-sweep.yaml

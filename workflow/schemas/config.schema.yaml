@@ -250,30 +250,6 @@ properties:
         type: integer
         minimum: 0
         default: 0
-      sleep:
-        description: 'let resting bodies sleep during leakage: a body calm for sleep_dwell is not integrated,
-          and a contact between two resting bodies is not recomputed, until a force change, a contact that
-          forms or breaks, or a moving wall wakes it (manual, The model, Sleeping bodies); false integrates every body
-          every step'
-        type: boolean
-        default: false
-      sleep_displacement:
-        description: how far a body may move during its calm, as a fraction of its diameter (-); the calm
-          window restarts where it moved further
-        type: number
-        exclusiveMinimum: 0
-        default: 0.001
-      sleep_force:
-        description: change of a body's net force (and torque / radius) that counts as calm per step and wakes
-          it from the value it fell asleep with, as a fraction of its load, the sum of its contact-force components and at least its weight (-)
-        type: number
-        exclusiveMinimum: 0
-        default: 0.05
-      sleep_dwell:
-        description: time a body must stay calm before it sleeps (s)
-        type: number
-        exclusiveMinimum: 0
-        default: 0.05
   bed:
     description: Bed generation and equilibration (paper Sec. 2, Figure 4).
     type: object
@@ -858,12 +834,6 @@ properties:
         type: array
         items: {type: number, exclusiveMinimum: 0}
         default: [0.4, 0.2]
-      sleep_factor:
-        description: 'multipliers of both sleep thresholds (dem.sleep_displacement, dem.sleep_force) to run
-          (-; 0: sleep off, the reference); the leakage stage only, from the profile''s bed; [] leaves the knob out'
-        type: array
-        items: {type: number, minimum: 0}
-        default: [0.0, 1.0, 2.0]
       replicates:
         description: realisations of the baseline (bed seeds bed.seed, bed.seed + 1, ...); the spread of
           those whose opening flowed is the noise floor

@@ -189,9 +189,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--cache-dir", default="results/bench", help="folder where settled beds are cached")
     b.add_argument("--leakage", type=float, metavar="SECONDS",
                    help="instead: run case 2 (W 15 cm, GWL 4 m, seepage on) for SECONDS of simulated time from the "
-                        "cached bed, with dem.sleep off and then on, at the largest --threads; prints effective "
-                        "particle-steps per second (living disks x steps / wall), the awake fraction over time, "
-                        "the results of both runs and peak memory")
+                        "cached bed at the largest --threads; prints effective particle-steps per second "
+                        "(living disks x steps / wall, whole case and DEM alone), the results at the end and "
+                        "peak memory")
     b.set_defaults(func=cmd_bench)
 
     d = sub.add_parser(

@@ -18,11 +18,9 @@ Integration is PFC's centred finite difference: ``v(t + dt/2) = v(t - dt/2) + a(
 ``x(t + dt) = x(t) + v(t + dt/2) dt``. Local damping (PFC) acts per degree of freedom
 against the velocity with magnitude ``alpha |F_unbalanced|``.
 
-Still bodies (``motion``): a FIXED body is never integrated; an ASLEEP one is not
-integrated until it wakes (``SleepPolicy`` in ``sleep.py`` says when a body falls asleep
-and what wakes it). A contact between two still bodies is not recomputed: its force and
-history stay as they are. With every body AWAKE the arithmetic is exactly that of a
-scene without still bodies.
+Still bodies (``motion``): a FIXED body is never integrated. A contact between two
+fixed bodies is not recomputed: its force and history stay as they are. With every body
+AWAKE the arithmetic is exactly that of a scene without fixed bodies.
 """
 from __future__ import annotations
 
@@ -39,9 +37,9 @@ DONE = 0
 NEEDS_REBUILD = 1
 UNSTABLE = 2
 
-# Per-particle motion states.
+# Per-particle motion states. (1 was a sleeping body, an option since removed: a state
+# that holds it is read as AWAKE.)
 AWAKE = 0
-ASLEEP = 1
 FIXED = 2
 
 # Per-particle status codes written on instability.
@@ -50,18 +48,16 @@ BAD_NONFINITE = 2
 
 
 @nb.njit(parallel=True, cache=True)
-def _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step,
+def _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, any_still, hot, step,
                  nb_start, nb_j, hist, out, status, flags, law, coef, n_mat, material, dt,
                  max_overlap_ratio):
     """Ball-ball contacts: one slot per half-list pair; ``out[k]`` = (fx, fz) on the
     second body, torque on the first, torque on the second; ``hist[k]`` = (fs, mr).
     ``law``, ``coef``: the contact law's code and coefficient table (``Materials``: row
     ``pair_row(n_mat, material[a], material[b])`` for the pair a, b).
-    A pair of still bodies keeps its slot as it is; a contact that forms or breaks at
-    an asleep body sets its ``wake`` flag (a benign race: every writer stores 1).
-    A still body whose ``hot`` stamp is not this ``step`` has no awake neighbour
-    (``_mark_hot``): its whole row is skipped unread.
-    ``any_still`` False (no body asleep or fixed, sleeping off) skips those checks.
+    A pair of still (fixed) bodies keeps its slot as it is. A still body whose ``hot``
+    stamp is not this ``step`` has no awake neighbour (``_mark_hot``): its whole row is
+    skipped unread. ``any_still`` False (no body fixed) skips those checks.
     ``parts``: the contiguous ranges of rows, one per thread (``_even``, ``_balance``)."""
     dashpot_mode = int(coef[0, C_DASHPOT])  # one per scene (Materials refuses a mix)
     for c in nb.prange(parts.shape[0] - 1):
@@ -85,12 +81,6 @@ def _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, wake, any_still, h
                 if d2 >= rsum * rsum or not (alive_a and alive[b]):
                     # Separated: clear only what is set, so idle slots cost a read, not writes.
                     if out[k, 0] != 0.0 or out[k, 1] != 0.0 or hist[k, 0] != 0.0 or hist[k, 1] != 0.0:
-                        if any_still and (out[k, 0] != 0.0 or out[k, 1] != 0.0):
-                            # a contact broke: an asleep partner must see it
-                            if motion[a] == ASLEEP:
-                                wake[a] = 1
-                            if motion[b] == ASLEEP:
-                                wake[b] = 1
                         hist[k, 0] = 0.0
                         hist[k, 1] = 0.0
                         out[k, 0] = 0.0
@@ -98,12 +88,6 @@ def _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, wake, any_still, h
                         out[k, 2] = 0.0
                         out[k, 3] = 0.0
                     continue
-                if any_still and out[k, 0] == 0.0 and out[k, 1] == 0.0:
-                    # a contact formed: an asleep partner must see it
-                    if motion[a] == ASLEEP:
-                        wake[a] = 1
-                    if motion[b] == ASLEEP:
-                        wake[b] = 1
                 dist = math.sqrt(d2)
                 nx = dx / dist
                 nz = dz / dist
@@ -136,23 +120,19 @@ def _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, wake, any_still, h
 
 
 @nb.njit(parallel=True, cache=True)
-def _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_hist, ws_out,
+def _wall_forces(x, z, vx, vz, w, r, m, alive, motion, ws_p, ws_wall, ws_hist, ws_out,
                  wkind, wgeom, wvel, wmoving, wmu, wmur, status, flags, law, coef, n_mat, material, dt,
                  max_overlap_ratio):
     """Ball-wall contacts, one slot per candidate pair; ``ws_out[k]`` = (fx, fz, torque)
     on the particle, ``ws_hist[k]`` = (fs, mr). The contact takes the table row of the
     particle's material with itself; friction is each wall's (``wmu``, ``wmur``), NaN
-    meaning that row's. A still body at a wall that does not move keeps its slot; a
-    moving wall wakes it."""
+    meaning that row's. A still body at a wall that does not move keeps its slot."""
     dashpot_mode = int(coef[0, C_DASHPOT])
     for k in nb.prange(ws_p.shape[0]):
         p = ws_p[k]
         iw = ws_wall[k]
-        if motion[p] != AWAKE and alive[p]:
-            if not wmoving[iw]:
-                continue
-            if motion[p] == ASLEEP:
-                wake[p] = 1
+        if motion[p] != AWAKE and alive[p] and not wmoving[iw]:
+            continue
         cx, cz = closest_point(wkind[iw], wgeom[iw], x[p], z[p])
         dx = x[p] - cx
         dz = z[p] - cz
@@ -202,117 +182,49 @@ def _integrate(parts, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_fz, fx,
                xref, zref, removed_step, status, flags,
                nb_start, out, rv_start, rv_k, ws_start, ws_out,
                gx, gz, alpha, dt, half_skin2, pipe, domain, step,
-               motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep,
-               hot, ext_seen):
-    """Gather each body's forces and advance it. ``sleep`` = (displacement threshold as
-    a fraction of the body's diameter, force threshold as a fraction of the body's load,
-    dwell (steps), gravity (m/s^2)); a dwell of 0 puts nothing to sleep. The load is the
-    sum of the body's contact-force components, at least its weight. An awake body that
-    stayed within the displacement threshold of where its calm began, with the per-step
-    change of its net force and torque / radius below the force threshold, for the dwell,
-    falls asleep at rest, remembering its net force; an asleep body wakes when its net
-    force or torque moved beyond the force threshold from that, or when ``wake`` was set
-    this step. Displacement, not speed, decides calm, and the load, not the weight, scales
-    the force: an undamped bed rings at ~1e-2 sqrt(g d) with micrometre amplitudes and
-    contact-force swings of a few weights deep down.
+               motion, hot, ext_seen):
+    """Gather each body's forces and advance it; a fixed body's are gathered (its net
+    force is read out) but it does not move.
 
-    A still body with no awake neighbour this step (``hot``), no wake flag and the
-    external force it was last gathered with (``ext_seen``) has exactly the net force it
-    had then: it is skipped without reading its contacts. ``parts``: as in
-    ``_pair_forces``."""
-    disp_calm = sleep[0]
-    f_calm = sleep[1]
-    dwell = int(sleep[2])
-    g_ref = sleep[3]
+    A still body with no awake neighbour this step (``hot``) and the external force it
+    was last gathered with (``ext_seen``) has exactly the net force it had then: it is
+    skipped without reading its contacts. ``parts``: as in ``_pair_forces``."""
     for c in nb.prange(parts.shape[0] - 1):
         for i in range(parts[c], parts[c + 1]):
             if not alive[i]:
                 continue
             state = motion[i]
-            if (state != AWAKE and hot[i] != step and wake[i] == 0
+            if (state != AWAKE and hot[i] != step
                     and ext_fx[i] == ext_seen[i, 0] and ext_fz[i] == ext_seen[i, 1]):
                 continue
-            if state != AWAKE or dwell > 0:  # only a still body reads it back
+            if state != AWAKE:  # only a still body reads it back
                 ext_seen[i, 0] = ext_fx[i]
                 ext_seen[i, 1] = ext_fz[i]
             sfx = 0.0
             sfz = 0.0
             stq = 0.0
-            # The force scale of the sleep thresholds: the body's contact-force load
-            # (L1 sum), at least its own weight.
-            load = 0.0
             # As first body: the slot stores the force on the second body.
             for k in range(nb_start[i], nb_start[i + 1]):
                 sfx -= out[k, 0]
                 sfz -= out[k, 1]
                 stq += out[k, 2]
-                if dwell > 0:
-                    load += abs(out[k, 0]) + abs(out[k, 1])
             for q in range(rv_start[i], rv_start[i + 1]):
                 k = rv_k[q]
                 sfx += out[k, 0]
                 sfz += out[k, 1]
                 stq += out[k, 3]
-                if dwell > 0:
-                    load += abs(out[k, 0]) + abs(out[k, 1])
             for k in range(ws_start[i], ws_start[i + 1]):
                 sfx += ws_out[k, 0]
                 sfz += ws_out[k, 1]
                 stq += ws_out[k, 2]
-                if dwell > 0:
-                    load += abs(ws_out[k, 0]) + abs(ws_out[k, 1])
             mi = m[i]
             sfx += mi * gx + ext_fx[i]
             sfz += mi * gz + ext_fz[i]
-            if state != AWAKE:
-                fx[i] = sfx
-                fz[i] = sfz
-                tq[i] = stq
-                if state == FIXED:
-                    continue
-                f_tol = f_calm * max(mi * g_ref, load)
-                dfx = sfx - fx_sleep[i]
-                dfz = sfz - fz_sleep[i]
-                dtq = (stq - tq_sleep[i]) / r[i]
-                if wake[i] == 0 and dfx * dfx + dfz * dfz <= f_tol * f_tol and abs(dtq) <= f_tol:
-                    continue
-                motion[i] = AWAKE
-                wake[i] = 0
-                calm[i] = 0
-            elif dwell > 0:
-                f_tol = f_calm * max(mi * g_ref, load)
-                dfx = sfx - fx[i]
-                dfz = sfz - fz[i]
-                dtq = (stq - tq[i]) / r[i]
-                ux = x[i] - x_calm[i]
-                uz = z[i] - z_calm[i]
-                x_tol = disp_calm * 2.0 * r[i]
-                if (calm[i] > 0 and ux * ux + uz * uz <= x_tol * x_tol
-                        and dfx * dfx + dfz * dfz <= f_tol * f_tol and abs(dtq) <= f_tol):
-                    calm[i] += 1
-                else:
-                    # (re)start the calm window here
-                    calm[i] = 1
-                    x_calm[i] = x[i]
-                    z_calm[i] = z[i]
-                if calm[i] > dwell:
-                    # Falls asleep at rest where it stands; the net force it keeps is the
-                    # reference that wakes it.
-                    motion[i] = ASLEEP
-                    calm[i] = 0
-                    vx[i] = 0.0
-                    vz[i] = 0.0
-                    w[i] = 0.0
-                    fx[i] = sfx
-                    fz[i] = sfz
-                    tq[i] = stq
-                    fx_sleep[i] = sfx
-                    fz_sleep[i] = sfz
-                    tq_sleep[i] = stq
-                    continue
             fx[i] = sfx
             fz[i] = sfz
             tq[i] = stq
+            if state != AWAKE:
+                continue  # fixed
             if alpha > 0.0:
                 # PFC local damping: -alpha |F| sign(v) on each degree of freedom.
                 sfx -= alpha * abs(sfx) * np.sign(vx[i])
@@ -465,8 +377,7 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
             wkind, wgeom, wvel, wmu, wmur, wforce, wdisp,
             servo_target, servo_dir, servo_gain, servo_vmax, pipe, domain,
             law, coef, n_mat, material, dt, gx, gz, alpha, half_skin, max_overlap_ratio,
-            motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep,
-            any_still, nb_i, hot, ext_seen, regather, n_parts):
+            motion, any_still, nb_i, hot, ext_seen, regather, n_parts):
     """Advance up to ``n_steps`` steps; return ``(steps_done, code)``.
 
     ``law`` and ``coef`` are the contact law's code and the coefficient table of the
@@ -477,8 +388,7 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
     half the skin) or ``UNSTABLE`` (the step that went bad is not counted, and the per
     particle ``status`` says which particle and why).
 
-    ``any_still``: some body is asleep or fixed, or sleeping is on (else the still-body
-    checks are skipped). ``nb_i`` is each pair slot's first body; ``hot`` and
+    ``any_still``: some body is fixed (else the still-body checks are skipped). ``nb_i`` is each pair slot's first body; ``hot`` and
     ``ext_seen`` are the still-body bookkeeping of ``_mark_hot`` and ``_integrate``; ``regather`` gathers every body's
     forces on the first step (after a rebuild, which reorders the slots, or a resume).
     ``n_parts``: the number of threads (``_balance``).
@@ -502,10 +412,10 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
                 hot[:] = step  # after a rebuild or a resume: gather every body once
             else:
                 _mark_hot(parts, motion, nb_start, nb_j, nb_i, rv_start, rv_k, hot, step)
-        _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, wake, any_still, hot, step,
+        _pair_forces(parts, x, z, vx, vz, w, r, m, alive, motion, any_still, hot, step,
                      nb_start, nb_j, hist, out, status, flags, law, coef, n_mat, material, dt,
                      max_overlap_ratio)
-        _wall_forces(x, z, vx, vz, w, r, m, alive, motion, wake, ws_p, ws_wall, ws_hist, ws_out,
+        _wall_forces(x, z, vx, vz, w, r, m, alive, motion, ws_p, ws_wall, ws_hist, ws_out,
                      wkind, wgeom, wvel, wmoving, wmu, wmur, status, flags, law, coef, n_mat,
                      material, dt, max_overlap_ratio)
         if flags[0] != 0:
@@ -514,8 +424,7 @@ def advance(n_steps, step0, x, z, vx, vz, w, r, m, inertia, alive, ext_fx, ext_f
                    xref, zref, removed_step, status, flags,
                    nb_start, out, rv_start, rv_k, ws_start, ws_out,
                    gx, gz, alpha, dt, half_skin2, pipe, domain, step,
-                   motion, wake, calm, x_calm, z_calm, fx_sleep, fz_sleep, tq_sleep, sleep,
-                   hot, ext_seen)
+                   motion, hot, ext_seen)
         if flags[0] != 0:
             return s, UNSTABLE
         _update_walls(ws_wall, ws_out, wforce, wkind, wgeom, wvel, wdisp,

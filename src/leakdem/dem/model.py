@@ -388,13 +388,11 @@ class Particles:
     ids : persistent identity (int64); alive : bool; ext_fx, ext_fz : external force
     (N, e.g. seepage); x0, z0 : reference position for displacements (m);
     layer : the ground layer of a layered bed (particles.layers, 0 = bottom), else a
-    colour band for pictures; motion : ``kernels.AWAKE``, ``ASLEEP`` or ``FIXED`` (a fixed
+    colour band for pictures; motion : ``kernels.AWAKE`` or ``FIXED`` (a fixed
     body is never integrated). The remaining arrays are engine work space:
     fx, fz, tq : last unbalanced force (N) and torque (N m); xref, zref : positions at the last rebuild; removed_step : step of
     removal (>0 eroded into the pipe, <0 left the domain); status : instability code;
-    calm : consecutive calm steps; x_calm, z_calm : where the calm began (m); fx_sleep, fz_sleep, tq_sleep : net force (N) and torque
-    (N m) a body fell asleep with (``sleep.SleepPolicy``); material : index of the body's
-    contact material (``Materials``, default 0).
+    material : index of the body's contact material (``Materials``, default 0).
     """
 
     x: np.ndarray
@@ -420,22 +418,15 @@ class Particles:
     removed_step: np.ndarray
     status: np.ndarray
     motion: np.ndarray
-    calm: np.ndarray
-    x_calm: np.ndarray
-    z_calm: np.ndarray
-    fx_sleep: np.ndarray
-    fz_sleep: np.ndarray
-    tq_sleep: np.ndarray
     material: np.ndarray
 
     FIELDS = ("x", "z", "vx", "vz", "w", "r", "m", "inertia", "ids", "alive", "ext_fx",
               "ext_fz", "x0", "z0", "layer", "fx", "fz", "tq", "xref", "zref",
-              "removed_step", "status", "motion", "calm", "x_calm", "z_calm", "fx_sleep", "fz_sleep",
-              "tq_sleep", "material")
+              "removed_step", "status", "motion", "material")
     # Fields a state written before still bodies existed lacks: (dtype, fill value).
-    LATER_FIELDS = {"motion": (np.int8, 0), "calm": (np.int32, 0), "x_calm": (float, 0.0),
-                    "z_calm": (float, 0.0), "fx_sleep": (float, 0.0),
-                    "fz_sleep": (float, 0.0), "tq_sleep": (float, 0.0),
+    # (Files written while sleeping bodies existed also hold their calm counters and
+    # remembered forces, calm ... tq_sleep: ignored.)
+    LATER_FIELDS = {"motion": (np.int8, 0),
                     # and before per-material contacts: every body is material 0
                     "material": (np.int16, 0)}
 
@@ -468,8 +459,7 @@ class Particles:
             layer=np.zeros(n, np.int16) if layer is None else np.asarray(layer, np.int16).copy(),
             fx=zeros(), fz=zeros(), tq=zeros(), xref=x.copy(), zref=z.copy(),
             removed_step=np.zeros(n, np.int64), status=np.zeros(n, np.int8),
-            motion=_motion(n, fixed, vx, vz, w), calm=np.zeros(n, np.int32), x_calm=x.copy(), z_calm=z.copy(),
-            fx_sleep=zeros(), fz_sleep=zeros(), tq_sleep=zeros(),
+            motion=_motion(n, fixed, vx, vz, w),
             material=_material(n, material),
         )
 

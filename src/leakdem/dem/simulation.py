@@ -22,7 +22,6 @@ from ..io import atomic_h5
 from . import geometry, kernels, law, partition
 from .geometry import closest_point
 from .model import ContactModel, Materials, Particles, Walls
-from .sleep import SleepPolicy
 
 CHECKPOINT_FORMAT = "leakdem-dem-checkpoint-1"
 REMOVED_ERODED = 1
@@ -36,8 +35,7 @@ STATE_UNITS = {
         "x": "m", "z": "m", "vx": "m/s", "vz": "m/s", "w": "rad/s", "r": "m", "m": "kg/m",
         "inertia": "kg m^2/m", "ids": "1", "alive": "1", "ext_fx": "N/m", "ext_fz": "N/m",
         "x0": "m", "z0": "m", "layer": "1", "fx": "N/m", "fz": "N/m", "tq": "N m/m",
-        "xref": "m", "zref": "m", "removed_step": "1", "status": "1", "motion": "1", "calm": "1", "x_calm": "m", "z_calm": "m",
-        "fx_sleep": "N/m", "fz_sleep": "N/m", "tq_sleep": "N m/m", "material": "1",
+        "xref": "m", "zref": "m", "removed_step": "1", "status": "1", "motion": "1", "material": "1",
     },
     "engine": {
         "nb_start": "1", "nb_j": "1",
@@ -214,7 +212,6 @@ class Simulation:
         self.clock_step = 0  # time = clock_time + (step - clock_step) * dt: no drift with chunking
         self.clock_time = 0.0
         self.flags = np.zeros(3, np.int64)
-        self.sleep = SleepPolicy()
         self.removed = {k: [] for k in ("id", "step", "time", "mass", "x", "z", "kind")}
         self._lists_valid = False
         self.n_rebuilds = 0
@@ -282,16 +279,6 @@ class Simulation:
         self._refuse_inactive(name, iw, "set_wall_velocity")
         self.wvel[iw] = (vx, vz)
 
-    def set_sleep(self, policy: SleepPolicy) -> None:
-        """Let resting bodies sleep (``SleepPolicy``); a disabled policy wakes every
-        asleep body, and the run is then integrated exactly as without sleeping."""
-        self.sleep = policy
-        self._regather = True
-        if not policy.enabled:
-            asleep = self.p.motion == kernels.ASLEEP
-            self.p.motion[asleep] = kernels.AWAKE
-            self.p.calm[:] = 0
-
     def fix(self, mask) -> None:
         """Fix the bodies in ``mask``: they are never integrated and keep their place;
         their velocity is set to zero. Contacts among fixed bodies are not computed."""
@@ -304,10 +291,9 @@ class Simulation:
         p.w[mask] = 0.0
 
     def free(self, mask) -> None:
-        """Release fixed (or asleep) bodies in ``mask``: integrated from the next step."""
+        """Release fixed bodies in ``mask``: integrated from the next step."""
         mask = self._mask("free", mask)
         self.p.motion[mask] = kernels.AWAKE
-        self.p.calm[mask] = 0
 
     def _mask(self, what, mask) -> np.ndarray:
         mask = np.asarray(mask, bool)
@@ -317,7 +303,7 @@ class Simulation:
 
     @property
     def n_awake(self) -> int:
-        """Living bodies integrated this step (neither asleep nor fixed)."""
+        """Living bodies integrated this step (not fixed)."""
         p = self.p
         return int(np.count_nonzero(p.alive & (p.motion == kernels.AWAKE)))
 
@@ -587,7 +573,6 @@ class Simulation:
         """Per-body scratch of the still-body shortcuts (``kernels._mark_hot``): rebuilt
         with the lists, never saved; the next step gathers every body's forces."""
         n = len(self.p)
-        self.wake = np.zeros(n, np.uint8)
         self.hot = np.full(n, -1, np.int64)
         self.ext_seen = np.zeros((n, 2))
         self.nb_i = np.repeat(np.arange(n, dtype=np.int32), np.diff(self.nb_start))
@@ -602,13 +587,12 @@ class Simulation:
         law, coef = mats.law_code, mats.table()
         # Every contact is evaluated, still bodies' included (all treated as awake).
         awake = np.zeros(len(p), np.int8)
-        wake = np.zeros(len(p), np.uint8)
         parts = np.empty(nb.get_num_threads() + 1, np.uint64)
         kernels._even(len(p), parts)
-        kernels._pair_forces(parts, p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake,
+        kernels._pair_forces(parts, p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake,
                              False, self.hot, 0, self.nb_start, self.nb_j, self.hist.copy(),
                              self.out, status, flags, law, coef, mats.n, p.material, 0.0, 1.0)
-        kernels._wall_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, wake, self.ws_p,
+        kernels._wall_forces(p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.alive, awake, self.ws_p,
                              self.ws_wall, self.ws_hist.copy(), self.ws_out, self.wkind,
                              self.wgeom, self.wvel, np.ones(self.wkind.shape[0], np.bool_),
                              self.wmu, self.wmur, status, flags, law, coef, mats.n, p.material, 0.0, 1.0)
@@ -647,7 +631,7 @@ class Simulation:
         p = self.p
         before = self.step
         n_alive = int(p.alive.sum())
-        any_still = self.sleep.enabled or bool(np.any(p.motion != kernels.AWAKE))
+        any_still = bool(np.any(p.motion != kernels.AWAKE))
         m = self.materials
         done, code = kernels.advance(
             n, self.step, p.x, p.z, p.vx, p.vz, p.w, p.r, p.m, p.inertia, p.alive, p.ext_fx,
@@ -658,8 +642,7 @@ class Simulation:
             self.servo_target, self.servo_dir, self.servo_gain, self.servo_vmax, self.pipe,
             self.domain, m.law_code, m.table(), m.n, p.material, self.dt, self.gravity[0],
             self.gravity[1], self.local_damping, 0.5 * self.skin, self.max_overlap_ratio,
-            p.motion, self.wake, p.calm, p.x_calm, p.z_calm, p.fx_sleep, p.fz_sleep, p.tq_sleep,
-            self._sleep_row(), any_still, self.nb_i, self.hot, self.ext_seen, self._regather,
+            p.motion, any_still, self.nb_i, self.hot, self.ext_seen, self._regather,
             nb.get_num_threads())
         if done:
             self._regather = False
@@ -672,11 +655,6 @@ class Simulation:
         if code == kernels.NEEDS_REBUILD:
             self._lists_valid = False
         return done
-
-    def _sleep_row(self) -> np.ndarray:
-        if not self.sleep.enabled:
-            return np.zeros(4)
-        return self.sleep.kernel_row(math.hypot(*self.gravity), self.dt)
 
     def _log_removals(self, before: int) -> None:
         if self.flags[2] == 0:  # nothing removed in this chunk: skip the O(N) scan
@@ -833,8 +811,6 @@ class Simulation:
             s.attrs[name] = getattr(self, name)
         s.attrs["gravity"] = self.gravity
         s.attrs["lists_valid"] = self._lists_valid
-        for k, v in self.sleep.__dict__.items():
-            s.attrs[f"sleep_{k}"] = v
         m = group.create_group("model")
         for k, v in self.model.__dict__.items():
             m.attrs[k] = v
@@ -874,6 +850,7 @@ class Simulation:
         p = Particles(**{name: gp[name][()] if name in gp else
                          np.full(n, Particles.LATER_FIELDS[name][1], Particles.LATER_FIELDS[name][0])
                          for name in Particles.FIELDS})
+        p.motion[p.motion == 1] = kernels.AWAKE  # older files: 1 was a sleeping body
         def _model(g):
             return ContactModel(**{k: (v.item() if hasattr(v, "item") else v) for k, v in g.attrs.items()})
         model = _model(group["model"])
@@ -907,8 +884,6 @@ class Simulation:
         sim.energy_check_interval = int(sim.energy_check_interval)
         sim.gravity = tuple(float(v) for v in s.attrs["gravity"])
         sim._lists_valid = bool(s.attrs["lists_valid"])
-        sim.sleep = SleepPolicy(**{k: (bool(s.attrs[f"sleep_{k}"]) if k == "enabled" else float(s.attrs[f"sleep_{k}"]))
-                                   for k in SleepPolicy.__dataclass_fields__ if f"sleep_{k}" in s.attrs})
         sim._new_still_bookkeeping()
         walls.kind = sim.wkind.tolist()
         walls.geom = sim.wgeom.tolist()

@@ -15,9 +15,6 @@ speed set to each of a few values while the others keep the profile's values:
   only when the profile's ``seepage.porosity_method`` is ``kernel``; the kernel is a
   physical length, so the ``mesh_factor`` runs refine the fluid mesh at a fixed kernel,
 * ``stress_cell``      Love-Weber averaging cell (m); changes the measurement only,
-* ``sleep_factor``     sleeping bodies of the leakage stage: 0 is sleep off, a factor f > 0
-  is sleep on with both thresholds (``dem.sleep_displacement``, ``dem.sleep_force``) f
-  times the profile's (larger: looser, more disks asleep),
 
 plus ``replicates`` independent realisations of the baseline whose spread is the noise
 floor: a deviation smaller than the spread is not an error of the knob. A replicate whose
@@ -62,9 +59,7 @@ KNOBS = {
     "mesh_factor": ("seepage", None),
     "kernel_diameters": ("seepage", "kernel_diameters"),
     "stress_cell": ("leakage", "stress_cell"),
-    "sleep_factor": ("dem", None),
 }
-SLEEP_KEYS = ("sleep_displacement", "sleep_force")
 MESH_KEYS = ("cell_far_diameters", "cell_defect_diameters")
 # Knobs whose runs need a bed of their own (the disks differ). A timestep variant starts
 # from the profile's equilibrium bed, so the knob is not confounded with the packing.
@@ -93,9 +88,7 @@ class ConvergenceConfig:
     coupling_interval : DEM steps between seepage solves; mesh_factor : multipliers of
     both fluid-cell sizes (-); kernel_diameters : porosity-kernel widths (mean diameters;
     run only with ``seepage.porosity_method: kernel``); stress_cell : Love-Weber cell
-    sizes (m); sleep_factor : multipliers of both sleep thresholds (-; 0: sleep off);
-    replicates :
-    realisations of the baseline (>= 2) giving the noise floor; tolerance : the accepted
+    sizes (m); replicates : realisations of the baseline (>= 2) giving the noise floor; tolerance : the accepted
     relative deviation from the finest setting (-); duration_fraction : fraction of each
     variant's own leakage duration that it runs (-; 1: the whole duration).
     A knob given as ``[]`` is left out of the study.
@@ -108,7 +101,6 @@ class ConvergenceConfig:
     mesh_factor: tuple = (1.0, 0.5)
     kernel_diameters: tuple = (2.0, 4.0, 8.0)
     stress_cell: tuple = (0.4, 0.2)
-    sleep_factor: tuple = (0.0, 1.0, 2.0)
     replicates: int = 3
     tolerance: float = 0.10
     duration_fraction: float = 1.0
@@ -119,8 +111,7 @@ class ConvergenceConfig:
                   "coupling_interval": (0.0, math.inf, "whole numbers of steps >= 1"),
                   "mesh_factor": (0.0, math.inf, "cell-size multipliers > 0"),
                   "kernel_diameters": (0.0, math.inf, "kernel widths > 0 mean diameters"),
-                  "stress_cell": (0.0, math.inf, "cell sizes > 0 m"),
-                  "sleep_factor": (-math.inf, math.inf, "threshold multipliers >= 0 (0: sleep off)")}
+                  "stress_cell": (0.0, math.inf, "cell sizes > 0 m")}
         for knob, (lo, hi, allowed) in limits.items():
             values = getattr(self, knob)
             key = f"convergence.{knob}"
@@ -130,8 +121,6 @@ class ConvergenceConfig:
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not (lo < v <= hi):
                     raise ConfigError(key, list(values), allowed)
                 if knob == "coupling_interval" and (not float(v).is_integer() or v < 1):
-                    raise ConfigError(key, list(values), allowed)
-                if knob == "sleep_factor" and not (0.0 <= v < math.inf):
                     raise ConfigError(key, list(values), allowed)
             if len(set(values)) != len(values):
                 raise ConfigError(key, list(values), "distinct values")
@@ -183,8 +172,6 @@ def _baseline_value(config: dict, knob: str) -> float:
     section, key = KNOBS[knob]
     if knob == "mesh_factor":
         return 1.0
-    if knob == "sleep_factor":
-        return 1.0 if config["dem"].get("sleep", False) else 0.0
     return config[section][key]
 
 
@@ -225,11 +212,6 @@ def plan_variants(config: dict, conv: ConvergenceConfig) -> dict[str, Variant]:
             if knob == "mesh_factor":
                 for k in MESH_KEYS:
                     cfg["seepage"][k] = config["seepage"][k] * float(v)
-            elif knob == "sleep_factor":
-                cfg["dem"]["sleep"] = float(v) > 0.0
-                if float(v) > 0.0:
-                    for k in SLEEP_KEYS:
-                        cfg["dem"][k] = config["dem"][k] * float(v)
             else:
                 cfg[section][key] = int(v) if knob == "coupling_interval" else float(v)
             name = f"{knob}-{_label(v)}"

@@ -169,7 +169,6 @@ class CaseRun:
         # The openings where the case puts them (one at the crown: the paper's scene).
         openings = [(self.width, self.case.defect_angle)] + self.run.openings(self.case)[1:]
         sim.set_pipe_openings("pipe", openings, wall_thickness=sc.geometry.pipe_wall_thickness)
-        sim.set_sleep(sc.dem.sleep_policy())
         sim.reset_clock()
         sim.removed = {k: [] for k in sim.removed}
         coupling = None

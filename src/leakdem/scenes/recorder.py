@@ -20,7 +20,6 @@ SERIES = {
     "paper_step": ("1", "the paper's PFC steps equivalent to t"),
     "removed_count": ("1", "particles eroded into the pipe so far"),
     "removed_mass": ("kg/m", "mass eroded into the pipe so far"),
-    "awake_fraction": ("1", "fraction of the living disks integrated at the sample (the rest asleep, dem.sleep)"),
     "max_settlement": ("m", "largest surface settlement"),
     "max_settlement_x": ("m", "where the largest settlement is"),
     "pit_width": ("m", "pit width at the settlement threshold"),
@@ -148,7 +147,6 @@ class Recorder:
         eroded = np.asarray(log_["kind"]) == 1
         s["removed_count"].append(int(eroded.sum()))
         s["removed_mass"].append(float(np.asarray(log_["mass"])[eroded].sum()) if eroded.any() else 0.0)
-        s["awake_fraction"].append(sim.n_awake / max(sim.n_alive, 1))
         _, h = ms.surface_profile(p.x, p.z, p.r, x_range=self.x_range, bin_width=self.bin_width, alive=a)
         settle = self.h0 - np.fmax(h, self.floor)
         self.surface_s.append(settle)
