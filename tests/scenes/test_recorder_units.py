@@ -11,7 +11,7 @@ from leakdem.scenes.recorder import SERIES, SNAPSHOT_UNITS, Recorder, series_uni
 
 
 def test_the_table_names_a_unit_and_a_meaning_for_every_series():
-    assert len(SERIES) == 27 and list(SERIES)[:3] == ["t", "step", "paper_step"]
+    assert len(SERIES) == 26 and list(SERIES)[:3] == ["t", "step", "paper_step"]
     for name, (unit, meaning) in SERIES.items():
         assert unit and meaning, name
     assert series_unit("peak_szz") == "Pa" and series_unit("kinetic_energy") == "J/m"
