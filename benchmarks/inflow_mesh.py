@@ -5,7 +5,9 @@ finer mesh also moves every grain, so the inflow it reports mixes the mesh's err
 the trajectory's. This study takes the packings a case artefact saved (its snapshots),
 holds them still and solves the seepage alone on meshes x1 (the profile's cell sizes),
 x0.5, x0.25 and x0.125 of them, as the convergence study scales them
-(`seepage.cell_far_diameters`, `cell_defect_diameters`). Each row gives the inflow through
+(`seepage.cell_far_diameters`, `cell_defect_diameters`). The artefact may be a mesh variant
+of the profile's case (the convergence study's runs at other cell sizes): its packings,
+solved on the same meshes, then tell the trajectory's part from the mesh's. Each row gives the inflow through
 the top, the outflow through the opening, the solve's mass imbalance and the deviation
 from the finest mesh, and the spread of all meshes; the observed order p and a Richardson
 estimate of the mesh-converged inflow come from the three finest meshes where their
@@ -44,6 +46,7 @@ def coupling_for(rc, case_name, width, factor, cache):
 # Orders a cell-centred finite-volume solve can show; outside them the differences are
 # not in the asymptotic range (or are the packing's round-off) and extrapolation is refused.
 ORDER_RANGE = (0.5, 4.0)
+MESH_KEYS = ("cell_far_diameters", "cell_defect_diameters")
 
 
 def richardson(f, q, orders=ORDER_RANGE):
@@ -77,9 +80,12 @@ def main(argv=None):
     run = Run(a.case)
     _, rc = load_profile(a.config)
     recorded = run.config().get("seepage", {})
-    # The meshes are the profile's, so the profile must be the one the artefact ran.
+    # The seepage model is the profile's, so the profile must be the one the artefact ran;
+    # only the cell sizes may differ (a mesh variant's packing), the factors being the
+    # profile's cell sizes' multiples.
     differ = {k: (v, getattr(rc.seepage, k)) for k, v in recorded.items()
-              if hasattr(rc.seepage, k) and not isinstance(v, (dict, list)) and v != getattr(rc.seepage, k)}
+              if hasattr(rc.seepage, k) and not isinstance(v, (dict, list)) and v != getattr(rc.seepage, k)
+              and k not in MESH_KEYS}
     if differ or run.W_model != rc.opening_width(rc.cases[a.case_name]):
         raise SystemExit(f"{a.case} did not run case {a.case_name} of {a.config} (seepage differs: {differ}; "
                          f"opening {run.W_model} m)")
@@ -103,7 +109,7 @@ def main(argv=None):
                              "imbalance": b["imbalance"], "seconds": time.perf_counter() - t0})
                 print(f"  t = {float(s['t']):.2f} s, x{f:g}: inflow {b['inflow_top']:.4f} m^2/s, "
                       f"imbalance {b['imbalance']:.1e}", flush=True)
-    lines = [f"# The fluid mesh's own error in the inflow (frozen packings)", "",
+    lines = ["# The fluid mesh's own error in the inflow (frozen packings)", "",
              f"Case artefact `{a.case.name}` (case {a.case_name}, particle_scale "
              f"{rc.scene.particles.particle_scale:g}); each snapshot's packing held still and the seepage "
              "solved alone on every mesh (`python benchmarks/inflow_mesh.py`). Deviation from the finest mesh; "
