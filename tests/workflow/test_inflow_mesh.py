@@ -3,6 +3,7 @@ import importlib.util
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "inflow_mesh.py"
@@ -33,3 +34,21 @@ def test_richardson_refuses_what_does_not_converge(study):
     assert all(math.isnan(v) for v in study.richardson([1.0, 0.5, 0.2], [6.0, 5.9, 5.85]))  # ratio not constant
     # order 0.2: below what the solve can show, so the differences are not extrapolated
     assert all(math.isnan(v) for v in study.richardson(h, [5.9 + 0.3 * x ** 0.2 for x in h]))
+
+
+def test_jitter_measures_scatter_about_the_trend(study):
+    t = np.arange(0.0, 4.0, 0.1)
+    trend = 2.0 + 1.5 * t + 0.2 * t ** 2
+    assert study.jitter(t, trend, 2.0) == pytest.approx(0.0, abs=1e-12)     # a smooth record has none
+    wiggle = np.where(np.arange(t.size) % 2 == 0, 0.03, -0.03)
+    # +-3 % alternating about the trend: the quadratic cannot follow it, so about 3 % comes back
+    assert study.jitter(t, trend * (1.0 + wiggle), 2.0) == pytest.approx(0.03, rel=0.05)
+    assert math.isnan(study.jitter(t[:5], trend[:5], 0.2))                   # too few samples
+
+
+def test_snapshots_are_picked_by_time(study):
+    snaps = [{"name": f"{k:02d}", "t": 0.5 * k - 2e-5} for k in range(5)]
+    picked = study.pick_snapshots(snaps, ["0", "1.5", "1.7", "end"])
+    assert picked["0"]["name"] == "00" and picked["1.5"]["name"] == "03"
+    assert picked["1.7"] is None                      # none saved within the tolerance
+    assert picked["end"]["name"] == "04"

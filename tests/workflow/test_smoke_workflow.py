@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import csv
 import shutil
+import subprocess
+import sys
 
 import pytest
 
@@ -71,6 +73,17 @@ def test_smoke_profile_end_to_end(tmp_path):
     assert c1["id"] == "C1" and "calibrated phi" in c1["ours"] and "Table 2's own angle" in c1["ours"]
     for rule in ("calibrate", "bed", "shear_fit", "figures", "claims", "report"):
         assert (R / "benchmarks" / f"{rule}.tsv").exists(), rule
+    # The frozen-packing inflow study runs on the smoke profile's baseline: every solve
+    # conserves mass (the seepage's own balance) on both meshes it asks for.
+    base = R / "cases" / f"{case_key(run.cases[sorted(run.cases)[0]], 0)}.h5"
+    out = tmp_path / "inflow_mesh.md"
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "inflow_mesh.py"), "--config", str(R / "config.yaml"),
+                           "--case", str(base), "--case-name", sorted(run.cases)[0], "--factors", "1", "0.5",
+                           "--times", "0", "end", "--out", str(out)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    imbalances = [float(row.split("|")[7]) for row in out.read_text().splitlines()
+                  if row.startswith("| ") and "m^2/s" in row and row.split("|")[7].strip()]
+    assert len(imbalances) == 4 and max(abs(v) for v in imbalances) < 1e-6, out.read_text()
     # A second run has nothing to do.
     again = run_snakemake(wf, "-n", "--configfile", "config/smoke.yaml").stdout
     assert "Nothing to be done" in again or "Job stats" not in again
