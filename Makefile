@@ -59,6 +59,7 @@ DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/runs/fig06_defa
                results/default/ladder/anchor/anchor.png:docs/runs/anchor.png:snakemake+-j2+anchor \
                results/default/shoulder_height.md:docs/runs/shoulder_height.md:python+benchmarks/shoulder_height.py \
                results/default/inlet/inlet_study.md:docs/runs/inlet_study.md:python+benchmarks/inlet_study.py \
+               results/default/inflow_mesh.md:docs/runs/inflow_mesh.md:python+benchmarks/inflow_mesh.py \
                results/verify/verify.md:docs/runs/verify.md:leakdem+verify \
                results/shoulder_defect/figures/figV1_settlement_by_defect.png:docs/runs/figV1_shoulder_defect.png:snakemake+-j2+--configfile+config/examples/shoulder_defect.yaml \
                results/shoulder_defect/figures/figV2_erosion_by_defect.png:docs/runs/figV2_shoulder_defect.png:snakemake+-j2+--configfile+config/examples/shoulder_defect.yaml \

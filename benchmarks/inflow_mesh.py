@@ -30,7 +30,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
+import os
+import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -200,6 +203,27 @@ def parts_table(by_artefact, requests):
     return lines
 
 
+def provenance(runs):
+    """The study's own date, revision and machine, and the host and revision that computed
+    the packings (trajectories follow the host, so the packings are the artefacts')."""
+    import datetime
+    import h5py
+    from leakdem.io import host_cpu
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True,
+                             check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        rev = "unknown"
+    made = []
+    for run in runs:
+        with h5py.File(run.path, "r") as f:
+            cpu = json.loads(f.attrs.get("versions", "{}")).get("cpu", "an unrecorded CPU")
+            made.append(f"{run.path.name} at {str(f.attrs.get('git_revision', 'unknown'))[:7]} on {cpu}")
+    return [f"- date: {datetime.date.today().isoformat()}", f"- revision: {rev}",
+            f"- machine: {os.cpu_count()} cores, {host_cpu()['cpu']} (the solves); packings from "
+            + "; ".join(made)]
+
+
 def main(argv=None):
     from leakdem.config import load_profile
     from leakdem.report.study import Run
@@ -235,6 +259,7 @@ def main(argv=None):
         for p, run in zip(a.case, runs):
             by_artefact[p.name] = solve_artefact(run, cps, factors, a.times)
     lines = ["# The fluid mesh's own error in the inflow (frozen packings)", "",
+             *provenance(runs), "",
              f"Case {a.case_name}, particle_scale {rc.scene.particles.particle_scale:g}; each snapshot's packing "
              "held still and the seepage solved alone on every mesh (`python benchmarks/inflow_mesh.py`). "
              "Deviation from the finest mesh; p and the converged inflow by Richardson extrapolation over the "
