@@ -4,7 +4,8 @@
 # effective config under results/<profile>/convergence/configs/; runs at another particle
 # scale generate their own bed, the others start from the profile's.
 # Not part of the default target: it costs about as much as the default reproduction
-# (59 min on two shared cores, its runs cut at convergence.duration_fraction).
+# (49 min on two cores of an AMD EPYC, 2026-12-24, its runs cut at
+# convergence.duration_fraction).
 
 import re
 

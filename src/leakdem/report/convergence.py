@@ -463,6 +463,7 @@ def _plot(df, noise, conv, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     fig, axes = plt.subplots(2, 4, figsize=(15, 7), sharex=True)
     markers = dict(zip(list(KNOBS) + ["replicate"], "osD^v<>x"))
@@ -479,6 +480,8 @@ def _plot(df, noise, conv, path):
             ax.axhspan(0.05, max(100 * noise[m], 0.05), color="0.85", zorder=0)
         ax.set_xscale("log")
         ax.set_yscale("log")
+        # Costs span one to two decades: labelled minor ticks would run into each other.
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_title(RESULTS[m][2])
         ax.set_ylabel("deviation from finest (%)")
     for ax in axes[1]:
