@@ -33,7 +33,6 @@ import dataclasses
 import json
 import math
 import os
-import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -131,6 +130,7 @@ def solve_artefact(run, cps, factors, requests):
             continue
         t = float(s["t"])
         xyz = run.snapshot(s["name"], "x", "z", "r")
+        record, record_jitter = float(np.interp(t, ts, qs)), jitter(ts, qs, t)
         for f in factors:
             t0 = time.perf_counter()
             cps[f].update(xyz["x"], xyz["z"], xyz["r"])
@@ -138,7 +138,7 @@ def solve_artefact(run, cps, factors, requests):
             rows.append({"request": req, "t": t, "label": s.get("label", ""), "factor": f,
                          "cells": cps[f].n_cells, "inflow": b["inflow_top"], "outflow": b["outflow_defect"],
                          "imbalance": b["imbalance"], "seconds": time.perf_counter() - t0,
-                         "record": float(np.interp(t, ts, qs)), "jitter": jitter(ts, qs, t)})
+                         "record": record, "jitter": record_jitter})
             print(f"  {run.path.name}, t = {t:.2f} s, x{f:g}: inflow {b['inflow_top']:.4f} m^2/s, "
                   f"imbalance {b['imbalance']:.1e}", flush=True)
     return rows
@@ -207,21 +207,26 @@ def provenance(runs):
     """The study's own date, revision and machine, and the host and revision that computed
     the packings (trajectories follow the host, so the packings are the artefacts')."""
     import datetime
-    import h5py
-    from leakdem.io import host_cpu
-    try:
-        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True,
-                             check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        rev = "unknown"
+    from leakdem.io import git_revision, host_cpu
     made = []
     for run in runs:
-        with h5py.File(run.path, "r") as f:
-            cpu = json.loads(f.attrs.get("versions", "{}")).get("cpu", "an unrecorded CPU")
-            made.append(f"{run.path.name} at {str(f.attrs.get('git_revision', 'unknown'))[:7]} on {cpu}")
-    return [f"- date: {datetime.date.today().isoformat()}", f"- revision: {rev}",
+        cpu = json.loads(run.attrs.get("versions", "{}")).get("cpu", "an unrecorded CPU")
+        made.append(f"{run.path.name} at {str(run.attrs.get('git_revision', 'unknown'))[:7]} on {cpu}")
+    return [f"- date: {datetime.date.today().isoformat()}", f"- revision: {git_revision()[:7]}",
             f"- machine: {os.cpu_count()} cores, {host_cpu()['cpu']} (the solves); packings from "
             + "; ".join(made)]
+
+
+def snapshot_time(text):
+    """An argparse type: a scaled time in s (>= 0) or 'end'."""
+    if text == "end":
+        return text
+    try:
+        if float(text) >= 0:
+            return text
+    except ValueError:
+        pass
+    raise argparse.ArgumentTypeError(f"{text!r} is neither a time in s (>= 0) nor 'end'")
 
 
 def main(argv=None):
@@ -234,16 +239,10 @@ def main(argv=None):
                     help="case artefacts of the profile's case: its run and mesh variants of it")
     ap.add_argument("--case-name", default="2", help="the profile's case the artefacts ran (default: 2)")
     ap.add_argument("--factors", type=float, nargs="+", default=[1.0, 0.5, 0.25, 0.125])
-    ap.add_argument("--times", nargs="+", default=["0", "3", "end"],
+    ap.add_argument("--times", type=snapshot_time, nargs="+", default=["0", "3", "end"],
                     help="scaled times (s) of saved snapshots, or 'end' for each artefact's last (default: 0 3 end)")
     ap.add_argument("--out", type=Path, default=REPO / "results/default/inflow_mesh.md")
     a = ap.parse_args(argv)
-    for req in a.times:
-        try:
-            if req != "end" and float(req) < 0:
-                raise ValueError
-        except ValueError:
-            ap.error(f"--times: {req!r} is neither a time in s (>= 0) nor 'end'")
     factors = sorted(a.factors, reverse=True)
     _, rc = load_profile(a.config)
     runs = [Run(p) for p in a.case]
