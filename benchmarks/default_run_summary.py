@@ -17,7 +17,6 @@ import argparse
 import math
 import os
 import platform
-import subprocess
 import sys
 from pathlib import Path
 
@@ -46,12 +45,12 @@ def machine() -> str:
     return f"{os.cpu_count()} cores, {host_cpu()['cpu']}, {platform.system()} {platform.release()}"
 
 
-def revision() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True,
-                              check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+def revision(runs) -> str:
+    """The revision that computed the baseline's artefacts (a summary written after a later
+    commit names the code that ran), else this checkout's."""
+    from leakdem.io import git_revision
+    revs = sorted({str(r.attrs.get("git_revision", ""))[:7] for r in runs} - {""})
+    return " and ".join(revs) if revs else git_revision()[:7]
 
 
 def _fmt(v, unit):
@@ -86,7 +85,7 @@ def main(argv=None) -> int:
     t_h = float(np.median([own[p.stem] for p, _ in flowing])) if flowing else math.nan
     states = {p.stem: state(r, t_h) for p, r in flowing}
     L = ["# The default run", "",
-         f"Measured {__import__('datetime').date.today().isoformat()} at revision {revision()} on {machine()}.", "",
+         f"Measured {__import__('datetime').date.today().isoformat()} at revision {revision(runs)} on {machine()}.", "",
          f"- `snakemake -j2` on the default profile: **{args.wall_seconds / 60:.1f} min wall**"
          + (f" ({args.note})" if args.note else "") + ".",
          f"- Jobs: {len(bench)}, {sum(b['s'] for b in bench) / 60:.1f} min of job wall time in all; the largest "
