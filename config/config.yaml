@@ -7,6 +7,12 @@ description: >-
   Paper geometry and cases (Table 3) at particle_scale 3; openings scaled with the
   particles so each keeps the paper's opening-to-diameter ratio.
 
+# The burial depth of 2.5 m (2.5 D) is read to the pipe's axis, as the paper's laboratory
+# model fixes it (hole centred 150 mm up the box, sand to 25 cm of burial, 1:10): axis at
+# z = 1.5 m, crown at 2.0 m, surface at 4.0 m. config/crown.yaml reads it to the crown.
+geometry:
+  pipe_z: 1.5
+
 particles:
   particle_scale: 3.0   # radii 18-27 mm instead of 6-9 mm
 
@@ -15,6 +21,7 @@ bed:
 
 leakage:
   stress_cell: 0.4      # m, Love-Weber cells for the stress maps and peaks
+  fabric_region: [2.5, 5.5, 2.0, 4.0]   # m: from the crown to the surface, 1.5 D either side of the axis
   paper_steps: 3.0e+6   # the paper's 3e6 PFC steps, mapped to seconds by the paper-style timestep
   # Claims are read at the calibrated horizon (the baseline's domain peak 13.2 % below its
   # surge), a few seconds in: samples every 0.1 s and a snapshot every second put the
@@ -27,7 +34,11 @@ leakage:
   # Openings 3x wider drain 3^1.5 = 5.2x faster (Beverloo): the 62.5 s of the paper's
   # 3e6 steps become 12.0 s here, at which the pits have drained as far as the paper's.
   time_scaling: beverloo
-  replicates: 1
+  # Every case runs on the same five packings (bed seeds 1-5), so a change between two cases
+  # is read per packing. The first runs the whole paper-steps duration; the others stop at
+  # 4.5 s, past 1.25 x the calibrated horizon, the latest reading the claims take.
+  replicates: 5
+  replicate_duration: 4.5   # s
 
 shear:
   normal_stresses: [50000.0, 100000.0, 150000.0, 200000.0]   # Pa
@@ -38,6 +49,10 @@ shear:
 seepage:
   porosity_method: kernel
   kernel_diameters: 8.0  # mean diameters, side of the kernel's square support
+  # The paper's "velocity inlet at the top of the flow field": the Darcy flux of each case's
+  # own onset head solution, held from then on (no free parameter). A fixed head at the water
+  # table (top_boundary: head) lets the inflow grow past what the opening can pass.
+  top_boundary: onset_flux
 
 # The contact section (Table 2's values, the schema defaults) is where the direct-shear
 # calibration starts; the bed and the cases use the micro-parameters it finds
@@ -54,7 +69,7 @@ calibration:
 # model bottom (m; 0 = no water). Case 6 repeats case 2 and shares its artefact.
 cases:
   "1": {defect_width: 0.13, gwl: 4.0}
-  "2": {defect_width: 0.15, gwl: 4.0, replicates: 4}   # four packings: one in five jams (docs/runs/jamming.md), three flowing set the noise floor
+  "2": {defect_width: 0.15, gwl: 4.0}
   "3": {defect_width: 0.17, gwl: 4.0}
   "4": {defect_width: 0.15, gwl: 0.0}
   "5": {defect_width: 0.15, gwl: 3.0}

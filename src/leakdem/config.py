@@ -21,6 +21,7 @@ from .seepage.coupling import FORCE_MODELS as _SEEPAGE_FORCE_MODELS
 from .seepage.coupling import POROSITY_METHODS as _SEEPAGE_POROSITY_METHODS
 from .seepage.coupling import SOLVERS as _SEEPAGE_SOLVERS
 from .seepage.coupling import TOP_BOUNDARIES as _SEEPAGE_TOP_BOUNDARIES
+from .seepage.flow_law import FLOW_LAWS as _SEEPAGE_FLOW_LAWS
 
 
 def _type_ok(value, tp) -> bool:
@@ -171,6 +172,7 @@ LIMITS = {
     "leakage.min_opening_diameters": _ge(0, "a number of mean diameters >= 0 (0: off)"),
     "leakage.snapshots": _ge(4, "at least 4 snapshots"),
     "leakage.replicates": _ge(1, _INT1),
+    "leakage.replicate_duration": _ge(0, "a duration >= 0 s (0: every realisation runs the whole leakage)"),
     "seepage.cell_far_diameters": _gt(0), "seepage.cell_defect_diameters": _gt(0),
     "seepage.refine_radius": _ge(0, "a distance >= 0 m"),
     "seepage.C0": _gt(0), "seepage.rho_w": _gt(0), "seepage.mu": _gt(0),
@@ -183,6 +185,8 @@ LIMITS = {
     "seepage.tolerance": Limit(0.0, 1e-4, low_strict=True, text="a relative residual in (0, 1e-4]"),
     "seepage.top_flux": _ge(0, "a Darcy flux >= 0 m/s into the domain (> 0 with top_boundary flux or "
                                "recharge, 0 with head)"),
+    "seepage.ergun_tolerance": Limit(0.0, 1.0, True, True, "a relative change of K_eff in (0, 1)"),
+    "seepage.ergun_max_iterations": _ge(1, _INT1),
     "sweep.replicates": _ge(1, _INT1),
     # A case's own key (schema: cases.<name>.defect_angle); +-180 deg are both the invert.
     "cases.defect_angle": Limit(-180.0, 180.0, text="an angle in [-180, 180] deg from the crown "
@@ -208,6 +212,7 @@ CHOICES = {
     "seepage.force_model": _SEEPAGE_FORCE_MODELS,
     "seepage.solver": _SEEPAGE_SOLVERS,
     "seepage.top_boundary": _SEEPAGE_TOP_BOUNDARIES,
+    "seepage.law": _SEEPAGE_FLOW_LAWS,
 }
 
 
@@ -791,6 +796,10 @@ class LeakageConfig:
     used by ``power`` only); settlement_threshold_diameters : settlement that
     counts as measurable (stage detection, lead time); surge_rise : fractional rise of the
     shoulder stress that counts as a surge; replicates : independent seeds per case;
+    replicate_duration : simulated s (after the time scaling) that realisations beyond the
+    first run, when shorter than the leakage (0: all run the whole leakage); the claims are
+    read at the calibrated horizon and 1.25 x it, which the first realisation alone need
+    not outlast;
     min_opening_diameters : an optional stricter floor, in mean diameters, below which
     openings are refused (0: off; an opening narrower than the smallest particle diameter
     is always refused, as no particle can pass it); jam_ratio : openings narrower than this
@@ -813,6 +822,7 @@ class LeakageConfig:
     settlement_threshold_diameters: float = 1.0
     surge_rise: float = 0.05
     replicates: int = 1
+    replicate_duration: float = 0.0
     min_opening_diameters: float = 0.0
     # Measured by benchmarks/bench_jamming.py (dry 1.6 m x 0.8 m box, 0.4 m pipe, 2x disks,
     # five beds): openings of W/d 1-5 jammed after a few grains (bar a trickle at 3), 6 and 7
@@ -837,8 +847,12 @@ class SeepageConfig:
     porosity_tol : also re-solve when a cell's porosity changed by more than this since
     the last solve (0: off; checked every porosity_check_interval steps); top_boundary :
     head (h = gwl on the water table), flux (the paper's velocity inlet: top_flux m/s into
-    the top of the saturated zone) or recharge (top_flux m/s entering at the ground
-    surface); the remaining keys are those of ``leakdem.seepage.SeepageParams``.
+    the top of the saturated zone), onset_flux (the paper's velocity inlet at the inflow of
+    the case's own onset head solution, held from then on) or recharge (top_flux m/s entering at the ground
+    surface); law : darcy (the paper's, default) or ergun (Darcy plus Ergun's inertial
+    term, by Picard iteration to a relative change of K_eff below ergun_tolerance within
+    ergun_max_iterations solves); the remaining keys are those of
+    ``leakdem.seepage.SeepageParams``.
     """
 
     cell_far_diameters: float = 6.67
@@ -860,13 +874,16 @@ class SeepageConfig:
     tolerance: float = 1e-10
     top_boundary: str = "head"
     top_flux: float = 0.0
+    law: str = "darcy"
+    ergun_tolerance: float = 1e-4
+    ergun_max_iterations: int = 50
 
     def __post_init__(self):
         check_limits("seepage", self)
-        if (self.top_boundary == "head") != (self.top_flux == 0):
+        if (self.top_boundary in ("head", "onset_flux")) != (self.top_flux == 0):
             raise ConfigError("seepage.top_flux", self.top_flux,
-                              f"a flux > 0 m/s with seepage.top_boundary flux or recharge, 0 with head "
-                              f"(seepage.top_boundary is {self.top_boundary})")
+                              f"a flux > 0 m/s with seepage.top_boundary flux or recharge, 0 with head or "
+                              f"onset_flux (seepage.top_boundary is {self.top_boundary})")
         if not self.n_min < self.n_max:
             raise ConfigError("seepage.n_min", self.n_min,
                               f"a porosity bound below seepage.n_max = {self.n_max} (0 < n_min < n_max < 1)")
@@ -1066,11 +1083,15 @@ class RunConfig:
         scale = self.scene.particles.particle_scale if self.leakage.scale_opening_with_particles else 1.0
         return case.defect_width * scale
 
-    def duration(self) -> float:
-        """Leakage duration (s), after the optional Beverloo time scaling."""
+    def duration(self, replicate: int = 0) -> float:
+        """Leakage duration (s), after the optional Beverloo time scaling; realisation
+        ``replicate`` > 0 stops at leakage.replicate_duration when that is shorter."""
         lk = self.leakage
         base = lk.duration if lk.duration > 0 else lk.paper_steps * paper_timestep(self.scene)
-        return base / self.time_factor()
+        full = base / self.time_factor()
+        if int(replicate) > 0 and lk.replicate_duration > 0:
+            return min(full, lk.replicate_duration)
+        return full
 
     def time_factor(self) -> float:
         """How much faster than the paper the scaled openings drain (1: no scaling)."""

@@ -11,11 +11,12 @@ from leakdem.scenes.recorder import SERIES, SNAPSHOT_UNITS, Recorder, series_uni
 
 
 def test_the_table_names_a_unit_and_a_meaning_for_every_series():
-    assert len(SERIES) == 26 and list(SERIES)[:3] == ["t", "step", "paper_step"]
+    assert len(SERIES) == 30 and list(SERIES)[:3] == ["t", "step", "paper_step"]
     for name, (unit, meaning) in SERIES.items():
         assert unit and meaning, name
     assert series_unit("peak_szz") == "Pa" and series_unit("kinetic_energy") == "J/m"
     assert series_unit("inflow") == "m^2/s" and series_unit("max_settlement") == "m"
+    assert series_unit("re_mean") == "1" and series_unit("top_head") == "m"
     assert snapshot_unit("fn") == "N/m" and snapshot_unit("vx") == "m/s"
 
 

@@ -139,3 +139,75 @@ def test_box_mesh_hash_differs_from_pipe_mesh():
     a = BoxGeometry(1.0, 2.0, 0.05, (0.7,))
     b = BoxGeometry(1.0, 2.0, 0.05, (0.8,))
     assert mesh_hash(a) != mesh_hash(b) and a.n_layers == 2
+
+
+def _cavity(x, z, r, xc=4.0, zc=1.5, rc=0.6):
+    """The packing with a cavity above the opening (its grains gone): a pit's start."""
+    keep = np.hypot(x - xc, z - zc) > rc
+    return x[keep], z[keep], r[keep]
+
+
+def test_onset_flux_takes_the_onset_heads_inflow_and_holds_it(mesh_cache, packing):
+    # The first solve of onset_flux is the head problem's; from then on the inlet carries
+    # that inflow whatever the packing does, where the fixed head's inflow grows as a
+    # cavity opens above the defect.
+    x, z, r = packing
+    kw = dict(gwl=4.0, h_far=0.2, h_defect=0.05)
+    head = SeepageCoupling(SeepageParams(**kw), mesh_cache)
+    onset = SeepageCoupling(SeepageParams(top_boundary="onset_flux", **kw), mesh_cache)
+    head.update(x, z, r)
+    onset.update(x, z, r)
+    q0 = head.boundary_fluxes()["inflow_top"]
+    assert onset.onset_flux == pytest.approx(q0 / 8.0, rel=1e-10)
+    assert onset.boundary_fluxes()["inflow_top"] == pytest.approx(q0, rel=1e-10)
+    # The uniform inlet and the fixed head differ in where water enters, not how much.
+    assert onset.boundary_fluxes()["outflow_defect"] == pytest.approx(q0, rel=1e-8)
+    xc, zc, rc = _cavity(x, z, r)
+    head.update(xc, zc, rc)
+    onset.update(xc, zc, rc)
+    assert head.boundary_fluxes()["inflow_top"] > 1.05 * q0
+    assert onset.boundary_fluxes()["inflow_top"] == pytest.approx(q0, rel=1e-10)
+    assert onset.boundary_fluxes()["outflow_defect"] == pytest.approx(q0, rel=1e-8)
+    # The head the inlet needs falls as the ground above the opening opens up.
+    assert onset.flow_regime()["top_head"] < 4.0
+    assert head.flow_regime()["top_head"] == pytest.approx(4.0, abs=0.05)
+
+
+def test_onset_flux_restarts_on_its_own_flux(mesh_cache, packing):
+    x, z, r = packing
+    kw = dict(gwl=4.0, h_far=0.2, h_defect=0.05, top_boundary="onset_flux")
+    a = SeepageCoupling(SeepageParams(**kw), mesh_cache)
+    a.update(x, z, r, step=0)
+    xc, zc, rc = _cavity(x, z, r)
+    b = SeepageCoupling(SeepageParams(**kw), mesh_cache)
+    b.restore(a.state())
+    a.update(xc, zc, rc, step=100)
+    b.update(xc, zc, rc, step=100)
+    assert b.onset_flux == a.onset_flux
+    assert np.array_equal(a.head, b.head)
+
+
+def test_flow_regime_reynolds_and_orifice_bound(mesh_cache, packing):
+    # Re = rho |q| d_p / (mu (1 - n)) from the cell fluxes; the orifice bound from the head
+    # drop between the water table and the opening.
+    x, z, r = packing
+    p = SeepageParams(gwl=4.0, h_far=0.2, h_defect=0.05)
+    c = SeepageCoupling(p, mesh_cache)
+    c.update(x, z, r)
+    fr = c.flow_regime()
+    q = np.hypot(*c.darcy_flux().T)
+    re = p.rho_w * q * p.d_p / (p.mu * (1 - c.porosity))
+    assert fr["re_mean"] == pytest.approx(np.average(re, weights=c.fluid.cell_areas), rel=1e-12)
+    assert re.min() <= fr["re_mean"] <= re.max()
+    W = c.fluid.face_lengths[c.fluid.boundary["defect"]].sum()
+    bound = W * np.sqrt(2 * p.g * (4.0 - c.defect_elevation))
+    assert fr["orifice_ratio"] == pytest.approx(c.boundary_fluxes()["inflow_top"] / bound, rel=1e-12)
+    # The opening's flow is the defect's outflow per unit width: faster than the mean.
+    assert fr["re_opening"] > fr["re_mean"] > 0
+    off = SeepageCoupling(SeepageParams(gwl=0.0), mesh_cache).flow_regime()
+    assert all(np.isnan(v) for v in off.values())
+
+
+def test_onset_flux_refuses_a_flux_value():
+    with pytest.raises(SeepageParamError, match="top_flux"):
+        SeepageParams(top_boundary="onset_flux", top_flux=1e-4)

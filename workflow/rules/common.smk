@@ -143,7 +143,9 @@ def case_settings(key):
     # Recharge feeds water at the surface whatever the water table.
     wet = spec["gwl"] > 0 or config["seepage"]["top_boundary"] == "recharge"
     sections = SCENE + ("leakage",) + (("seepage",) if wet else ())
-    base = json.loads(settings(*sections, drop=SCENE_DROP + ("leakage.replicates",)))
+    # The first realisation runs the whole leakage whatever replicate_duration says.
+    drop = ("leakage.replicates",) + (("leakage.replicate_duration",) if case["replicate"] == 0 else ())
+    base = json.loads(settings(*sections, drop=SCENE_DROP + drop))
     base["case"] = {"defect_width": spec["defect_width"], "gwl": spec["gwl"],
                     "replicate": case["replicate"], "bed_seed": RUN.bed_seed(case["replicate"])}
     spec_ = RUN.cases[KEY_CASE[key]]

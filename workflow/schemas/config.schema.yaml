@@ -544,6 +544,13 @@ properties:
         type: integer
         minimum: 1
         default: 1
+      replicate_duration:
+        description: simulated seconds (after the time scaling) that realisations beyond the first
+          run when shorter than the leakage (0 = every realisation runs the whole leakage); the claims
+          read the calibrated horizon and 1.25 x it
+        type: number
+        minimum: 0
+        default: 0.0
       min_opening_diameters:
         description: optional stricter floor below which openings are refused (mean diameters;
           0 = off); an opening narrower than the smallest particle diameter is always refused
@@ -669,22 +676,46 @@ properties:
         maximum: 0.0001
         default: 1.0e-10
       top_boundary:
-        description: 'top of the seepage domain: head (h = gwl on the water table, the default),
+        description: 'top of the seepage domain: head (h = gwl on the water table),
           flux (the paper''s velocity inlet: a Darcy flux top_flux into the top of the saturated
-          zone) or recharge (rain on a dry surface: top_flux enters at the ground surface, the
+          zone), onset_flux (the paper''s velocity inlet at the flux of the case''s own onset
+          head solution, held for the rest of the run; no free parameter) or recharge (rain on a dry surface: top_flux enters at the ground surface, the
           whole box is the fluid domain and the case''s gwl is not used by the seepage model)'
         type: string
         enum:
         - head
         - flux
+        - onset_flux
         - recharge
         default: head
       top_flux:
         description: Darcy flux into the domain through its top (m/s), read by top_boundary flux and
-          recharge (> 0 there, 0 with head)
+          recharge (> 0 there, 0 with head and onset_flux)
         type: number
         minimum: 0
         default: 0.0
+      law:
+        description: 'seepage flow law: darcy (i = q / K, the paper''s law, the default) or ergun
+          (i = q / K + beta q^2 with Ergun''s inertial coefficient beta = 1.75 (1 - n) / (g n^3 d_p),
+          solved by Picard iteration on K_eff = K / (1 + beta K |q|); for measuring where Darcy stops
+          describing the water; not with a layered ground''s grain bands)'
+        type: string
+        enum:
+        - darcy
+        - ergun
+        default: darcy
+      ergun_tolerance:
+        description: law ergun stops when the largest relative change of a cell's K_eff falls below this
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        default: 0.0001
+      ergun_max_iterations:
+        description: law ergun's cap on linear solves per seepage update; reaching it stops the run
+          with a seepage solve error
+        type: integer
+        minimum: 1
+        default: 50
   cases:
     description: leakage cases by name (paper Table 3); cases with equal settings share one artefact and
       one job

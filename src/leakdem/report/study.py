@@ -25,7 +25,7 @@ from .. import defects
 from ..artefacts import open_artefact
 from ..errors import ConfigError
 
-__all__ = ["Missing", "Run", "Study", "parse_case_args"]
+__all__ = ["Missing", "Run", "Study", "artefact_geometry", "parse_case_args"]
 
 
 # The jam verdict's window (s after the opening), as in benchmarks/bench_crown_jam.py.
@@ -258,11 +258,11 @@ class Run:
 
     def geometry(self) -> dict:
         """The box and pipe (m) this run was made with: its config's geometry over the
-        defaults."""
+        defaults. A case artefact keeps it under ``scene``; a bed or a profile at the top."""
         from ..config import GeometryConfig
         import dataclasses
         g = dict(dataclasses.asdict(GeometryConfig()))
-        g.update(self.config().get("geometry") or {})
+        g.update(artefact_geometry(self.config()) or {})
         return g
 
     def surface0(self) -> float:
@@ -272,6 +272,16 @@ class Run:
             if np.isfinite(h0).any():
                 return float(np.nanmean(h0))
         return float(self.geometry()["height"])
+
+
+def artefact_geometry(config: dict) -> dict | None:
+    """The ``geometry`` section of an artefact's (or a profile's) config: at the top of a
+    profile or a bed's config, under ``scene`` in a case's. None where neither has it."""
+    config = config or {}
+    g = config.get("geometry")
+    if g is None:
+        g = (config.get("scene") or {}).get("geometry")
+    return g
 
 
 def parse_case_args(items) -> dict:
@@ -423,12 +433,12 @@ class Study:
         from ..config import GeometryConfig
         import dataclasses
         g = dict(dataclasses.asdict(GeometryConfig()))
-        src = self.config.get("geometry")
+        src = artefact_geometry(self.config)
         if src is None and self.runs:
-            src = self.runs[0].config().get("geometry")
+            src = artefact_geometry(self.runs[0].config())
         if src is None and self.bed is not None and self.bed.exists():
             try:
-                src = json.loads(self.bed_data()["attrs"].get("config_json", "{}")).get("geometry")
+                src = artefact_geometry(json.loads(self.bed_data()["attrs"].get("config_json", "{}")))
             except (Missing, json.JSONDecodeError):
                 src = None
         g.update(src or {})

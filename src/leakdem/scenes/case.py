@@ -255,7 +255,7 @@ class CaseRun:
         self.work_dir.mkdir(parents=True, exist_ok=True)
         sim, coupling = self._setup()
         interrupt.reinstall()  # meshing with gmsh reset SIGTERM's handler to the default
-        duration = self.run.duration()
+        duration = self.run.duration(self.replicate)
         out_every = max(1, int(round(self.run.leakage.output_interval / sim.dt)))
         # A whole number of output intervals, so the last sample is the end.
         n_total = out_every * int(math.ceil(duration / sim.dt / out_every))

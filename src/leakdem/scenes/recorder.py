@@ -41,6 +41,12 @@ SERIES = {
     "delta_HV": ("1", "R_V - R_H"),
     "inflow": ("m^2/s", "water inflow through the top (0 without seepage)"),
     "outflow": ("m^2/s", "water outflow through the defect (0 without seepage)"),
+    "re_mean": ("1", "Ergun's particle Reynolds number rho_w |q| d_p / (mu (1 - n)), area mean over the fluid cells "
+                     "(NaN without seepage; Darcy holds to about 1-10)"),
+    "re_opening": ("1", "the same Reynolds number of the flow through the opening (NaN without seepage)"),
+    "orifice_ratio": ("1", "inflow over the opening's free-orifice bound W sqrt(2 g (gwl - z_defect)) (NaN without "
+                           "seepage; above 1 no porous-flow law describes the water)"),
+    "top_head": ("m", "mean head on the top of the fluid domain (gwl with a fixed head; NaN without seepage)"),
 }
 
 # The datasets of a snapshot and their units (same rule: no unit is guessed).
@@ -199,9 +205,13 @@ class Recorder:
             fl = self.coupling.boundary_fluxes()
             s["inflow"].append(float(fl["inflow_top"]))
             s["outflow"].append(float(fl["outflow_defect"]))
+            regime = self.coupling.flow_regime()
         else:
             s["inflow"].append(0.0)
             s["outflow"].append(0.0)
+            regime = dict.fromkeys(("re_mean", "re_opening", "orifice_ratio", "top_head"), np.nan)
+        for key, value in regime.items():
+            s[key].append(float(value))
         if sim.step in self.snapshot_steps:
             self.snapshots.append(self._snapshot(sim, c, field))
 

@@ -33,7 +33,12 @@ Top boundary (``top_boundary``)
 ``"head"`` (default): ``h = gwl`` on the water table, the top of the saturated
 zone ``[0, gwl]``.  ``"flux"``: the paper's velocity inlet, a Darcy flux
 ``top_flux`` (m/s) into the top of the saturated zone; the head there follows
-from the solve.  ``"recharge"``: rain on a dry surface, ``top_flux`` entering at
+from the solve.  ``"onset_flux"``: the same velocity inlet with its flux taken from
+the case's own onset: the first solve fixes ``h = gwl`` on the water table, its
+inflow over the table's length becomes the inlet's Darcy flux, and that flux is
+held for the rest of the run (no free parameter; a higher water table still
+drives a larger gradient).  A fixed head lets the inflow grow without bound once
+a pit joins the water table to the opening; this inlet keeps it at the onset's.  ``"recharge"``: rain on a dry surface, ``top_flux`` entering at
 the ground surface; the fluid domain is then the whole box up to the surface,
 treated as saturated with the Kozeny-Carman K (the steady infiltration reaches
 the pipe through the ground above the water table at the saturated
@@ -54,6 +59,7 @@ from typing import Optional
 
 import numpy as np
 
+from .flow_law import FLOW_LAWS, flow_law
 from .permeability import kozeny_carman
 from .porosity import METHODS, cell_porosity, disk_areas
 
@@ -82,7 +88,7 @@ class SeepageParamError(ValueError):
 # The names the seepage model takes (the config's CHOICES are these: leakdem.config).
 FORCE_MODELS = ("paper", "buoyancy_drag")
 SOLVERS = ("lu", "cg-amg")
-TOP_BOUNDARIES = ("head", "flux", "recharge")
+TOP_BOUNDARIES = ("head", "flux", "onset_flux", "recharge")
 POROSITY_METHODS = METHODS
 
 
@@ -167,6 +173,18 @@ class SeepageParams:
             ground; a band's Kozeny-Carman K takes its own grain diameter ``d``
             instead of ``d_p``, as the multiplier ``(d / d_p)^2`` on the layers'
             face and cell values (see ``layers``), combined with ``k_layers``.
+
+    Flow law (``leakdem.seepage.flow_law``)::
+
+        law : "darcy" (default, the paper's ``i = q / K``) or "ergun"
+            (``i = q / K + beta q^2``, ``beta = 1.75 (1 - n) / (g n^3 d_p)``), solved by
+            Picard iteration on ``K_eff = K / (1 + beta K |q|)``; the stored cell
+            conductivity is then ``K_eff``.  Ergun's ``beta`` takes ``d_p`` everywhere,
+            so it is refused together with ``grain_layers``.
+        ergun_tolerance : stop when the largest relative change of a cell's ``K_eff``
+            falls below this, in (0, 1).
+        ergun_max_iterations : cap on the linear solves of one Ergun update (>= 1);
+            reaching it raises ``SeepageSolveError``.
     """
 
     width: float = 8.0
@@ -201,6 +219,9 @@ class SeepageParams:
     top_boundary: str = "head"
     top_flux: float = 0.0
     grain_layers: tuple = ()
+    law: str = "darcy"
+    ergun_tolerance: float = 1e-4
+    ergun_max_iterations: int = 50
 
     def __post_init__(self):
         for f in fields(self):
@@ -276,11 +297,11 @@ class SeepageParams:
         if self.top_boundary not in TOP_BOUNDARIES:
             raise SeepageParamError(
                 f"{_num('top_boundary', self.top_boundary)}; allowed: {_allowed(TOP_BOUNDARIES)}")
-        if self.top_boundary == "head":
+        if self.top_boundary in ("head", "onset_flux"):
             if self.top_flux != 0:
                 raise SeepageParamError(
                     f"{_num('top_flux', self.top_flux, 'm/s')} is read only by top_boundary 'flux' "
-                    "or 'recharge'; with 'head' it must be 0")
+                    f"or 'recharge'; with {self.top_boundary!r} it must be 0")
         elif not self.top_flux > 0:
             raise SeepageParamError(
                 f"{_num('top_flux', self.top_flux, 'm/s')} must be a Darcy flux > 0 into the "
@@ -290,6 +311,18 @@ class SeepageParams:
                 raise SeepageParamError(
                     f"{_num('grain_layers', self.grain_layers)}: need (z_bottom, z_top, d) with "
                     "z_bottom < z_top and d > 0")
+        if self.law not in FLOW_LAWS:
+            raise SeepageParamError(f"{_num('law', self.law)}; allowed: {_allowed(FLOW_LAWS)}")
+        if not 0 < self.ergun_tolerance < 1:
+            raise SeepageParamError(f"{_num('ergun_tolerance', self.ergun_tolerance)} must be in (0, 1)")
+        v = self.ergun_max_iterations
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise SeepageParamError(f"{_num('ergun_max_iterations', v)} must be an integer >= 1")
+        if self.law == "ergun" and self.grain_layers:
+            # beta would need each band's own diameter, as K gets it; not done: refuse.
+            raise SeepageParamError(
+                f"{_num('law', self.law)} with grain_layers: Ergun's beta takes d_p "
+                "everywhere and would ignore the bands' diameters")
 
     @property
     def active(self) -> bool:
@@ -354,6 +387,8 @@ class SeepageCoupling:
     update returns zero forces.
     """
 
+    last_law_iterations = 0  # linear solves of the last update's flow law (Ergun: Picard)
+
     def __init__(self, params: SeepageParams, cache_dir):
         self.params = params
         self.cache_dir = os.fspath(cache_dir)
@@ -363,6 +398,7 @@ class SeepageCoupling:
         self.mesh_path = None
         self.last_solve_step = None
         self.n_solves = 0
+        self.onset_flux = None  # onset_flux: the inlet's flux (m/s) once the first solve fixed it
         self.timings = {}
         self._head = self._grad = self._n = self._n_raw = self._K = self._fluxes = None
         if params.active:
@@ -389,19 +425,43 @@ class SeepageCoupling:
             defect_head = self.fluid.face_centres[:, 1].copy()
             self.defect_elevation = float(defect_head[self.fluid.boundary["defect"]].mean())
         self.z_top = geom.z_top
-        heads = {"defect": defect_head}
-        fluxes = None
-        if p.top_boundary == "head":
-            heads["top"] = float(p.gwl)
-        else:  # flux or recharge: a velocity inlet on the top of the domain
-            fluxes = {"top": float(p.top_flux)}
-        self.solver = DarcySolver(
-            self.fluid, heads, solver=p.solver, tolerance=p.tolerance,
-            layers=p.conductivity_layers() or None, fixed_fluxes=fluxes)
+        self._defect_head = defect_head
+        if p.top_boundary == "flux" or p.top_boundary == "recharge":
+            self.solver = self._solver_with_inlet(float(p.top_flux))
+        else:  # head, and onset_flux until its first solve has fixed the flux
+            self.solver = self._solver_with_inlet(None)
         if p.porosity_method == "kernel":
             from .kernel import KernelSolidFraction
             self.kernel = KernelSolidFraction(self.fluid.vertices, self.fluid.triangles,
                                               p.kernel_width, pipe=(p.xc, p.zc, p.rp))
+
+    def _solver_with_inlet(self, top_flux):
+        """The Darcy solver with ``h = gwl`` on the top (``top_flux`` None) or the velocity
+        inlet ``top_flux`` (m/s into the domain) there; zero pressure on the opening."""
+        from .darcy import DarcySolver
+        p = self.params
+        heads = {"defect": self._defect_head}
+        fluxes = None
+        if top_flux is None:
+            heads["top"] = float(p.gwl)
+        else:
+            fluxes = {"top": float(top_flux)}
+        return DarcySolver(self.fluid, heads, solver=p.solver, tolerance=p.tolerance,
+                           layers=p.conductivity_layers() or None, fixed_fluxes=fluxes)
+
+    @property
+    def top_length(self) -> float:
+        """Length of the top of the fluid domain (m)."""
+        top = self.fluid.boundary["top"]
+        return float(self.fluid.face_lengths[top].sum())
+
+    def _fix_onset_flux(self, K):
+        """``onset_flux``: solve once with the head on the water table, and from then on
+        hold its inflow as the inlet's Darcy flux (m/s)."""
+        head_solver = self.solver
+        head_solver.solve(K)
+        self.onset_flux = -head_solver.boundary_flux("top") / self.top_length
+        self.solver = self._solver_with_inlet(self.onset_flux)
 
     # ------------------------------------------------------------- scheduling
     def should_update(self, step, x=None, z=None, r=None, alive=None) -> bool:
@@ -462,9 +522,26 @@ class SeepageCoupling:
         t1 = time.perf_counter()
         K = kozeny_carman(n, p.d_p, C0=p.C0, rho_w=p.rho_w, g=p.g, mu=p.mu)
         t2 = time.perf_counter()
-        self._head = self.solver.solve(K)
-        if self.solver.cell_multiplier is not None:
-            K = K * self.solver.cell_multiplier  # the cell value: area-weighted mean
+        if p.top_boundary == "onset_flux" and self.onset_flux is None:
+            self._fix_onset_flux(K)
+        if p.law == "darcy":
+            self._head = self.solver.solve(K)
+            if self.solver.cell_multiplier is not None:
+                K = K * self.solver.cell_multiplier  # the cell value: area-weighted mean
+            self.last_law_iterations = 1
+        else:
+            # The law iterates on the cell conductivity (layers' multiplier included); the
+            # solver takes it without the multiplier, which it applies itself.
+            m = 1.0 if self.solver.cell_multiplier is None else self.solver.cell_multiplier
+
+            def cell_flux(K_cell):
+                self._head = self.solver.solve(K_cell / m)
+                g = self.fluid.cell_gradient(self.solver.face_normal_gradient())
+                return K_cell * np.hypot(g[:, 0], g[:, 1])
+
+            K, self.last_law_iterations = flow_law(
+                p.law, p.ergun_tolerance, p.ergun_max_iterations).solve(
+                    K * m, n, p.d_p, p.g, cell_flux)
         t3 = time.perf_counter()
         self._grad = self.fluid.cell_gradient(self.solver.face_normal_gradient())
         self._n, self._n_raw, self._K = n, n_raw, K
@@ -506,6 +583,7 @@ class SeepageCoupling:
         out = {name: getattr(self, name) for name in self._STATE}
         out["last_solve_step"] = -1 if self.last_solve_step is None else int(self.last_solve_step)
         out["n_solves"] = int(self.n_solves)
+        out["onset_flux"] = math.nan if self.onset_flux is None else float(self.onset_flux)
         return out
 
     def restore(self, state: dict) -> None:
@@ -515,6 +593,11 @@ class SeepageCoupling:
         last = int(state["last_solve_step"])
         self.last_solve_step = None if last < 0 else last
         self.n_solves = int(state["n_solves"])
+        q = state.get("onset_flux")
+        q = None if q is None or not math.isfinite(float(q)) else float(q)
+        if q is not None and self.active and self.params.top_boundary == "onset_flux":
+            self.solver = self._solver_with_inlet(q)
+        self.onset_flux = q
 
     # -------------------------------------------------------------- accessors
     @property
@@ -566,6 +649,45 @@ class SeepageCoupling:
         """Cell seepage (pore) velocity ``v = q / n`` (nc, 2) in m/s."""
         q = self.darcy_flux()
         return None if q is None else q / self._n[:, None]
+
+    def flow_regime(self) -> dict:
+        """Where Darcy's law stands in the last solve.
+
+        ``re_mean``: the area-weighted mean over the cells, and ``re_opening`` the value
+        of the flow through the opening, of Ergun's particle Reynolds number
+        ``Re = rho_w |q| d_p / (mu (1 - n))`` (q the Darcy flux; Darcy holds to Re of about
+        1-10); ``orifice_ratio``: the inflow over what the opening could pass as a free
+        orifice under the whole head, ``W sqrt(2 g (gwl - z_defect))``, above 1 no porous
+        flow law describes the water any more; ``top_head``: the mean head on the top of
+        the domain (the water table's, gwl, with a fixed head; what the inlet's flux needs
+        with a velocity inlet)."""
+        nan = {"re_mean": math.nan, "re_opening": math.nan, "orifice_ratio": math.nan, "top_head": math.nan}
+        if not self.active or self._head is None:
+            return nan
+        p = self.params
+        q = np.hypot(*self.darcy_flux().T)
+        re = p.rho_w * q * p.d_p / (p.mu * (1.0 - self._n))
+        area = self.fluid.cell_areas
+        defect = self.fluid.boundary["defect"]
+        cells = np.unique(self.fluid.face_cells[defect, 0])
+        cells = cells[cells >= 0]
+        n_open = float(np.average(self._n[cells], weights=area[cells])) if cells.size else math.nan
+        width = float(self.fluid.face_lengths[defect].sum())
+        q_open = float(self._fluxes[1]) / width if width > 0 else math.nan
+        re_open = p.rho_w * abs(q_open) * p.d_p / (p.mu * (1.0 - n_open))
+        dh = float(p.gwl) - float(self.defect_elevation)
+        bound = width * math.sqrt(2.0 * p.g * dh) if dh > 0 else math.nan
+        # The head on the top faces: each one's cell value carried to the face along the
+        # scheme's own normal gradient (exactly gwl on a fixed-head face).
+        top = np.flatnonzero(self.fluid.boundary["top"])
+        tc = self.fluid.face_cells[top, 0]
+        fl = self.fluid
+        d = np.sum((fl.face_centres[top] - fl.cell_centres[tc]) * fl.face_normals[top], axis=1)
+        h_face = self._head[tc] + self.solver.face_normal_gradient()[top] * d
+        top_head = float(np.average(h_face, weights=fl.face_lengths[top])) if top.size else math.nan
+        return {"re_mean": float(np.average(re, weights=area)), "re_opening": float(re_open),
+                "orifice_ratio": float(self._fluxes[0]) / bound if bound > 0 else math.nan,
+                "top_head": top_head}
 
     def boundary_fluxes(self):
         """Volumetric fluxes of the last solve (m^3/s per m of thickness).
