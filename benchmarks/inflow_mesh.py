@@ -267,7 +267,7 @@ def main(argv=None):
              f"frozen packing) and its jitter about a quadratic trend within +-{JITTER_HALF_WINDOW:g} s."]
     for p, run in zip(a.case, runs):
         mesh = run.config().get("seepage", {})
-        lines += ["", f"## `{p.name}`", "",
+        lines += ["", f"## {p.name}", "",
                   f"Ran on cells of {mesh.get('cell_far_diameters', '?')} / {mesh.get('cell_defect_diameters', '?')} "
                   "mean diameters (far / at the defect).", ""]
         lines += artefact_table(by_artefact[p.name], a.times)

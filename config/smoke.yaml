@@ -1,6 +1,6 @@
 # Smoke profile: a tiny box that runs the whole chain (shear, calibration, bed, three
-# cases, figures, claims, report) in 1-2 minutes on two cores (README, "Profiles"). Not a
-# reproduction: its claims verdicts mean nothing.
+# cases, figures, claims, report) in 1-2 minutes on two cores (docs/manual/workflow.md,
+# "Profiles"). Not a reproduction: its claims verdicts mean nothing.
 # A complete profile: config/config.yaml is not read with --configfile.
 profile: smoke
 description: >-

@@ -1,5 +1,5 @@
 # Example profile: the same opening at the crown and at the right shoulder (45 deg from
-# the crown), water at the surface (README, "Defects away from the crown"). A complete
+# the crown), water at the surface (docs/manual/defects.md). A complete
 # profile (config/config.yaml is not read with --configfile), coarse and short: the
 # paper's box and pipe at particle_scale 3, 4 s of leakage, one packing. Not a
 # reproduction of the paper: its claims about the W and GWL series are not measurable.
@@ -15,8 +15,9 @@ particles:
 bed:
   stress_cell: 0.4      # m
 
-# The default run's calibrated micro-parameters (README, Calibration), given directly so
-# this profile runs no calibration.
+# The default run's calibrated micro-parameters (the calibration of the default profile
+# at scale 3 recorded in docs/runs/jamming.md; how it is done: docs/manual/calibration.md),
+# given directly so this profile runs no calibration.
 contact:
   source: table2
   friction: 0.1865

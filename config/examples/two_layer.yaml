@@ -1,5 +1,5 @@
 # Example profile: a two-layer ground, a coarse fill over finer sand, in the paper's box
-# (README, "Layered ground and the seepage top boundary"). Coarse and cheap (particle_scale
+# (docs/manual/layers.md). Coarse and cheap (particle_scale
 # 4, 4 s of leakage): it shows the keys and runs the whole chain in about a quarter of an
 # hour on two cores; its claims verdicts mean nothing.
 # A complete profile: config/config.yaml is not read with --configfile.

@@ -445,11 +445,11 @@ def make_case(path, name, W, gwl, geom=GEOM, scale=2.0, duration=1.5, gwl_max=No
 
 
 def shoulder_height(t, ts, t_h, crown, D):
-    """Height (m) of the fabricated shoulders: 1.2 D above the crown until the surge, down
-    to 0.5 D at the calibrated horizon (the paper's z 2.5 -> 2.0 m is 1.0 -> 0.5 D above its
-    crown), never below 0.4 D."""
+    """Height (m) of the fabricated shoulders: 0.95 D above the crown until the surge, down
+    to 0.25 D at the calibrated horizon (the paper's 1.5 and 2.0 D below the surface of its
+    4 D deep box, here 0.75 and 0.25 D above a crown 2.25 D deep), never below 0.2 D."""
     k = np.clip((np.asarray(t, float) - ts) / (t_h - ts), 0, None)
-    return crown + D * np.maximum(1.2 - 0.7 * k, 0.4)
+    return crown + D * np.maximum(0.95 - 0.7 * k, 0.2)
 
 
 def _fine_maps(geom, t, peak, t_onset, ts, t_h):
@@ -505,14 +505,26 @@ PAPER_TABLE3 = {"1": (0.13, 4.0), "2": (0.15, 4.0), "3": (0.17, 4.0),
                 "4": (0.15, 0.0), "5": (0.15, 3.0), "6": (0.15, 4.0)}
 
 
-REPLICATE_JITTER = (0.0, 0.025, -0.025)   # the baseline's replicates: a 5 % spread
+# The packings' jitter (a 5 % spread, shared by every case on the packing: the pairs
+# correlate) and each case's own small departure on it (zero mean over the packings, so
+# every paired change's mean is the paper's).
+REPLICATE_JITTER = (0.0, 0.025, -0.025, 0.012, -0.012)
+CASE_JITTER = 0.004
+CASE_PATTERNS = ((1, -1, 1, -1, 0), (-1, 1, 0, 1, -1), (0, 1, -1, -1, 1))
 
 
-def make_study(root, cases=PAPER_TABLE3, replicates=REPLICATE_JITTER, baseline="2"):
-    """Bed, shear and one artefact per distinct case under ``root``; returns the paths,
+def _case_jitter(k, index, n):
+    if n < len(CASE_PATTERNS[0]):
+        return 0.0
+    return CASE_JITTER * CASE_PATTERNS[index % len(CASE_PATTERNS)][k % len(CASE_PATTERNS[0])]
+
+
+def make_study(root, cases=PAPER_TABLE3, replicates=REPLICATE_JITTER, baseline="2", all_cases=True):
+    """Bed, shear and the artefacts of every distinct case under ``root``; returns the paths,
     ``{case name: artefact}`` (case 6 shares case 2's artefact) and ``{case name:
-    [artefact per replicate]}`` (the baseline's and the cases sharing it: one per jitter of
-    ``replicates``, each on its own bed seed; the others one)."""
+    [artefact per replicate]}``: every case on the same packings (one per jitter of
+    ``replicates``, each on its own bed seed), or with ``all_cases`` False only the
+    baseline's (and the cases sharing it), the others on one."""
     from leakdem.naming import case_key
     from pathlib import Path
     root = Path(root)
@@ -522,14 +534,17 @@ def make_study(root, cases=PAPER_TABLE3, replicates=REPLICATE_JITTER, baseline="
     calibration = make_calibration(root / "calibration.h5")
     mapping, reps = {}, {}
     base = cases.get(baseline)
+    distinct = list(dict.fromkeys(cases.values()))
     for name, (W, gwl) in cases.items():
-        n = len(replicates) if (W, gwl) == base else 1
+        n = len(replicates) if (all_cases or (W, gwl) == base) else 1
+        index = distinct.index((W, gwl))
         paths = []
         for k in range(n):
             key = case_key({"defect_width": W, "gwl": gwl}, k)
             p = root / "cases" / f"{key}.h5"
             if not p.exists():
-                make_case(p, name, W, gwl, gwl_max=4.0, seed=k + 1, jitter=replicates[k] if n > 1 else 0.0)
+                jitter = replicates[k] + _case_jitter(k, index, n) if n > 1 else 0.0
+                make_case(p, name, W, gwl, gwl_max=4.0, seed=k + 1, jitter=jitter)
             paths.append(p)
         mapping[name] = paths[0]
         reps[name] = paths

@@ -77,7 +77,7 @@ def _read(files, case, name):
 
 def test_every_claim_is_reproduced_on_the_unedited_study(files, reading):
     v = _verdicts(files, reading)
-    assert set(v) == {f"C{i}" for i in range(1, 15)} | {"H"}
+    assert set(v) == {f"C{i}" for i in range(1, 15)} | {"C5z", "H"}
     assert {k: c.verdict for k, c in v.items() if c.verdict != "reproduced"} == {}, {k: c.ours for k, c in v.items()}
 
 
@@ -153,31 +153,51 @@ def test_criterion_fails_on_its_counterexample(files, reading, cid):
     assert got.verdict == "not reproduced", got.ours
 
 
-def test_c7_band_comes_from_our_noise_not_from_half_the_paper(files, reading):
-    # +20 %: inside the previous +16..+48 % band, but 32 % is outside 20 +- 8.5 % (5 % spread).
+def _per_packing(files, case, name, factors):
+    """Scale ``name`` of each of ``case``'s packings by its own factor."""
+    for p, k in zip(files["replicates"][case], factors):
+        with h5py.File(p, "r+") as f:
+            _set(f, name, k * f[name][()])
+
+
+def test_c7_is_judged_on_the_paired_change_not_on_half_the_paper(files, reading):
+    # +20 % on every packing: inside the previous +16..+48 % band, but the paper's +32 % is
+    # outside our prediction interval of one paired change (its packings agree to 1 %).
     _copy(files, "1", "3", "series/max_settlement")
     _scale(files, "3", "series/max_settlement", 1.20)
     got = _verdicts(files, reading)["C7"]
-    assert got.verdict == "not reproduced" and got.verdict_old == "reproduced", got.uncertainty
-    assert "+20.0 +- 8.5 %" in got.uncertainty
+    assert got.verdict == "not reproduced", got.ours
+    assert "outside our prediction interval" in got.uncertainty and "pairs" in got.n
 
 
-def test_a_trend_within_the_replicates_spread_is_not_measurable(files, reading):
-    # Baseline replicates whose settlement differs by +-40 %: a +32 % effect is noise.
-    for p, k in zip(files["replicates"][BASE][1:], (0.6, 1.4)):
-        with h5py.File(p, "r+") as f:
-            _set(f, "series/max_settlement", k * f["series/max_settlement"][()])
+def test_pairing_removes_the_packings_shared_spread(files, reading):
+    # Every case's settlement scaled by the same factor on a packing (a looser packing settles
+    # more in every case): the paired change does not move, so C7 and C11 still decide.
+    factors = (1.0, 0.6, 1.4, 0.8, 1.2)
+    for case in ("1", "2", "3", "4", "5"):
+        _per_packing(files, case, "series/max_settlement", factors)
     v = _verdicts(files, reading)
-    assert v["C7"].verdict == "not measurable" and "within the baseline replicates' spread" in v["C7"].ours
-    assert v["C11"].verdict == "not measurable"
+    assert v["C7"].verdict == "reproduced", v["C7"].ours
+    assert v["C11"].verdict == "reproduced", v["C11"].ours
+    assert "r = 1.00" in v["C7"].pair_correlation
 
 
-def test_without_three_flowing_replicates_the_bands_are_not_measured(files, reading):
-    one = {BASE: files["replicates"][BASE][:1], "6": files["replicates"][BASE][:1]}
+def test_a_change_lost_in_the_pairs_noise_is_not_measurable_with_the_packings_to_decide(files, reading):
+    # The largest opening's settlement scattered +-40 % packing by packing, independently of
+    # the smallest's: +32 % and 0 both lie inside the change's intervals.
+    _per_packing(files, "3", "series/max_settlement", (1.0, 0.62, 1.38, 0.7, 1.3))
+    got = _verdicts(files, reading)["C7"]
+    assert got.verdict == "not measurable", got.ours
+    assert got.packings_to_decide and int(got.packings_to_decide) > 5, got.packings_to_decide
+
+
+def test_one_packing_per_case_is_not_measurable(files, reading):
+    one = {name: paths[:1] for name, paths in files["replicates"].items()}
     v = _verdicts(files, reading, one)
-    for cid in ("C5", "C6", "C7", "C11", "C12", "C13", "C14"):
+    for cid in ("C5", "C6", "C7", "C11", "C12", "C13"):
         assert v[cid].verdict == "not measurable", (cid, v[cid].ours)
-    assert "1 flowing of 3 baseline replicates needed" in v["C7"].ours
+    # a qualitative claim on one packing: 1 of 1 cannot exclude 1/2
+    assert v["C2"].verdict == "not measurable" and v["C2"].packings_to_decide == "5", v["C2"].packings_to_decide
 
 
 def _jam(f):
@@ -190,22 +210,18 @@ def _jam(f):
         _set(f, f"series/{name}", 0.0 * f[f"series/{name}"][()])
 
 
-def test_jammed_replicate_is_counted_and_kept_out_of_the_spread(files, reading, tmp_path):
-    # A jammed realisation is the other outcome, not noise: with it in the spread a +32 %
-    # effect would drown in a 100 % "spread". Left out and named, the flowing ones decide.
-    reps = list(files["replicates"][BASE])
-    q = tmp_path / "jammed.h5"
-    shutil.copy(reps[0], q)
-    with h5py.File(q, "r+") as f:
-        f.attrs["seed"] = 9
+def test_jammed_packing_is_left_out_of_its_pairs_and_counted(files, reading, tmp_path):
+    # The largest opening jams at once on one packing: that pair is left out and counted,
+    # the four flowing pairs decide.
+    reps = list(files["replicates"]["3"])
+    with h5py.File(reps[2], "r+") as f:
         _jam(f)
-    reps.append(q)
-    assert Run(q).opening_jammed() and not Run(reps[1]).opening_jammed()
-    v = _verdicts(files, reading, {BASE: reps, "6": reps})
+    assert Run(reps[2]).opening_jammed() and not Run(reps[1]).opening_jammed()
+    v = _verdicts(files, reading)
     assert v["C7"].verdict == "reproduced", v["C7"].ours
-    assert "n = 3 flowing; 1 of 4 replicates jammed at once (seed 9)" in v["C7"].ours
-    rows = {r["case"]: r for r in jam_table(_study(files, {BASE: reps, "6": reps}))}
-    assert rows[f"{BASE} = 6"]["jammed"] == 1 and rows[f"{BASE} = 6"]["jammed_seeds"] == [9]
+    assert "4 pairs, 1 pair(s) with a jammed or missing member left out" in v["C7"].n, v["C7"].n
+    rows = {r["case"]: r for r in jam_table(_study(files))}
+    assert rows["3"]["jammed"] == 1 and rows["3"]["jammed_seeds"] == [3]
 
 
 def test_c14_is_not_measurable_on_a_pit_still_widening_or_bounded_by_a_wall(files, reading):
@@ -230,16 +246,21 @@ def test_c14_is_not_measurable_on_a_pit_still_widening_or_bounded_by_a_wall(file
     assert got.verdict == "not measurable" and "side wall" in got.ours, got.ours
 
 
-def test_c6_bins_within_their_noise_do_not_fail_it(files, reading):
-    # One bin at R = 1 on the baseline but its replicates spread 0.9-1.1 around it: no change
-    # beyond that bin's noise, so no failure.
-    for p, k in zip(files["replicates"][BASE], (1.0, 0.9, 1.1)):
-        with h5py.File(p, "r+") as f:
-            c, c0 = f["fabric/counts_domain"][()], f["fabric/counts0_domain"][()]
-            c[:, 40] = np.round(k * c0[40])
-            _set(f, "fabric/counts_domain", c)
+def test_c6_a_bin_within_its_packings_noise_does_not_fail_it(files, reading):
+    # One bin at R = 1 on the first packing, its packings spread 0.9-1.1 about 1: no gain
+    # beyond its confidence interval, so no failure; the same bin at 1.1 on every packing fails.
+    def bin40(factors):
+        for p, k in zip(files["replicates"][BASE], factors):
+            with h5py.File(p, "r+") as f:
+                c, c0 = f["fabric/counts_domain"][()], f["fabric/counts0_domain"][()]
+                c[:, 40] = np.round(k * c0[40])
+                _set(f, "fabric/counts_domain", c)
+    bin40((1.0, 0.9, 1.1, 0.95, 1.05))
     got = _verdicts(files, reading)["C6"]
-    assert got.verdict == "reproduced" and "1 within their replicates' range of 1" in got.ours, got.ours
+    assert got.verdict == "reproduced" and "no 5-deg bin gains" in got.ours, got.ours
+    bin40((1.1, 1.12, 1.08, 1.1, 1.1))
+    got = _verdicts(files, reading)["C6"]
+    assert got.verdict == "not reproduced" and "202.5" in got.ours, got.ours
 
 
 def test_verdicts_at_three_reading_times_and_fragility(base):

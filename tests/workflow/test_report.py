@@ -36,7 +36,7 @@ def test_series_grouping_follows_table3(study_files):
     assert [r.names[0] for r in s.gwl_series()] == ["4", "5", "2"]
 
 
-IDS = [f"C{i}" for i in range(1, 15)] + ["H"]
+IDS = ["C1", "C2", "C3", "C4", "C5", "C5z"] + [f"C{i}" for i in range(6, 15)] + ["H"]
 
 
 def test_claims_cli_writes_every_line_with_its_kind(study_files, tmp_path):
@@ -49,7 +49,7 @@ def test_claims_cli_writes_every_line_with_its_kind(study_files, tmp_path):
     # Fourteen claims and the horizon's anchor at each horizon: the calibrated one first,
     # then the paper's steps.
     assert [r["id"] for r in rows] == IDS * 2
-    assert [r["horizon"] for r in rows] == ["calibrated"] * 15 + ["paper_steps"] * 15
+    assert [r["horizon"] for r in rows] == ["calibrated"] * len(IDS) + ["paper_steps"] * len(IDS)
     assert tuple(rows[0]) == COLUMNS
     kinds = {r["id"]: r["kind"] for r in rows}
     assert kinds["C1"] == kinds["H"] == "anchor" and kinds["C3"] == "sanity"
@@ -60,10 +60,11 @@ def test_claims_cli_writes_every_line_with_its_kind(study_files, tmp_path):
     # The synthetic study is shaped after the paper: its headline numbers come back, and
     # its calibrated horizon is where its baseline's peak has fallen 13.2 % (0.7 of the run).
     assert float(rows[0]["t_s"]) == pytest.approx(0.7 * 1.5, rel=0.08)
-    assert float(rows[15]["t_s"]) == pytest.approx(1.5)
-    by = {r["id"]: r for r in rows[:15]}
+    assert float(rows[len(IDS)]["t_s"]) == pytest.approx(1.5)
+    by = {r["id"]: r for r in rows[:len(IDS)]}
     assert "+32.0 %" in by["C7"]["ours"] and by["C7"]["verdict"] == "reproduced"
-    assert "+32.0 +- 9.3 %" in by["C7"]["uncertainty"] and "discretisation error unmeasured" in by["C7"]["uncertainty"]
+    assert "CI [+31" in by["C7"]["uncertainty"] and "discretisation unmeasured" in by["C7"]["uncertainty"]
+    assert by["C7"]["n"] == "5 pairs" and by["C7"]["pair_correlation"].startswith("r = ")
     assert "+54.2 %" in by["C11"]["ours"] and "+16.8 %" in by["C11"]["ours"]
     assert by["C1"]["verdict"] == "reproduced"
     # At 1.25x the horizon the synthetic contact losses have run on past the paper's: fragile.
@@ -72,8 +73,10 @@ def test_claims_cli_writes_every_line_with_its_kind(study_files, tmp_path):
     assert "| C14 |" in text and "At the calibrated horizon" in text and "At the paper-steps horizon" in text
     assert "longest portion of the evolution" in text      # the paper's sentence beside the criterion
     assert "not the paper's" in text                      # a 1.6 m box: its verdicts mean nothing
-    assert "**12 of 12 predictions reproduced**" in text and "Anchors (stated, not counted): C1 reproduced, H" in text
-    assert "calibrated on the recorded domain peak" in text and "Against the previous bands" in text
+    assert "**13 of 13 predictions reproduced, 0 not reproduced, 0 not measurable**" in text
+    assert "Anchors (stated, not counted): C1 reproduced, H" in text
+    assert text.index("## Summary") < text.index("## Horizons")   # the result first
+    assert "calibrated on the recorded domain peak" in text
     assert "Where the peak vertical stress lies" in loc.read_text()
 
 
@@ -84,10 +87,15 @@ def test_claims_take_the_ladders_discretisation_errors(study_files, tmp_path):
     args = ["-q", "claims", "--bed", str(study_files["bed"]), "--shear", str(study_files["shear"]),
             *_case_args(study_files, True), "--csv", str(csv_path)]
     assert leakdem_cli.main(args + ["--discretisation", str(disc)]) == 0
-    by = {r["id"]: r for r in list(csv.DictReader(open(csv_path)))[:15]}
-    # sqrt(2 x 5.0 %^2 + 5 %^2) of 1.32: +-11.4 % (against +-9.3 % without the ladder)
-    assert "+32.0 +- 11.4 %" in by["C7"]["uncertainty"] and "discretisation 5.0 % (ladder test)" in by["C7"]["uncertainty"]
+    by = {r["id"]: r for r in list(csv.DictReader(open(csv_path)))[:len(IDS)]}
+    # The settlement's own error is not a change's: C7 stays without one ...
+    assert "discretisation unmeasured" in by["C7"]["uncertainty"]
     assert "discretisation 2.0 %" in by["C12"]["uncertainty"]
+    # ... until the ladder has measured the change itself: 5 % of 1.32 in quadrature.
+    disc.write_text("quantity,rel_error,source\nchange:max_settlement,0.05,ladder pairs\n")
+    assert leakdem_cli.main(args + ["--discretisation", str(disc)]) == 0
+    by = {r["id"]: r for r in list(csv.DictReader(open(csv_path)))[:len(IDS)]}
+    assert "discretisation 6.6 % in quadrature" in by["C7"]["uncertainty"], by["C7"]["uncertainty"]
     disc.write_text("quantity,rel_error,source\nsettlement,0.05,typo\n")
     assert leakdem_cli.main(args + ["--discretisation", str(disc)]) == 2
 
@@ -96,12 +104,12 @@ def test_missing_inputs_are_not_measurable(study_files):
     # Only two cases, no water series, no shear: C1 and the GWL claims cannot be measured.
     cases = {"1": [study_files["cases"]["1"]], "2": [study_files["cases"]["2"]]}
     claims = {c.id: c for c in evaluate(Study(cases, study_files["bed"], None))}
-    assert len(claims) == 15  # keyed by id: the last horizon's
+    assert len(claims) == len(IDS)  # keyed by id: the last horizon's
     for cid in ("C1", "C10", "C11", "C12", "C13"):
         assert claims[cid].verdict == "not measurable", cid
         assert claims[cid].ours.startswith("not measurable: ")
-    # One realisation of the baseline: the replicates' spread, and so C7's band, is unmeasured.
-    assert claims["C7"].verdict == "not measurable" and "not measured" in claims["C7"].ours
+    # One packing per case: no paired spread, so C7 is not measurable.
+    assert claims["C7"].verdict == "not measurable" and "a spread needs 2 paired packings" in claims["C7"].ours
 
 
 def test_figures_cli_writes_every_png(study_files, tmp_path):

@@ -33,7 +33,8 @@ def add_shear_parser(subparsers):
             "check, fitted, in one artefact (kind leakdem-shear). --sigma-n: one normal stress only "
             "(kind leakdem-shear-test; one workflow job per stress). --fit: combine per-stress "
             "artefacts into the fitted artefact. --calibrate: search the contact friction (then the "
-            "rolling resistance) until the fitted angle is within --tol-deg of --target-deg."))
+            "rolling resistance) until the fitted angle is within --tol-deg of --target-deg (default the "
+            "config's calibration.target_deg)."))
     p.add_argument("--config", help="YAML config (sections geometry, particles, contact, dem, bed, shear)")
     p.add_argument("--out", required=True, type=Path, help="output artefact (.h5)")
     mode = p.add_mutually_exclusive_group()
@@ -43,8 +44,10 @@ def add_shear_parser(subparsers):
                       help="calibration mode: adjust contact friction (and if needed rolling resistance)")
     mode.add_argument("--fit", nargs="+", type=Path, metavar="IN.h5",
                       help="combine per-stress artefacts (from --sigma-n) into the Mohr-Coulomb fit artefact")
-    p.add_argument("--target-deg", type=float, default=LAB_FRICTION_ANGLE_DEG,
-                   help=f"calibration target friction angle (deg; default the lab's {LAB_FRICTION_ANGLE_DEG})")
+    p.add_argument("--target-deg", type=float, default=None,
+                   help="calibration target friction angle (deg; default the config's calibration.target_deg, "
+                        "as 'leakdem calibrate' aims at: the paper's simulated 30.65 unless the profile sets it; "
+                        f"the lab's angle is {LAB_FRICTION_ANGLE_DEG})")
     p.add_argument("--tol-deg", type=float, default=1.0, help="calibration tolerance (deg; default 1.0)")
     p.add_argument("--max-trials", type=int, default=6,
                    help="calibration trials at most (each = one test per normal stress; default 6)")
@@ -58,6 +61,13 @@ def load_shear_config(path):
     from ..config import load_profile
     raw, run = load_profile(path)
     return raw, run.scene, run.shear
+
+
+def calibration_target(args, calibration) -> float:
+    """The angle ``shear --calibrate`` aims at (deg): ``--target-deg`` when given, else the
+    profile's ``calibration.target_deg`` (``calibration``: its ``CalibrationConfig``), the
+    same target ``leakdem calibrate`` uses."""
+    return float(calibration.target_deg) if args.target_deg is None else float(args.target_deg)
 
 
 def _set_threads(args, cfg):
@@ -87,14 +97,17 @@ def cmd_shear(args) -> int:
         write_shear(args.out, tests, summary, cfg, sc, raw_config=raw, config_json=cj, inputs=inputs)
         _print(args.out, summary)
         return 0
-    raw, cfg, sc = load_shear_config(args.config)
+    from ..config import load_profile
+    raw, run = load_profile(args.config)
+    cfg, sc = run.scene, run.shear
     if args.sigma_n is not None and not (math.isfinite(args.sigma_n) and args.sigma_n > 0):
         raise ConfigError("--sigma-n", args.sigma_n, "a normal stress > 0 Pa")
+    target_deg = calibration_target(args, run.calibration)
     if args.calibrate:
         if not args.tol_deg > 0:
             raise ConfigError("--tol-deg", args.tol_deg, "a tolerance > 0 deg")
-        if not 0 < args.target_deg < 90:
-            raise ConfigError("--target-deg", args.target_deg, "an angle in (0, 90) deg")
+        if not 0 < target_deg < 90:
+            raise ConfigError("--target-deg", target_deg, "an angle in (0, 90) deg")
         if args.max_trials < 1:
             raise ConfigError("--max-trials", args.max_trials, "an integer >= 1")
     _set_threads(args, cfg)
@@ -109,7 +122,7 @@ def cmd_shear(args) -> int:
                           "rate_check": len(tests) > 1}))
         return 0
     if args.calibrate:
-        cal = calibrate(cfg, sc, target_deg=args.target_deg, tol_deg=args.tol_deg,
+        cal = calibrate(cfg, sc, target_deg=target_deg, tol_deg=args.tol_deg,
                         max_trials=args.max_trials, sample=sample)
         ccfg = _with_friction(cfg, cal["friction"], cal["rolling_friction"])
         tests = list(cal["trials"][cal["best"]]["tests"])
@@ -192,4 +205,5 @@ def cmd_calibrate(args) -> int:
     return 0
 
 
-__all__ = ["add_shear_parser", "cmd_shear", "load_shear_config", "add_calibrate_parser", "cmd_calibrate"]
+__all__ = ["add_shear_parser", "cmd_shear", "load_shear_config", "calibration_target", "add_calibrate_parser",
+           "cmd_calibrate"]

@@ -10,13 +10,15 @@ import numpy as np
 
 from ... import measure as ms
 from ..horizon import DEFAULT_PEAK_RULE, Horizon, smooth, smoothed_peak, smoothing_window
-from ..study import Run, Study
+from ..study import Missing, Run, Study
+from .ensemble import Ensemble, Judgement, PairedChange, paired_change
 from .uncertainty import Discretisation
 
 __all__ = ["COLUMNS", "VERDICTS", "KINDS", "MIN_REPLICATES", "LAB_PHI", "FRAGILITY", "Claim", "Verdict",
            "Evaluation", "settlement", "smoothed", "surge", "peak_at", "peak_surge", "retention", "flanks"]
 
 COLUMNS = ("horizon", "t_s", "kind", "id", "claim", "paper_value", "ours", "uncertainty", "criterion", "verdict",
+           "n", "ci90", "pi90", "pair_correlation", "packings_to_decide", "darcy",
            "verdict_0.75x", "verdict_1.25x", "fragile", "verdict_old_bands")
 VERDICTS = ("reproduced", "not reproduced", "not measurable", "not applicable")
 # The three kinds of line: a prediction is counted; an anchor (a number the model was
@@ -52,6 +54,12 @@ class Claim:
     verdict_hi: str = ""
     fragile: str = ""
     verdict_old: str = ""
+    n: str = ""                   # packings read (and left out) per case or pair
+    ci90: str = ""                # the 90 % confidence interval of our mean (value, change or fraction)
+    pi90: str = ""                # the 90 % prediction interval of one realisation
+    pair_correlation: str = ""    # Pearson r of the paired cases' values over the packings
+    packings_to_decide: str = ""  # for "not measurable": how many packings would decide it
+    darcy: str = ""               # "past the orifice bound": read where no porous-flow law holds; not counted
 
     _ATTR = {"verdict_0.75x": "verdict_lo", "verdict_1.25x": "verdict_hi", "verdict_old_bands": "verdict_old"}
 
@@ -88,6 +96,8 @@ class Verdict(NamedTuple):
     unmeasurable: str = ""
     uncertainty: str = ""
     legacy: bool | None = None
+    judgement: Judgement | None = None   # the ensemble's verdict, where the criterion gives one
+    stats: dict | None = None            # n, ci90, pi90, pair_correlation for the table
 
 
 @dataclass
@@ -160,6 +170,60 @@ class Evaluation:
             return None, "replicate spread not measurable (zero mean)" + self._jam_note()
         sp = float((v.max() - v.min()) / abs(v.mean()))
         return sp, f"baseline replicate spread {100 * sp:.1f} % ({note})"
+
+    # ---- the ensemble: every case on the baseline's packings ----------------------------
+    def packing_seeds(self) -> list[int]:
+        """The bed seeds of the ensemble: the baseline's realisations (every case of the
+        default runs on the same ones)."""
+        return sorted({r.seed for r in self.replicates()})
+
+    def packings(self, run: Run) -> list[Run | None]:
+        """``run``'s realisation on each packing of the ensemble, None where it is missing
+        or its opening jammed at once (the other outcome of a bimodal scene, counted apart)."""
+        key = ("packings", id(run))
+        cache = self.study.__dict__.setdefault("_packing_cache", {})
+        if key not in cache:
+            by_seed = {r.seed: r for r in self.study.replicates(run)}
+            out = []
+            for seed in self.packing_seeds():
+                r = by_seed.get(seed)
+                out.append(None if r is None or r.opening_jammed() else r)
+            cache[key] = out
+        return cache[key]
+
+    def values(self, quantity, run: Run, t: float | None = None) -> Ensemble:
+        """``quantity(realisation, t)`` on every packing of ``run`` (NaN where it jammed, is
+        missing or ended before ``t``)."""
+        t = self.t if t is None else float(t)
+        out = []
+        for r in self.packings(run):
+            if r is None or t > run_end(r) * (1 + 1e-9):
+                out.append(math.nan)
+            else:
+                out.append(float(quantity(r, t)))
+        return Ensemble(np.array(out, float), label=run.label)
+
+    def paired(self, quantity, a: Run, b: Run, t: float | None = None) -> PairedChange:
+        """``quantity(a) / quantity(b) - 1`` packing by packing."""
+        return paired_change(self.values(quantity, a, t), self.values(quantity, b, t))
+
+    def per_packing(self, runs: list[Run], predicate) -> tuple[int, int, int]:
+        """``(successes, n, left out)``: ``predicate([realisation of each run])`` on every
+        packing where all of ``runs`` flowed and lasted to the reading time."""
+        cols = [self.packings(r) for r in runs]
+        k = n = out = 0
+        for rs in zip(*cols):
+            if any(r is None or self.t > run_end(r) * (1 + 1e-9) for r in rs):
+                out += 1
+                continue
+            try:
+                ok = bool(predicate(list(rs)))
+            except Missing:  # a packing that cannot be read is left out and counted
+                out += 1
+                continue
+            n += 1
+            k += ok
+        return k, n, out
 
     def range_(self, quantity) -> tuple[float | None, str]:
         """Range (max - min, the quantity's units) across the flowing replicates, and a note."""
@@ -263,3 +327,96 @@ def flanks(run: Run, t: float, study: Study):
     # the pit's bottom is sought about the vertical through the run's defect (the crown's
     # for the paper's cases)
     return ms.flank_angles(x, h, h_ref=float(np.nanmean(h0)), x_axis=run.axis(g)[0], axis_window=0.25 * g["width"])
+
+
+# ---- the ensemble's verdicts in the table ---------------------------------------------
+def combine(parts: list[Judgement], reason: str = "") -> Judgement:
+    """One verdict of several criteria that must all hold: not reproduced when one fails,
+    reproduced when all hold, otherwise not measurable (decided by the largest ensemble any
+    undecided part needs; None when one of them cannot say)."""
+    from .ensemble import NOT_MEASURABLE, NOT_REPRODUCED, REPRODUCED
+    verdicts = [j.verdict for j in parts]
+    if NOT_REPRODUCED in verdicts:
+        v = NOT_REPRODUCED
+    elif all(x == REPRODUCED for x in verdicts):
+        v = REPRODUCED
+    else:
+        v = NOT_MEASURABLE
+    need = None
+    if v == NOT_MEASURABLE:
+        undecided = [j.packings_to_decide for j in parts if j.verdict == NOT_MEASURABLE]
+        need = None if any(k is None for k in undecided) else max(undecided)
+    text = reason or "; ".join(j.reason for j in parts)
+    return Judgement(v, text, need, parts[0].estimate if parts else math.nan,
+                     parts[0].interval if parts else Judgement(v, "").interval)
+
+
+def _iv(iv, scale: float, digits: int, unit: str, sign: bool = False) -> str:
+    if iv is None or not (math.isfinite(iv[0]) and math.isfinite(iv[1])):
+        return ""
+    f = f"{{:{'+' if sign else ''}.{digits}f}}"
+    return f"[{f.format(iv[0] * scale)}, {f.format(iv[1] * scale)}]{(' ' + unit) if unit else ''}"
+
+
+def value_stats(ens: Ensemble, j: Judgement, scale: float = 1.0, unit: str = "", digits: int = 3,
+                label: str = "") -> dict:
+    """The table's n / CI / PI cells of a value judged on one case's packings."""
+    pre = f"{label}: " if label else ""
+    return {"n": pre + ens.note(), "ci90": pre + _iv(ens.ci(), scale, digits, unit),
+            "pi90": pre + _iv(j.interval, scale, digits, unit), "pair_correlation": ""}
+
+
+def change_stats(pc: PairedChange, j: Judgement, label: str = "") -> dict:
+    """The table's cells of a paired change (in %)."""
+    pre = f"{label}: " if label else ""
+    gain = pc.pairing_gain
+    corr = (f"{pre}r = {pc.correlation:.2f}" if math.isfinite(pc.correlation) else f"{pre}r unmeasured") + \
+        (f" (pairing narrows the change's interval {gain:.1f}x)" if math.isfinite(gain) else "")
+    left = f", {pc.n_left_out} pair(s) with a jammed or missing member left out" if pc.n_left_out else ""
+    return {"n": f"{pre}{pc.change.n} pairs{left}", "ci90": pre + _iv(j.ci, 100, 1, "%", True),
+            "pi90": pre + _iv(j.interval, 100, 1, "%", True), "pair_correlation": corr}
+
+
+def fraction_stats(k: int, n: int, left_out: int, j: Judgement, label: str = "") -> dict:
+    pre = f"{label}: " if label else ""
+    left = f" ({left_out} left out: a case jammed or ended early)" if left_out else ""
+    return {"n": f"{pre}{k} of {n} packings{left}", "ci90": pre + _iv(j.interval, 100, 0, "%"),
+            "pi90": "", "pair_correlation": ""}
+
+
+def merge_stats(*parts: dict) -> dict:
+    """Cells of several parts joined with "; "."""
+    out = {}
+    for key in ("n", "ci90", "pi90", "pair_correlation"):
+        out[key] = "; ".join(p[key] for p in parts if p.get(key))
+    return out
+
+
+def judged(ours: str, j: Judgement, stats: dict, value=math.nan, u=math.nan, paper=math.nan,
+           uncertainty: str = "") -> Verdict:
+    """A Verdict carrying the ensemble's judgement."""
+    from .ensemble import REPRODUCED
+    return Verdict(ours, j.verdict == REPRODUCED, value, u, paper, uncertainty=uncertainty or j.reason,
+                   judgement=j, stats=stats)
+
+
+def judge_sign(ens: Ensemble, sign: int = 1, what: str = "the mean") -> Judgement:
+    """A sign the paper states without a value: reproduced when our 90 % CI of the mean lies
+    on the paper's side of zero, not reproduced when on the other, otherwise not measurable
+    with the packings that would decide it at the observed mean and sd."""
+    from scipy import stats as st
+    from .ensemble import NOT_MEASURABLE, NOT_REPRODUCED, PACKINGS_CAP, REPRODUCED
+    ci = ens.ci()
+    if not ci.measured:
+        return Judgement(NOT_MEASURABLE, f"{what}: {ens.note()}, a CI needs 2 packings", None, ens.mean)
+    lo, hi = (ci.lo, ci.hi) if sign > 0 else (-ci.hi, -ci.lo)
+    text = f"{what} {ens.mean:.4g}, CI90 [{ci.lo:.4g}, {ci.hi:.4g}] ({ens.note()})"
+    if lo > 0:
+        return Judgement(REPRODUCED, text + ": the paper's sign", None, ens.mean, ci)
+    if hi < 0:
+        return Judgement(NOT_REPRODUCED, text + ": the opposite sign", None, ens.mean, ci)
+    m, s = abs(ens.mean), ens.sd
+    need = next((k for k in range(ens.n + 1, PACKINGS_CAP + 1)
+                 if st.t.ppf(0.95, k - 1) * s / math.sqrt(k) < m), None) if m > 0 else None
+    words = f"{need} packings would decide" if need else f"more than {PACKINGS_CAP} packings would be needed"
+    return Judgement(NOT_MEASURABLE, f"{text}: holds zero; {words}", need, ens.mean, ci)

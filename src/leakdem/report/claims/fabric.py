@@ -7,7 +7,8 @@ import math
 import numpy as np
 
 from ..study import Missing
-from .core import Evaluation, Verdict, retention
+from .core import Evaluation, Verdict, combine, judge_sign, judged, merge_stats, retention, value_stats
+from .ensemble import NOT_REPRODUCED, REPRODUCED, Ensemble, Judgement
 
 
 def bin_ranges(ev: Evaluation, window: str = "domain"):
@@ -22,6 +23,8 @@ def bin_ranges(ev: Evaluation, window: str = "domain"):
 
 
 def c6(ev: Evaluation):
+    """Every direction loses contacts (no 5-degree bin whose ensemble gains beyond its CI)
+    and the horizontal sector most (R_V - R_H > 0 on the ensemble's CI)."""
     b = ev.study.baseline()
     out = []
     for window in ("domain", "figure11"):
@@ -29,29 +32,23 @@ def c6(ev: Evaluation):
         Rf = R[np.isfinite(R)]
         if Rf.size == 0:
             raise Missing(f"no contacts at the start in the {window} window")
-        out.append(f"{window}: per-bin R in [{Rf.min():.3f}, {Rf.max():.3f}], R_H = {rh:.3f}, R_V = {rv:.3f}")
-    R, rh, rv, dhv = retention(b, ev.t, "domain")
-    legacy = bool(np.all(R[np.isfinite(R)] < 1.0) and rh < rv)
-    rng, note = bin_ranges(ev, "domain")
-    d_rng, _ = ev.range_(lambda r, t: retention(r, t, "domain")[3])
-    if rng is None or d_rng is None:
-        return Verdict("; ".join(out) + f" (verdict from the whole domain); {note}", False, dhv, math.nan, 0.0,
-                       unmeasurable=f"the bins' replicate spread: {note}",
-                       uncertainty="per-bin replicate spread unmeasured", legacy=legacy)
-    ok_bins = np.isfinite(R) & np.isfinite(rng)
-    gain = ok_bins & (R - 1.0 > rng)                 # a gain beyond the bin's own noise
-    level = ok_bins & (np.abs(R - 1.0) <= rng)       # no change beyond it
+        out.append(f"first packing, {window}: per-bin R in [{Rf.min():.3f}, {Rf.max():.3f}], R_H = {rh:.3f}, "
+                   f"R_V = {rv:.3f}")
+    bins = [retention(r, ev.t, "domain")[0] if r is not None else None for r in ev.packings(b)]
+    bins = np.array([x for x in bins if x is not None], float)
     edges = b.fabric_at(ev.t, "domain")[0]
     centres = 0.5 * (edges[1:] + edges[:-1])
-    horiz = dhv > d_rng
-    ours = "; ".join(out) + (f" (verdict from the whole domain); {int(np.sum(R[ok_bins] < 1.0))} of "
-                             f"{int(ok_bins.sum())} bins below 1, {int(level.sum())} within their replicates' range "
-                             f"of 1, {int(gain.sum())} gaining beyond it"
-                             + (f" (at {', '.join(f'{c:g}' for c in centres[gain])} deg)" if gain.any() else "")
-                             + f"; Delta_HV = R_V - R_H = {dhv:.3f} +- {d_rng:.3f} ({note}); median bin range "
-                             f"{float(np.nanmedian(rng)):.3f}")
-    unc = (f"per bin +- the flowing replicates' range of its R (median {float(np.nanmedian(rng)):.3f}); Delta_HV +- "
-           f"{d_rng:.3f}")
-    return Verdict(ours, bool(not gain.any() and horiz), dhv, d_rng, 0.0,
-                   unmeasurable="" if abs(dhv) > d_rng else "Delta_HV is within its replicates' range of 0",
-                   uncertainty=unc, legacy=legacy)
+    gains = []
+    for k in range(bins.shape[1] if bins.ndim == 2 else 0):
+        ci = Ensemble(bins[:, k]).ci()
+        if ci.measured and ci.lo > 1.0:
+            gains.append(centres[k])
+    j_bins = Judgement(NOT_REPRODUCED if gains else REPRODUCED,
+                       (f"bins gaining contacts beyond their CI90: {', '.join(f'{c:g}' for c in gains)} deg" if gains
+                        else f"no 5-deg bin gains contacts beyond its CI90 over {bins.shape[0]} packings"))
+    d = ev.values(lambda r, t: retention(r, t, "domain")[3], b)
+    j_d = judge_sign(d, +1, "R_V - R_H")
+    j = combine([j_bins, j_d])
+    ours = "; ".join(out) + f" (verdict from the whole domain); {j_bins.reason}; {j_d.reason}"
+    return judged(ours, j, value_stats(d, Judgement(j_d.verdict, "", interval=d.pi()), 1.0, "", 3, "R_V - R_H"),
+                  d.mean, math.nan, 0.0)

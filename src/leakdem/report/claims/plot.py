@@ -13,12 +13,13 @@ from .registry import CLAIMS, TIMELESS, judge
 from .uncertainty import Discretisation
 
 # What each claim's plotted value is (the Verdict's ``value``; the dashed line its ``paper``).
-VALUE_LABELS = {"C2": "slow stage / leakage time (-)", "C4": "above defect / shoulders (-)",
-                "C5": "later shoulder peak (Pa)", "C6": "R_V - R_H, domain (-)", "C7": "S(17) / S(13) - 1 (-)",
-                "C8": "relative lead of the largest W (-)", "C9": "surge spread (-)",
-                "C10": "Delta_HV margin at 15 cm (-)", "C11": "S(GWL 4) / S(GWL 0) - 1 (-)",
-                "C12": "GWL 3 m peak at the horizon (Pa)", "C13": "R_H change GWL 4 vs 0 (-)",
-                "C14": "finished flank angle (deg)", "H": "baseline surge (Pa)"}
+VALUE_LABELS = {"C2": "packings with three stages (-)", "C4": "packings with the concave pattern (-)",
+                "C5": "shoulder peak at the horizon, mean (Pa)", "C5z": "shoulder peak's z at the horizon, mean (m)",
+                "C6": "R_V - R_H, domain, mean (-)", "C7": "paired S(17) / S(13) - 1, mean (-)",
+                "C8": "packings where larger W leads (-)", "C9": "paired surge change, largest vs smallest W (-)",
+                "C10": "packings with the W pattern (-)", "C11": "paired S(GWL 4) / S(GWL 0) - 1, mean (-)",
+                "C12": "GWL 3 m peak at the horizon, mean (Pa)", "C13": "paired R_H change GWL 4 vs 0, mean (-)",
+                "C14": "finished flank angle (deg)", "H": "baseline surge, mean (Pa)"}
 
 
 def plot_against_horizon(study: Study, path, n: int = 15, disc: Discretisation | None = None,

@@ -12,7 +12,7 @@ from .fabric import c6
 from .material import c1
 from .series import c7, c8, c9, c10, c11, c12, c13
 from .stages import c2, c14
-from .stress import anchor_horizon, c3, c4, c5
+from .stress import anchor_horizon, c3, c4, c5, c5_height
 from .uncertainty import Discretisation
 
 __all__ = ["SECTIONS", "QUOTES", "CITATIONS", "CLAIMS", "TIMELESS", "KIND", "judge", "evaluate_at", "evaluate",
@@ -50,6 +50,9 @@ CITATIONS = {
     "C5": ("in the later stage of erosion (Figure 9d), as the time steps advance, the peak side surge decreases "
            "from about 77 to 69 kPa and its vertical position shifts downward (toward smaller z), from z 2.5 m to "
            "z 2.0 m.", "3.2.1", "Figure 9d"),
+    "C5z": ("in the later stage of erosion (Figure 9d), as the time steps advance, the peak side surge decreases "
+            "from about 77 to 69 kPa and its vertical position shifts downward (toward smaller z), from z 2.5 m to "
+            "z 2.0 m.", "3.2.1", "Figure 9d"),
     "C6": ("Once leakage starts, contact counts decrease in all directions due to particle loss and loosening of "
            "the skeleton; however, the horizontal sector exhibits the largest reduction, revealing pronounced "
            "anisotropy.", "3.2.2", "Figure 10"),
@@ -104,20 +107,25 @@ CLAIMS = [
                "sigma_zz with depth >= 0.9 and median within-row coefficient of variation <= 0.3")),
     (c4, Claim("C4", "after onset, vertical stress low above the defect and high at the two shoulders",
                "qualitative",
-               "baseline at 1/3, 2/3 of the horizon and at it (Figure 9 b-d), circles averaged over the 1 s window: "
-               "the circle above the opening at the shoulders' mean height (or the lowest valid one above it: at the "
-               "crown's height a circle over the opening overlaps the pipe) < 0.5 x the mean of the two shoulders "
-               "(our reading of 'drops markedly'), with soil above the opening at that height, one shoulder on each "
-               "side and each above its own circle's initial stress ('increases on both sides'). Shoulders: the "
-               "largest valid circle (radius 0.2 pipe diameters, fine stress map) each side of the defect's "
-               "vertical, 0.25-2.5 pipe diameters from it, from the crown to one radius below the surface; not "
-               "measurable when a ratio lies within the flowing replicates' range of 0.5")),
-    (c5, Claim("C5", "baseline shoulder peak falls and moves down", "77 -> 69 kPa; z 2.5 -> 2.0 m",
-               "the higher shoulder (as C4) at 1/3 and 2/3 of the horizon (the larger; Figure 9 b,c) and at it "
-               "(Figure 9d): 77 kPa within the earlier value +- u and 69 kPa within the later +- u; 1.0 and 0.5 pipe "
-               "diameters above the crown (the paper's z 2.5 and 2.0 m over its crown at 1.5 m) within the heights +- "
-               "u; lower and falling. u: the flowing replicates' range (with the discretisation error of "
-               "shoulder_szz where measured); for heights the range and half a cell")),
+               "baseline at 1/3 and 2/3 of the horizon (Figure 9 b,c, the stress-redistribution stage), circles "
+               "averaged over the 1 s window, on each packing: the circle above the opening at the shoulders' mean "
+               "height (or the lowest valid one above it) < 0.5 x the mean of the two shoulders (our reading of "
+               "'drops markedly'), with soil above the opening at that height, one shoulder on each side and each "
+               "above its own circle's stress in the bed before leakage (sample 0: 'increases on both sides'); "
+               "reproduced when the 90 % Clopper-Pearson interval of the fraction of packings holding it lies above "
+               "1/2, not reproduced when below. Shoulders: the largest valid circle (radius 0.2 pipe diameters, fine "
+               "stress map) each side of the defect's vertical, 0.25-2.5 pipe diameters from it, from the crown to "
+               "one radius below the surface")),
+    (c5, Claim("C5", "baseline shoulder peak falls: its magnitudes", "77 -> 69 kPa",
+               "the higher shoulder (as C4), the larger of its values at 1/3 and 2/3 of the horizon (Figure 9 b,c) "
+               "and its value at the horizon (Figure 9d): 77 and 69 kPa each inside our 90 % prediction interval of "
+               "one realisation over the packings (the paper ran one), widened by the discretisation error of "
+               "shoulder_szz where measured, and the peak falling on a majority of packings (Clopper-Pearson)")),
+    (c5_height, Claim("C5z", "baseline shoulder peak moves down: its heights", "z 2.5 -> 2.0 m",
+                      "the same readings' heights: the paper's z 2.5 and 2.0 m of its 4 m box (1.5 and 2.0 m below "
+                      "the surface, placed on this run's geometry: 0.5 D above the crown and onto it with the axis "
+                      "2.5 m deep) each inside our 90 % prediction interval widened by the paper's reading "
+                      "resolution (+-0.25 m, a 0.5 m grid), and the peak moving down on a majority of packings")),
     (c6, Claim("C6", "contacts fall in every direction; most in the horizontal sector", "R_H < R_V",
                "baseline at the horizon, contacts of the whole soil domain (also shown: the Figure 11 window, x "
                "1.5-6.5 m, z 0.5-3.5 m): no 5-deg bin gains contacts beyond its own replicates' range (R = N/N0 - 1 "
@@ -125,9 +133,12 @@ CLAIMS = [
                "means over +-15 deg about 0/180 and 90/270 deg, normalised by the onset counts); not measurable "
                "when R_V - R_H lies within that range of 0")),
     (c7, Claim("C7", "max surface settlement grows with W: 17 cm vs 13 cm", "+32 %",
-               "S_max(largest W) / S_max(smallest W) - 1 at the horizon: +32 % within ours +- u, and positive; u = "
-               "(1 + r) x sqrt(2 s^2 + d^2), s the baseline replicates' relative range of S_max, d the discretisation "
-               "error of max_settlement; not measurable when u is unmeasured or the band holds 0")),
+               "the paired change S_max(largest W) / S_max(smallest W) - 1 at the horizon, packing by packing: "
+               "reproduced when +32 % (the paper's one realisation) lies inside our 90 % prediction interval of one "
+               "paired change and our 90 % confidence interval of the mean change excludes 0 with the paper's sign; "
+               "not reproduced when +32 % lies outside the prediction interval, the CI excludes 0 with the other "
+               "sign, or the CI holds 0 and excludes +32 % (no effect); otherwise not measurable, with the packings "
+               "that would decide it. The change's own discretisation error where the ladder measured it")),
     (c8, Claim("C8", "larger W: peak vertical displacement earlier and faster", "qualitative",
                "up to the horizon: time at which the peak vertical displacement first reaches half the smallest "
                "case's maximum strictly decreasing with W, and the maximum rate of the 1 s moving average strictly "
@@ -180,12 +191,17 @@ for _, _c in CLAIMS:
 
 
 def counted(claims) -> list[Claim]:
-    """The predictions among ``claims``: the lines the headline counts."""
-    return [c for c in claims if c.kind == "prediction"]
+    """The predictions among ``claims``: the lines the headline counts; a reading taken past
+    the opening's orifice bound (no porous-flow law holds there) is not counted."""
+    return [c for c in claims if c.kind == "prediction" and not c.darcy.startswith("past")]
 
 
 def _verdict(res: Verdict, legacy: bool = False) -> tuple[str, str]:
     """``(verdict, note)`` of a criterion's answer, under the bands of now or the previous ones."""
+    if res.judgement is not None and not legacy:
+        j = res.judgement
+        note = f" -- {j.verdict}: {j.reason}" if j.verdict == "not measurable" else ""
+        return j.verdict, note
     if res.effect is not None and res.spread is not None and abs(res.effect) <= res.spread:
         return "not measurable", (f" -- not measurable: the effect ({100 * abs(res.effect):.1f} %) is within the "
                                   f"baseline replicates' spread ({100 * res.spread:.1f} %)")
@@ -211,6 +227,14 @@ def judge(fn, template: Claim, study: Study, ev: Evaluation | None) -> Claim:
         c.verdict, note = _verdict(res)
         c.ours += note
         c.verdict_old = _verdict(res, legacy=True)[0]
+        for key, text in (res.stats or {}).items():
+            setattr(c, key, text)
+        j = res.judgement
+        if j is not None and j.verdict == "not measurable":
+            c.packings_to_decide = (str(j.packings_to_decide) if j.packings_to_decide is not None
+                                    else ("more than 200" if "more than" in j.reason else "none would"))
+        if ev is not None and template.id not in TIMELESS:
+            c.darcy = darcy_state(study, ev)
     except NotApplicable as exc:
         c.ours, c.verdict = f"not applicable: {exc}", "not applicable"
         c.verdict_old = c.verdict
@@ -218,6 +242,28 @@ def judge(fn, template: Claim, study: Study, ev: Evaluation | None) -> Claim:
         c.ours, c.verdict = f"not measurable: {exc}", "not measurable"
         c.verdict_old = c.verdict
     return c
+
+
+# Above this ratio of inflow to the opening's free-orifice bound no porous-flow law
+# describes the water: a reading taken there is marked and not counted.
+ORIFICE_BOUND = 1.0
+
+
+def darcy_state(study: Study, ev: Evaluation) -> str:
+    """"past the orifice bound" when any wet case's inflow at the reading time exceeds what
+    its opening could pass as a free orifice (series orifice_ratio, recorded since the
+    flow-regime series exist); "" otherwise or where it was not recorded."""
+    worst = math.nan
+    for run in study.crown_runs():
+        if not run.water or not run.has("series/orifice_ratio"):
+            continue
+        t = min(ev.t, run_end(run))
+        v = run.at("orifice_ratio", t)
+        if math.isfinite(v):
+            worst = v if not math.isfinite(worst) else max(worst, v)
+    if not math.isfinite(worst):
+        return ""
+    return f"past the orifice bound ({worst:.2f}x)" if worst > ORIFICE_BOUND else f"within ({worst:.2f}x the bound)"
 
 
 def _crown_end(study: Study) -> float:

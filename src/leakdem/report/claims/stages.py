@@ -9,7 +9,9 @@ import numpy as np
 from ... import measure as ms
 from ..horizon import smooth, smoothing_window
 from ..study import Missing, Run, Study
-from .core import (LAB_PHI, MIN_REPLICATES, Evaluation, Verdict, flanks, geometry, settlement_threshold)
+from .core import (LAB_PHI, MIN_REPLICATES, Evaluation, Verdict, flanks, fraction_stats, geometry, judged,
+                   settlement_threshold)
+from .ensemble import judge_fraction
 from .material import model_phi
 
 # C14 reads the pit once it has stopped widening, free of the side walls:
@@ -27,8 +29,8 @@ PIT_STEADY_BINS = 2
 PIT_WALL_CLEARANCE_D = 1.0
 
 
-def c2(ev: Evaluation):
-    b, t_h = ev.study.baseline(), ev.t
+def _stages(b: Run, t_h: float, study: Study) -> tuple[bool, str, float]:
+    """One packing's reading of C2: whether it holds, in words, and the slow stage's share."""
     t, S = b.until("max_settlement", t_h)
     _, m = b.until("removed_mass", t_h)
     thr = settlement_threshold(b)
@@ -43,8 +45,8 @@ def c2(ev: Evaluation):
     slow_longest = staged and spans[1] > max(spans[0], spans[2])
     rate = lambda a, c: (np.interp(c, t, S) - np.interp(a, t, S)) / (c - a)
     faster = staged and rate(t2, t_h) > rate(t1, t2)
-    fl = flanks(b, t_h, ev.study)
-    g, _ = geometry(ev.study)
+    fl = flanks(b, t_h, study)
+    g, _ = geometry(study)
     half = 0.5 * b.at("pit_width", t_h) if b.has("series/pit_width") else 0.25 * g["width"]
     cone = (all(math.isfinite(a) and 10.0 <= a <= 60.0 for a in (fl.left.angle, fl.right.angle))
             and abs(fl.x_bottom - b.axis(g)[0]) <= max(half, 1e-9))
@@ -54,8 +56,16 @@ def c2(ev: Evaluation):
             f"settlement at onset {s_onset:.3g} m (threshold {thr:.3g} m); settlement rate slow "
             f"{rate(t1, t2) if staged else math.nan:.3g}, collapse {rate(t2, t_h) if staged else math.nan:.3g} m/s; "
             f"flanks {fl.left.angle:.1f} / {fl.right.angle:.1f} deg, bottom at x = {fl.x_bottom:.3g} m")
-    return Verdict(ours, bool(staged and quiet and slow_longest and faster and cone), share,
-                   uncertainty="qualitative: stage times and flank angles, no band")
+    return bool(staged and quiet and slow_longest and faster and cone), ours, share
+
+
+def c2(ev: Evaluation):
+    b = ev.study.baseline()
+    _, ours, share = _stages(b, ev.t, ev.study)
+    k, n, left = ev.per_packing([b], lambda rs: _stages(rs[0], ev.t, ev.study)[0])
+    j = judge_fraction(k, n)
+    return judged(f"first packing: {ours}; the three stages and the cone on {k} of {n} packings", j,
+                  fraction_stats(k, n, left, j), k / n if n else math.nan, math.nan, 0.5)
 
 
 # ---- C14: the finished pit -------------------------------------------------------------

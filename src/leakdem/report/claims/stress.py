@@ -19,14 +19,23 @@ from ... import defects
 from ..horizon import (PAPER_FALL, PAPER_SURGE_PA, circle_maps, peak_window, smoothing_window,
                        window_mask)
 from ..study import Missing, NotApplicable, Run
-from .core import Evaluation, Verdict, geometry, kpa, peak_at, peak_surge
-from .uncertainty import Band, single
+from .core import (Evaluation, Verdict, combine, fraction_stats, geometry, judged, kpa, merge_stats, peak_at,
+                   peak_surge, value_stats)
+from .ensemble import REPRODUCED, judge_fraction, judge_value
 
 # The column above the opening is not a shoulder: circles centred within a quarter pipe
 # diameter of the defect's vertical (0.25 m, the half-width of the 0.45 m opening at
 # particle_scale 3) are left out of both shoulders.
 SHOULDER_MIN_OFFSET_D = 0.25
-PAPER_C5 = ((77e3, 1.0), (69e3, 0.5))   # kPa and height above the crown (D): z 2.5 -> 2.0 m, crown 1.5 m
+# C5: the shoulder peak falls from 77 to 69 kPa and moves from z 2.5 to 2.0 m in the paper's
+# 4 m box over its 1 m pipe, i.e. from 1.5 to 2.0 pipe diameters below the surface; placed on
+# this run's own geometry (on the default's, the axis 2.5 D deep, that is from 0.5 D above
+# the crown onto it; on the crown reading, from 1.0 to 0.5 D above the crown).
+PAPER_C5_PA = (77e3, 69e3)
+PAPER_C5_DEPTH_D = (1.5, 2.0)   # pipe diameters below the ground surface
+# The paper's heights are read off Figure 9d's maps on what looks like a 0.5 m grid: known
+# to +-0.25 m (0.25 D), added in quadrature to our prediction interval.
+PAPER_C5_RESOLUTION_D = 0.25
 # C4's reading of "drops markedly": below half the shoulders' mean.
 C4_RATIO = 0.5
 
@@ -95,10 +104,17 @@ def shoulders_at(run: Run, t: float, g: dict) -> dict:
     return out
 
 
-def _circle_value(run: Run, t: float, g: dict, xv: float, zv: float) -> float:
-    x, z, m, valid, _, _ = averaged_circles(run, t, g)
+def paper_c5_heights(g: dict) -> tuple[float, float]:
+    """The paper's shoulder heights z (m) on geometry ``g``: its depths below the surface."""
+    return tuple(float(g["height"]) - d * float(g["pipe_diameter"]) for d in PAPER_C5_DEPTH_D)
+
+
+def _circle_before(run: Run, g: dict, xv: float, zv: float) -> float:
+    """The circle nearest (xv, zv) on sample 0: the bed before any leakage step."""
+    w = peak_window(run, g)
+    x, z, maps, valid, _ = circle_maps(run, w.radius, g)
     iz, ix = int(np.argmin(np.abs(z - zv))), int(np.argmin(np.abs(x - xv)))
-    return float(m[iz, ix]) if valid[iz, ix] else math.nan
+    return float(maps[0][iz, ix]) if valid[iz, ix] else math.nan
 
 
 def _above(run: Run, t: float, g: dict, xv: float, zv: float) -> tuple[float, float]:
@@ -120,10 +136,19 @@ def _c4_reading(run: Run, t: float, g: dict) -> dict:
     above, z_above = _above(run, t, g, w.x_axis, zrow)
     sx, shh, _ = run.surface_at(t)
     soil = math.isfinite(z_above) and float(np.interp(w.x_axis, sx, shh)) >= z_above + w.radius
-    rise = (sl > _circle_value(run, 0.0, g, xl, zl)) and (sr > _circle_value(run, 0.0, g, xr, zr))
+    rise = (sl > _circle_before(run, g, xl, zl)) and (sr > _circle_before(run, g, xr, zr))
     ratio = above / (0.5 * (sl + sr)) if math.isfinite(above) else math.nan
     return {"ratio": ratio, "soil": soil, "rise": rise, "sides": bool(xl < w.x_axis < xr), "sh": sh,
             "z": zrow, "z_above": z_above}
+
+
+def _c4_holds(rd: dict) -> bool:
+    r = rd["ratio"]
+    return bool(math.isfinite(r) and r < C4_RATIO and rd["sides"] and rd["soil"] and rd["rise"])
+
+
+# Figure 9b,c: the stress-redistribution stage, read at 1/3 and 2/3 of the horizon.
+C4_TIMES = ((1 / 3, "1/3"), (2 / 3, "2/3"))
 
 
 def c4(ev: Evaluation):
@@ -132,34 +157,27 @@ def c4(ev: Evaluation):
     if not defects.above_opening_applies(b.defect_angle):
         raise NotApplicable(f"the opening is {b.defect_angle:g} deg from the crown: it faces sideways or down, so "
                             "no soil lies straight above it (the pipe does)")
-    parts, oks, noisy, ratio, u_last = [], [], [], math.nan, math.nan
-    note = ""
-    for frac, lab in ((1 / 3, "1/3"), (2 / 3, "2/3"), (1.0, "horizon")):
-        t = frac * ev.t
+    times = [(frac * ev.t, lab) for frac, lab in C4_TIMES]
+    k, n, left = ev.per_packing([b], lambda rs: all(_c4_holds(_c4_reading(rs[0], t, g)) for t, _ in times))
+    j = judge_fraction(k, n)
+    parts, note = [], ""
+    for t, lab in times:
+        ens = ev.values(lambda r, tt: _c4_reading(r, tt, g)["ratio"], b, t)
         rd = _c4_reading(b, t, g)
-        ratio = rd["ratio"]
         note = rd["sh"]["note"]
-        rng, _ = ev.at(t).range_(lambda r, tt: _c4_reading(r, tt, g)["ratio"])
-        u_last = rng if rng is not None else math.nan
-        ok = bool(math.isfinite(ratio) and ratio < C4_RATIO and rd["sides"] and rd["soil"] and rd["rise"])
-        if rng is not None and math.isfinite(ratio) and abs(ratio - C4_RATIO) <= rng:
-            noisy.append(lab)
-        oks.append(ok)
-        parts.append(f"{lab} (t = {t:.3g} s): above the defect / shoulder mean = {ratio:.2f}"
-                     + (f" +- {rng:.2f}" if rng is not None else "")
-                     + (f" (shoulders at z = {rd['z']:.2f} m, above the defect at {rd['z_above']:.2f} m)"
-                        if math.isfinite(ratio) else " (no valid circle above the defect at or above the shoulders' height)")
+        ci = ens.ci()
+        parts.append(f"{lab} (t = {t:.3g} s): above the defect / shoulder mean = {ens.mean:.2f}"
+                     + (f" (CI90 [{ci.lo:.2f}, {ci.hi:.2f}], {ens.note()})" if ci.measured else f" ({ens.note()})")
+                     + (f"; first packing: shoulders at z = {rd['z']:.2f} m, above the defect at {rd['z_above']:.2f} m"
+                        if math.isfinite(rd["ratio"]) else "; first packing: no valid circle above the defect")
                      + ("" if rd["soil"] else ", no soil above the defect at the shoulders' height")
-                     + ("" if rd["rise"] else ", a shoulder not above its initial stress")
+                     + ("" if rd["rise"] else ", a shoulder not above the bed's stress before leakage")
                      + ("" if rd["sides"] else ", shoulders not on both sides"))
-    w = rd["sh"]["window"]
-    ours = "; ".join(parts) + (f"; circles of radius {w.radius:.2g} m, shoulders within {w.half_width:.3g} m of the "
-                               f"defect's vertical, from the crown to {w.z_max:.3g} m" + (f"; {note}" if note else ""))
-    unc = ("+- the flowing replicates' range of the ratio at each reading" if math.isfinite(u_last)
-           else "replicate spread unmeasured (fewer than three flowing replicates)")
-    return Verdict(ours, all(oks), float(ratio), u_last, C4_RATIO,
-                   unmeasurable=(f"the ratio at {', '.join(noisy)} is within the replicates' range of {C4_RATIO:g}"
-                                 if noisy else ""), uncertainty=unc)
+    w = _c4_reading(b, times[-1][0], g)["sh"]["window"]
+    ours = ("; ".join(parts) + f"; the pattern holds at both times on {k} of {n} packings; circles of radius "
+            f"{w.radius:.2g} m, shoulders within {w.half_width:.3g} m of the defect's vertical, from the crown to "
+            f"{w.z_max:.3g} m; 'increases' against sample 0, the bed before leakage" + (f"; {note}" if note else ""))
+    return judged(ours, j, fraction_stats(k, n, left, j), k / n if n else math.nan, math.nan, 0.5)
 
 
 def _c5_readings(run: Run, t_h: float, g: dict) -> dict:
@@ -175,49 +193,58 @@ def _c5_readings(run: Run, t_h: float, g: dict) -> dict:
 
 
 def c5(ev: Evaluation):
+    """The shoulder peak's magnitudes: about 77 kPa in Figure 9b,c (the larger of 1/3 and
+    2/3 of the horizon), about 69 kPa at the horizon, and falling."""
     b, study = ev.study.baseline(), ev.study
     g, _ = geometry(study)
-    D = float(g["pipe_diameter"])
+    disc = ev.disc.get("shoulder_szz")
+    parts, stats, lines = [], [], []
+    for key, paper, lab in (("p0", PAPER_C5_PA[0], "Figure 9b,c"), ("p1", PAPER_C5_PA[1], "the horizon")):
+        ens = ev.values(lambda r, t, key=key: _c5_readings(r, t, g)[key], b)
+        j = judge_value(ens, paper, disc)
+        parts.append(j)
+        stats.append(value_stats(ens, j, 1e-3, "kPa", 1, lab))
+        lines.append(f"{lab}: {kpa(ens.mean)} (paper {kpa(paper)})")
+    k, n, left = ev.per_packing([b], lambda rs: (lambda rd: rd["p1"] < rd["p0"])(_c5_readings(rs[0], ev.t, g)))
+    jf = judge_fraction(k, n)
+    parts.append(jf)
+    stats.append(fraction_stats(k, n, left, jf, "falling"))
+    j = combine(parts)
     rd = _c5_readings(b, ev.t, g)
-    sh = rd["vals"]["horizon"][3]
-    w, cell = sh["window"], sh["cell"]
-    p0, h0, p1, h1 = rd["p0"], rd["h0"], rd["p1"], rd["h1"]
-    if not all(math.isfinite(v) for v in (p0, h0, p1, h1)):
-        raise Missing("no valid measurement circle on one side of the defect at a reading time")
-    reps = {}
-    for key in ("p0", "h0", "p1", "h1"):
-        reps[key] = ev.range_(lambda r, t, key=key: _c5_readings(r, t, g)[key])
-    rep_note = reps["p0"][1]
-    d = ev.disc.get("shoulder_szz")
-    quant = 0.5 * cell / D          # a peak's height is known to half a cell
-    bands = {}
-    for key, val in (("p0", p0), ("p1", p1)):
-        rng = reps[key][0]
-        bands[key] = Band(val, math.hypot(rng, (d or 0.0) * val) if rng is not None else math.nan, "")
-    for key, val in (("h0", h0), ("h1", h1)):
-        rng = reps[key][0]
-        bands[key] = Band(val, math.hypot(rng / D, quant) if rng is not None else math.nan, "")
-    (pp0, ph0), (pp1, ph1) = PAPER_C5
-    falls, down = p1 < p0, h1 < h0
-    ok = (bands["p0"].contains(pp0) and bands["p1"].contains(pp1) and bands["h0"].contains(ph0)
-          and bands["h1"].contains(ph1) and falls and down)
-    drop = 1.0 - p1 / p0
-    legacy = bool(0.05 <= drop <= 0.20 and h1 < h0 and abs(p0 / pp0 - 1) <= 0.20 and abs(p1 / pp1 - 1) <= 0.20)
-    za = w.z_min
-    ours = "; ".join(f"{k}: {kpa(v[0])} at z = {v[1]:.2f} m ({v[2]:.2f} D above the crown)"
-                     for k, v in rd["vals"].items())
-    fmt = lambda bd, s, u, dg: (f"{bd.value * s:.{dg}f} +- {bd.u * s:.{dg}f} {u}" if bd.measured else f"{bd.value * s:.{dg}f} {u}")
-    ours += (f"; from {rd['early']} to the horizon {fmt(bands['p0'], 1e-3, 'kPa', 1)} -> {fmt(bands['p1'], 1e-3, 'kPa', 1)} "
-             f"({100 * drop:.1f} % down), height {fmt(bands['h0'], 1, 'D', 2)} -> {fmt(bands['h1'], 1, 'D', 2)} above the "
-             f"crown (z {za + h0 * D:.2f} -> {za + h1 * D:.2f} m); {'falls' if falls else 'does not fall'} and "
-             f"{'moves down' if down else 'does not move down'}; circles of radius {w.radius:.2g} m on "
-             f"{cell:.2g} m cells, shoulders {SHOULDER_MIN_OFFSET_D * D:.3g}-{w.half_width:.3g} m from the defect's "
-             f"vertical, from the crown to {w.z_max:.3g} m" + (f"; {sh['note']}" if sh["note"] else ""))
-    unc = (f"stresses +- the flowing replicates' range ({rep_note}) and {ev.disc.note('shoulder_szz')}; heights +- "
-           f"the replicates' range and half a cell ({quant:.2f} D)")
-    return Verdict(ours, ok, p1, bands["p1"].u, pp1,
-                   unmeasurable="" if bands["p1"].measured else f"the shoulders' replicate spread: {rep_note}",
-                   uncertainty=unc, legacy=legacy)
+    w = rd["vals"]["horizon"][3]["window"]
+    ours = ("; ".join(lines) + f" (means of the higher shoulder); falls on {k} of {n} packings; first packing: "
+            + "; ".join(f"{lab_}: {kpa(v[0])} at z = {v[1]:.2f} m" for lab_, v in rd["vals"].items())
+            + f"; circles of radius {w.radius:.2g} m")
+    return judged(ours, j, merge_stats(*stats), parts[1].estimate, math.nan, PAPER_C5_PA[1],
+                  uncertainty=f"the paper's values against our 90 % prediction intervals ({ev.disc.note('shoulder_szz')})")
+
+
+def c5_height(ev: Evaluation):
+    """The shoulder peak's height: from 1.5 to 2.0 m below the surface (the paper's z 2.5 ->
+    2.0 m), each within our prediction interval widened by the paper's reading resolution,
+    and moving down."""
+    b, study = ev.study.baseline(), ev.study
+    g, crown = geometry(study)
+    D = float(g["pipe_diameter"])
+    z_paper = paper_c5_heights(g)
+    parts, stats, lines = [], [], []
+    for key, zp, lab in (("h0", z_paper[0], "Figure 9b,c"), ("h1", z_paper[1], "the horizon")):
+        ens = ev.values(lambda r, t, key=key: _c5_readings(r, t, g)[key] * D + crown, b)
+        j = judge_value(ens, zp, disc_abs=PAPER_C5_RESOLUTION_D * D)
+        parts.append(j)
+        stats.append(value_stats(ens, j, 1.0, "m", 2, lab))
+        lines.append(f"{lab}: z = {ens.mean:.2f} m, {(ens.mean - crown) / D:.2f} D above the crown (paper z = "
+                     f"{zp:.2f} m, {(zp - crown) / D:.2f} D)")
+    k, n, left = ev.per_packing([b], lambda rs: (lambda rd: rd["h1"] < rd["h0"])(_c5_readings(rs[0], ev.t, g)))
+    jf = judge_fraction(k, n)
+    parts.append(jf)
+    stats.append(fraction_stats(k, n, left, jf, "moving down"))
+    j = combine(parts)
+    ours = "; ".join(lines) + f" (means); moves down on {k} of {n} packings; crown at z = {crown:.2f} m"
+    return judged(ours, j, merge_stats(*stats), parts[1].estimate, math.nan, z_paper[1],
+                  uncertainty=f"the paper's heights against our 90 % prediction intervals widened by its reading "
+                              f"resolution +-{PAPER_C5_RESOLUTION_D:g} D ({PAPER_C5_RESOLUTION_D * D:.3g} m) in "
+                              "quadrature")
 
 
 def anchor_horizon(ev: Evaluation):
@@ -228,14 +255,12 @@ def anchor_horizon(ev: Evaluation):
     s, f = peak_surge(b, ev.t, rule), peak_at(b, ev.t, rule)
     if not (math.isfinite(s) and math.isfinite(f)):
         raise Missing("the baseline's peak stress is not finite up to the horizon")
-    sp, note = ev.spread(lambda r, t: peak_surge(r, t, rule))
-    band = single(s, sp, note, ev.disc, "peak_szz", own=True)
+    ens = ev.values(lambda r, t: peak_surge(r, t, rule), b)
+    j = judge_value(ens, PAPER_SURGE_PA, ev.disc.get("peak_szz"))
     fall = 1.0 - f / s
     reps = ", ".join(f"{x:.3g}" for x in ev.horizon.replicate_times) if ev.horizon.replicate_times else "-"
-    ours = (f"baseline peak ({rule}): surge {kpa(s)}, at the reading time {kpa(f)} ({100 * fall:.1f} % down; "
-            f"the calibrated horizon is the median time at which the replicates' peaks have fallen "
-            f"{100 * PAPER_FALL:.1f} %, by construction); replicate horizons {reps} s; "
+    ours = (f"baseline peak ({rule}): surge {kpa(ens.mean)} (mean; first packing {kpa(s)}, at the reading time "
+            f"{kpa(f)}, {100 * fall:.1f} % down; the calibrated horizon is the median time at which the replicates' "
+            f"peaks have fallen {100 * PAPER_FALL:.1f} %, by construction); replicate horizons {reps} s; "
             f"the surge stated beside the paper's {PAPER_SURGE_PA / 1e3:.0f} kPa")
-    return Verdict(ours, band.contains(PAPER_SURGE_PA), s, band.u, PAPER_SURGE_PA,
-                   uncertainty=band.text(1e-3, "kPa"),
-                   unmeasurable="" if band.measured else f"the surge's replicate spread: {note}")
+    return judged(ours, j, value_stats(ens, j, 1e-3, "kPa", 1), ens.mean, j.interval.half, PAPER_SURGE_PA)

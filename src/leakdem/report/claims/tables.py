@@ -38,8 +38,12 @@ def md_cell(s):
     return str(s).replace("|", "\\|").replace("\n", " ")
 
 
-MD_COLUMNS = ("id", "claim", "paper_value", "ours", "uncertainty", "verdict", "verdict_lo", "verdict_hi", "fragile")
-MD_HEAD = {"verdict_lo": f"at {FRAGILITY[0]:g}x", "verdict_hi": f"at {FRAGILITY[1]:g}x", "paper_value": "paper"}
+MD_COLUMNS = ("id", "claim", "paper_value", "ours", "n", "ci90", "pi90", "pair_correlation", "verdict",
+              "packings_to_decide", "verdict_lo", "verdict_hi", "fragile", "darcy")
+MD_HEAD = {"verdict_lo": f"at {FRAGILITY[0]:g}x", "verdict_hi": f"at {FRAGILITY[1]:g}x", "paper_value": "paper",
+           "ci90": "CI90 of our mean", "pi90": "PI90 of one realisation", "pair_correlation": "pairs' correlation",
+           "packings_to_decide": "packings to decide", "darcy": "inflow vs orifice bound"}
+SUMMARY_COLUMNS = ("id", "claim", "paper_value", "verdict", "n", "ci90", "pi90", "packings_to_decide")
 
 
 def markdown_table(claims, columns=MD_COLUMNS) -> str:
@@ -50,13 +54,19 @@ def markdown_table(claims, columns=MD_COLUMNS) -> str:
 
 
 def headline(claims) -> str:
-    """"k of n predictions reproduced" with the rest of the predictions' verdicts, the fragile
-    ones, and the anchors and sanity checks stated apart."""
+    """"k of n predictions reproduced, m not reproduced, j not measurable" with the fragile
+    ones, the readings past the orifice bound (not counted), and the anchors and sanity
+    checks stated apart."""
     pred = counted(claims)
     n_ok = sum(c.verdict == "reproduced" for c in pred)
-    rest = ", ".join(f"{sum(c.verdict == v for c in pred)} {v}" for v in VERDICTS[1:])
+    rest = ", ".join(f"{sum(c.verdict == v for c in pred)} {v}" for v in VERDICTS[1:] if v != "not applicable"
+                     or any(c.verdict == v for c in pred))
+    past = [c.id for c in claims if c.kind == "prediction" and c.darcy.startswith("past")]
     fragile = [c.id for c in pred if c.fragile == "fragile"]
-    text = f"**{n_ok} of {len(pred)} predictions reproduced** ({rest}"
+    text = f"**{n_ok} of {len(pred)} predictions reproduced, {rest}**"
+    if past:
+        text += f" ({len(past)} read past the opening's orifice bound, not counted: {', '.join(past)})"
+    text += " ("
     text += (f"; fragile within {FRAGILITY[0]:g}-{FRAGILITY[1]:g}x the horizon: {', '.join(fragile)})." if fragile
              else "; none fragile).")
     for kind, label in (("anchor", "Anchors (stated, not counted)"), ("sanity", "Sanity check (stated, not counted)")):
@@ -66,10 +76,17 @@ def headline(claims) -> str:
     return text
 
 
+def summary_table(claims) -> str:
+    """The one-screen summary: id, claim, paper, verdict, n and the intervals."""
+    return markdown_table(claims, SUMMARY_COLUMNS)
+
+
 def _is_paper_scene(study: Study) -> bool:
+    """The paper's box and pipe, its burial depth read to the axis (the default) or to the crown."""
     g = study.geometry()
     return (math.isclose(g["width"], 8.0) and math.isclose(g["height"], 4.0)
-            and math.isclose(g["pipe_diameter"], 1.0) and math.isclose(g["pipe_z"], 1.0))
+            and math.isclose(g["pipe_diameter"], 1.0)
+            and any(math.isclose(g["pipe_z"], z) for z in (1.0, 1.5)))
 
 
 def state_table(study: Study, horizon: Horizon) -> list[dict]:
@@ -189,14 +206,22 @@ def _horizon_lines(study: Study, rule: str, disc: Discretisation | None = None) 
 
 
 UNCERTAINTY_NOTE = (
-    "Uncertainty: a value carries the range (max - min) over the mean of the baseline's replicates whose opening "
-    f"flowed (at least {MIN_REPLICATES}; three draws' range is about 1.7 standard deviations), applied to every "
-    "case as the baseline's relative spread (a change between two cases: sqrt(2) x it), and the discretisation "
-    "error of the particle-size ladder where a `--discretisation` table gives it (else stated as unmeasured). A "
-    "claim reproduces when the paper's value lies within our value +- that uncertainty and the trend's sign holds; "
-    "a change whose band holds zero, or whose effect is within the replicates' spread, is not measurable. "
-    f"Each verdict is also read at {FRAGILITY[0]:g}x and {FRAGILITY[1]:g}x the horizon's time: one that differs "
-    "there is marked fragile.")
+    "Uncertainty: every case runs on the same packings (bed seeds); a packing whose opening jammed at once is "
+    "left out of that case and counted. A value is judged on its ensemble: the paper ran one realisation per "
+    "case, so its value is asked to be a plausible single draw of our model, inside our 90 % prediction interval "
+    "(Student t, mean +- t sd sqrt(1 + 1/n)), widened in quadrature by the discretisation error where the "
+    "particle-size ladder measured it. A change between two cases is read packing by packing (r_k = a_k / b_k - "
+    "1, pairs with a jammed member left out and counted); it is reproduced when the paper's change lies inside "
+    "the prediction interval of one paired change and the 90 % confidence interval of our mean change excludes "
+    "zero with the paper's sign; not reproduced when the paper's change lies outside that prediction interval, "
+    "the interval establishes the opposite sign, or it holds zero while excluding the paper's change (no effect). "
+    "A qualitative claim is read on every packing and judged on the fraction holding it (its 90 % Clopper-Pearson "
+    "interval above or below 1/2). Otherwise the claim is not measurable, and the table says how many packings "
+    "would decide it at the observed spread. A change's discretisation error is its own where the ladder ran the "
+    "pair; it is never borrowed from the baseline's absolute error (a bias both cases share cancels in their "
+    f"ratio). Each verdict is also read at {FRAGILITY[0]:g}x and {FRAGILITY[1]:g}x the horizon's time: one that "
+    "differs there is marked fragile. A reading at which a wet case's inflow exceeds what its opening could pass as "
+    "a free orifice (W sqrt(2 g dh)) is marked and not counted: no porous-flow law holds there.")
 
 
 def write_markdown(claims, path, title="Claims C1-C14", study: Study | None = None, peak_rule: str = DEFAULT_PEAK_RULE,
@@ -208,6 +233,12 @@ def write_markdown(claims, path, title="Claims C1-C14", study: Study | None = No
     for c in claims:
         by_h.setdefault(c.horizon, []).append(c)
     parts = [f"# {title}", ""]
+    if by_h:
+        first_name, first_cs = next(iter(by_h.items()))
+        t0 = first_cs[0].t_s
+        parts += [f"## Summary (at the {first_name.replace('_', '-') or 'no'} horizon"
+                  + (f", t = {t0:.3g} s" if math.isfinite(t0) else "") + ")", "", headline(first_cs), "",
+                  summary_table(counted(first_cs)), ""]
     if study is not None and not _is_paper_scene(study):
         parts += ["> **This profile's scene is not the paper's** (8 x 4 m box, 1 m pipe centred 1 m above the "
                   "bottom): the paper's numbers do not apply to it, and the verdicts below only show that the chain "
@@ -218,7 +249,11 @@ def write_markdown(claims, path, title="Claims C1-C14", study: Study | None = No
               "calibrated horizon) and the *sanity check* (C3) are stated, never counted.", "",
               UNCERTAINTY_NOTE + " Discretisation: " + ("; ".join(f"{q} {100 * e:.1f} %" for q, e in disc.rel.items())
                                                         + f" ({disc.path})" if disc is not None and disc.rel
-                                                        else "unmeasured (no --discretisation table)") + ".", ""]
+                                                        else "unmeasured (no --discretisation table)") + ".",
+              ""]
+    if disc is not None and disc.source:
+        src = sorted(set(disc.source.values()))
+        parts += [f"Discretisation table used: `{disc.path}` ({'; '.join(src)}).", ""]
     hz = {}
     if study is not None:
         parts += _horizon_lines(study, peak_rule, disc)
@@ -288,21 +323,9 @@ def write_markdown(claims, path, title="Claims C1-C14", study: Study | None = No
         parts += [f"- {i}: {va} at the {names[0]} horizon, {vb} at the {names[1]}" for i, va, vb in changed] or ["- none"]
         parts.append("")
     first = next(iter(by_h.values())) if by_h else []
-    if first:
-        parts += [f"## Against the previous bands (at the {first[0].horizon.replace('_', '-') or 'no'} horizon)", "",
-                  "The same measurements judged by the criteria this table replaced: C7, C11 and C13 within the "
-                  "paper's value +- half of itself, C5 and C12 within +- 20 % of the paper's stresses, C9's surges "
-                  "within 10 %, C6 with every bin below 1, C14 at the reading time within 5 deg (the effect-within-"
-                  "spread rule as before). The peak is the evaluation's (rule "
-                  f"`{peak_rule}`); `leakdem claims --peak-rule domain` reads the previous one.", "",
-                  "| id | kind | now | previous bands |", "|---|---|---|---|"]
-        parts += [f"| {c.id} | {c.kind} | {c.verdict} | {c.verdict_old} |" for c in first]
-        parts.append("")
     parts += ["## Criteria", "", "| id | kind | criterion | the paper |", "|---|---|---|---|"]
     parts += [f"| {c.id} | {c.kind} | {md_cell(c.criterion)} | {md_cell(c.quote)} |" for c in first]
-    parts += ["", f"Trend claims are judged against the spread (range over mean) of at least {MIN_REPLICATES} "
-              "replicates of the baseline whose opening flowed, each on its own bed seed; with fewer the spread is "
-              "reported as not measured, and a claim that needs it is not measurable.", ""]
+    parts += [""]
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(parts))

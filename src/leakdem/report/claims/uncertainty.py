@@ -31,6 +31,10 @@ from ...errors import ConfigError
 
 __all__ = ["QUANTITIES", "Discretisation", "Band", "single", "change"]
 
+# A row "change:<quantity>" is the discretisation error of a change between two cases (its
+# ratio carried down the ladder); without one a change's error is unmeasured, never the
+# quantity's own absolute error.
+CHANGE_PREFIX = "change:"
 QUANTITIES = ("max_settlement", "pit_width", "removed_mass", "peak_szz", "shoulder_szz", "R_H", "R_V", "delta_HV",
               "horizon")
 
@@ -53,8 +57,10 @@ class Discretisation:
             rows = list(csv.DictReader(f))
         for k, row in enumerate(rows):
             q = (row.get("quantity") or "").strip()
-            if q not in QUANTITIES:
-                raise ConfigError(f"--discretisation row {k + 2}: quantity", q, f"one of {', '.join(QUANTITIES)}")
+            if q.removeprefix(CHANGE_PREFIX) not in QUANTITIES:
+                raise ConfigError(f"--discretisation row {k + 2}: quantity", q,
+                                  f"one of {', '.join(QUANTITIES)}, or {CHANGE_PREFIX}<one of them> for the "
+                                  "discretisation error of a change between two cases")
             try:
                 e = float(row.get("rel_error", ""))
             except ValueError:
