@@ -1,0 +1,55 @@
+"""The model-reading study reads two results folders on the same packings side by side:
+the baseline's state, its water against the orifice bound and every claim's verdict."""
+from __future__ import annotations
+
+import shutil
+
+import h5py
+import numpy as np
+import pytest
+
+import fabricate
+from leakdem import cli as leakdem_cli
+from leakdem.errors import ConfigError
+from leakdem.report.model_reading import Variant, read_variants, water_table
+
+
+@pytest.fixture(scope="module")
+def folders(tmp_path_factory):
+    a = tmp_path_factory.mktemp("variant_a")
+    fabricate.make_study(a)
+    b = tmp_path_factory.mktemp("variant_b")
+    shutil.copytree(a, b, dirs_exist_ok=True)
+    # The second reading's water: an inflow that runs past the orifice bound late.
+    for p in (b / "cases").glob("*gwl4*.h5"):
+        with h5py.File(p, "r+") as f:
+            t = f["series/t"][()]
+            for name, y in (("orifice_ratio", 0.2 + 2.0 * t / t[-1]), ("re_mean", 50 + 0 * t),
+                            ("re_opening", 900 + 0 * t), ("top_head", 0.8 + 0 * t)):
+                if f"series/{name}" in f:
+                    del f[f"series/{name}"]
+                f["series"].create_dataset(name, data=y)
+    return a, b
+
+
+def test_two_readings_side_by_side(folders, tmp_path):
+    a, b = folders
+    out = tmp_path / "model_reading.md"
+    rc = leakdem_cli.main(["-q", "model-reading", "--variant", f"first={a}", "--variant", f"second={b}",
+                           "--out", str(out)])
+    assert rc == 0
+    text = out.read_text()
+    assert "| quantity | first | second |" in text and "- revision:" in text and "- command:" in text
+    assert "higher shoulder at 1/3 of the horizon" in text and "calibrated horizon (s)" in text
+    # Every claim of each reading; the second's late readings are past the orifice bound.
+    assert "| C7 | reproduced | reproduced (past the bound) |" in text and "| C5z |" in text
+    rows = water_table(read_variants([f"second={b}"])[0])
+    ratio = {r["t_s"]: r["orifice_ratio"] for r in rows}
+    assert ratio[0.25] == pytest.approx(0.2 + 2.0 * 0.25 / 1.5, rel=1e-6)
+    assert (out.with_suffix(".csv")).exists()
+
+
+def test_a_folder_without_the_baseline_is_refused(tmp_path):
+    (tmp_path / "cases").mkdir()
+    with pytest.raises(ConfigError, match="--variant"):
+        Variant("empty", tmp_path)
