@@ -13,6 +13,10 @@ description: >-
   afford; openings scaled with the particles so each keeps the paper's opening-to-diameter
   ratio.
 
+# The burial depth of 2.5 D read to the pipe's axis, as the default (config/config.yaml).
+geometry:
+  pipe_z: 1.5
+
 particles:
   particle_scale: 2.0   # radii 12-18 mm instead of 6-9 mm
 
@@ -21,6 +25,7 @@ bed:
 
 leakage:
   stress_cell: 0.4      # m, Love-Weber cells for the stress maps and peaks
+  fabric_region: [2.5, 5.5, 2.0, 4.0]   # m: from the crown to the surface, 1.5 D either side of the axis
   paper_steps: 3.0e+6   # the paper's 3e6 PFC steps, mapped to seconds by the paper-style timestep
   # Claims are read at the calibrated horizon (the baseline's domain peak 13.2 % below its
   # surge), a few seconds in: samples every 0.1 s and a snapshot every second put the
@@ -33,7 +38,11 @@ leakage:
   # Openings 3x wider drain 3^1.5 = 5.2x faster (Beverloo): the 62.5 s of the paper's
   # 3e6 steps become 12.0 s here, at which the pits have drained as far as the paper's.
   time_scaling: beverloo
-  replicates: 1
+  # Every case on five packings, as the default; the realisations beyond the first stop at 9 s,
+  # about 1.5 x the calibrated horizon the ladder measured at this scale (5.9 s; an estimate
+  # from the previous model, to be checked on this profile's own claims.md).
+  replicates: 5
+  replicate_duration: 9.0   # s
 
 shear:
   normal_stresses: [50000.0, 100000.0, 150000.0, 200000.0]   # Pa
@@ -44,6 +53,7 @@ shear:
 seepage:
   porosity_method: kernel
   kernel_diameters: 8.0  # mean diameters, side of the kernel's square support
+  top_boundary: onset_flux   # the paper's velocity inlet, as the default
 
 # The contact section (Table 2's values, the schema defaults) is where the direct-shear
 # calibration starts; the bed and the cases use the micro-parameters it finds
@@ -60,7 +70,7 @@ calibration:
 # model bottom (m; 0 = no water). Case 6 repeats case 2 and shares its artefact.
 cases:
   "1": {defect_width: 0.13, gwl: 4.0}
-  "2": {defect_width: 0.15, gwl: 4.0, replicates: 4}   # four packings: one in five jams (docs/runs/jamming.md), three flowing set the noise floor
+  "2": {defect_width: 0.15, gwl: 4.0}
   "3": {defect_width: 0.17, gwl: 4.0}
   "4": {defect_width: 0.15, gwl: 0.0}
   "5": {defect_width: 0.15, gwl: 3.0}

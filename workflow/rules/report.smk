@@ -26,14 +26,20 @@ rule figures:
 
 
 # The particle-size ladder's discretisation errors (`snakemake -j2 ladder`) enter the claims'
-# uncertainty when the ladder has been run; they are not an input, so asking for the claims
-# never starts the ladder's hours of runs (rerun the claims after it: --forcerun claims).
+# uncertainty: this profile's own when its ladder has been run, else the committed run output
+# docs/runs/discretisation.csv (its source column names the ladder that measured it; claims.md
+# says which table it used). They are not an input, so asking for the claims never starts the
+# ladder's hours of runs (rerun the claims after it: --forcerun claims).
 CLAIMS_DISCRETISATION = f"{R}/ladder/discretisation.csv"
+SHIPPED_DISCRETISATION = "docs/runs/discretisation.csv"
 PEAK_LOCATION = f"{R}/peak_location.md"
 
 
 def claims_discretisation(wc):
-    return f"--discretisation {CLAIMS_DISCRETISATION}" if os.path.exists(CLAIMS_DISCRETISATION) else ""
+    for path in (CLAIMS_DISCRETISATION, SHIPPED_DISCRETISATION):
+        if os.path.exists(path):
+            return f"--discretisation {path}"
+    return ""
 
 
 rule claims:
