@@ -61,6 +61,10 @@ DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/runs/fig06_defa
                results/default/inlet/inlet_study.md:docs/runs/inlet_study.md:python+benchmarks/inlet_study.py \
                results/default/inflow_mesh.md:docs/runs/inflow_mesh.md:python+benchmarks/inflow_mesh.py \
                results/verify/verify.md:docs/runs/verify.md:leakdem+verify \
+               results/model_reading.md:docs/runs/model_reading.md:leakdem+model-reading \
+               results/model_reading.csv:docs/runs/model_reading.csv:leakdem+model-reading \
+               results/default/pfc_circles.md:docs/runs/pfc_circles.md:leakdem+pfc-circles+--folder+results/default \
+               results/disjoint_seeds/claims.md:docs/runs/claims_disjoint_seeds.md:leakdem+claims+on+results/disjoint_seeds \
                results/shoulder_defect/figures/figV1_settlement_by_defect.png:docs/runs/figV1_shoulder_defect.png:snakemake+-j2+--configfile+config/examples/shoulder_defect.yaml \
                results/shoulder_defect/figures/figV2_erosion_by_defect.png:docs/runs/figV2_shoulder_defect.png:snakemake+-j2+--configfile+config/examples/shoulder_defect.yaml \
                results/two_layer/figures/figV3_layers_map.png:docs/runs/figV3_two_layer.png:snakemake+-j2+--configfile+config/examples/two_layer.yaml \
@@ -71,7 +75,8 @@ docs-figures:
 	  if [ -f "$$src" ]; then cp "$$src" "$$dst"; echo "$$src -> $$dst"; copied=$$((copied + 1)); \
 	  else echo "docs-figures: $$src is missing (run '$$cmd'); $$dst left as it is" >&2; fi; \
 	done; \
-	if [ $$copied -eq 0 ]; then echo "docs-figures: nothing to copy: run 'make reproduce' first" >&2; exit 2; fi
+	if [ $$copied -eq 0 ]; then echo "docs-figures: nothing to copy: run 'make reproduce' first" >&2; exit 2; fi; \
+	$(VENV)/bin/python -m leakdem.report.headline README.md && echo "README.md: generated blocks refreshed"
 
 # The manual's configuration table (docs/manual/configuration.md builds it from the schema
 # and config/config.yaml); printed after checking the schema against the package.

@@ -53,3 +53,31 @@ def test_a_folder_without_the_baseline_is_refused(tmp_path):
     (tmp_path / "cases").mkdir()
     with pytest.raises(ConfigError, match="--variant"):
         Variant("empty", tmp_path)
+
+
+def test_claims_compare_counts_the_agreeing_predictions(tmp_path):
+    import csv as csv_
+    from leakdem.report.compare_claims import compare
+    from leakdem.report.claims import COLUMNS
+
+    def table(verdicts):
+        rows = []
+        for cid, v in verdicts.items():
+            row = dict.fromkeys(COLUMNS, "")
+            row.update(horizon="calibrated", kind="prediction", id=cid, claim=cid, verdict=v, t_s="2.5",
+                       **{"verdict_0.75x": v, "verdict_1.25x": v})
+            rows.append(row)
+        return rows
+    a = table({"C2": "reproduced", "C7": "not measurable", "C11": "not reproduced"})
+    b = table({"C2": "reproduced", "C7": "reproduced", "C11": "not reproduced"})
+    rows = compare(a, b)
+    assert [r["agree"] for r in rows] == [True, False, True]
+    for name, t in (("a.csv", a), ("b.csv", b)):
+        with open(tmp_path / name, "w", newline="") as f:
+            w = csv_.DictWriter(f, fieldnames=COLUMNS)
+            w.writeheader()
+            w.writerows(t)
+    out = tmp_path / "cmp.md"
+    assert leakdem_cli.main(["-q", "claims-compare", "--table", f"one={tmp_path / 'a.csv'}",
+                             "--table", f"two={tmp_path / 'b.csv'}", "--out", str(out)]) == 0
+    assert "**2 of 3 predictions get the same verdict**" in out.read_text()

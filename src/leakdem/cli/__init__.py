@@ -304,6 +304,7 @@ def build_parser() -> argparse.ArgumentParser:
     from ..report.ladder import add_ladder_parser
     from ..report.model_reading import add_model_reading_parser
     from ..report.pfc_circles import add_pfc_circles_parser
+    from ..report.compare_claims import add_claims_compare_parser
     from .report import add_report_parsers, add_sweep_parser
     from .shear import add_calibrate_parser, add_shear_parser
     add_shear_parser(sub)
@@ -314,6 +315,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_anchor_parser(sub)
     add_model_reading_parser(sub)
     add_pfc_circles_parser(sub)
+    add_claims_compare_parser(sub)
     add_sweep_parser(sub)
     for parser in sub.choices.values():  # every subcommand's help ends with the exit statuses
         if not parser.epilog:
