@@ -362,8 +362,9 @@ def value_stats(ens: Ensemble, j: Judgement, scale: float = 1.0, unit: str = "",
                 label: str = "") -> dict:
     """The table's n / CI / PI cells of a value judged on one case's packings."""
     pre = f"{label}: " if label else ""
-    return {"n": pre + ens.note(), "ci90": pre + _iv(ens.ci(), scale, digits, unit),
-            "pi90": pre + _iv(j.interval, scale, digits, unit), "pair_correlation": ""}
+    ci, pi = _iv(ens.ci(), scale, digits, unit), _iv(j.interval, scale, digits, unit)
+    return {"n": pre + ens.note(), "ci90": pre + ci if ci else "", "pi90": pre + pi if pi else "",
+            "pair_correlation": ""}
 
 
 def change_stats(pc: PairedChange, j: Judgement, label: str = "") -> dict:
@@ -373,15 +374,17 @@ def change_stats(pc: PairedChange, j: Judgement, label: str = "") -> dict:
     corr = (f"{pre}r = {pc.correlation:.2f}" if math.isfinite(pc.correlation) else f"{pre}r unmeasured") + \
         (f" (pairing narrows the change's interval {gain:.1f}x)" if math.isfinite(gain) else "")
     left = f", {pc.n_left_out} pair(s) with a jammed or missing member left out" if pc.n_left_out else ""
-    return {"n": f"{pre}{pc.change.n} pairs{left}", "ci90": pre + _iv(j.ci, 100, 1, "%", True),
-            "pi90": pre + _iv(j.interval, 100, 1, "%", True), "pair_correlation": corr}
+    ci, pi = _iv(j.ci, 100, 1, "%", True), _iv(j.interval, 100, 1, "%", True)
+    return {"n": f"{pre}{pc.change.n} pairs{left}", "ci90": pre + ci if ci else "", "pi90": pre + pi if pi else "",
+            "pair_correlation": corr}
 
 
 def fraction_stats(k: int, n: int, left_out: int, j: Judgement, label: str = "") -> dict:
     pre = f"{label}: " if label else ""
     left = f" ({left_out} left out: a case jammed or ended early)" if left_out else ""
-    return {"n": f"{pre}{k} of {n} packings{left}", "ci90": pre + _iv(j.interval, 100, 0, "%"),
-            "pi90": "", "pair_correlation": ""}
+    ci = _iv(j.interval, 100, 0, "%")
+    return {"n": f"{pre}{k} of {n} packings{left}", "ci90": pre + ci if ci else "", "pi90": "",
+            "pair_correlation": ""}
 
 
 def merge_stats(*parts: dict) -> dict:

@@ -231,8 +231,14 @@ def judge(fn, template: Claim, study: Study, ev: Evaluation | None) -> Claim:
             setattr(c, key, text)
         j = res.judgement
         if j is not None and j.verdict == "not measurable":
-            c.packings_to_decide = (str(j.packings_to_decide) if j.packings_to_decide is not None
-                                    else ("more than 200" if "more than" in j.reason else "none would"))
+            if j.packings_to_decide is not None:
+                c.packings_to_decide = str(j.packings_to_decide)
+            elif "more than" in j.reason:
+                c.packings_to_decide = "more than 200"
+            elif "needs 2" in j.reason:
+                c.packings_to_decide = "unknown: no spread yet (n < 2)"
+            else:
+                c.packings_to_decide = "no number would decide (the reason is in ours)"
         if ev is not None and template.id not in TIMELESS:
             c.darcy = darcy_state(study, ev)
     except NotApplicable as exc:

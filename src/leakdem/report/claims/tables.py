@@ -66,9 +66,10 @@ def headline(claims) -> str:
     text = f"**{n_ok} of {len(pred)} predictions reproduced, {rest}**"
     if past:
         text += f" ({len(past)} read past the opening's orifice bound, not counted: {', '.join(past)})"
-    text += " ("
+    text += " (x"
     text += (f"; fragile within {FRAGILITY[0]:g}-{FRAGILITY[1]:g}x the horizon: {', '.join(fragile)})." if fragile
              else "; none fragile).")
+    text = text.replace(" (x; ", " (")
     for kind, label in (("anchor", "Anchors (stated, not counted)"), ("sanity", "Sanity check (stated, not counted)")):
         cs = [c for c in claims if c.kind == kind]
         if cs:
