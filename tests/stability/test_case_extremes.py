@@ -22,9 +22,17 @@ def _series(path):
         return {k: f["series"][k][()] for k in SERIES}, {k: f["removed"][k][()] for k in f["removed"]}
 
 
+# The water's regime is NaN where no water flows (a dry case, a water table at the crown).
+FLOW_REGIME = ("re_mean", "re_opening", "orifice_ratio", "top_head")
+
+
 def _assert_finite(path):
     with h5py.File(path) as f:
+        wet = bool(np.any(f["series"]["inflow"][()] != 0))
         for k in SERIES:
+            if k in FLOW_REGIME and not wet:
+                assert np.all(np.isnan(f["series"][k][()])), k
+                continue
             assert np.all(np.isfinite(f["series"][k][()])), k
         for s in f["snapshots"].values():
             for k in ("x", "z", "vx", "vz", "head", "gradient", "porosity_cells"):

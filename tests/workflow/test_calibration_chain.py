@@ -9,7 +9,7 @@ import yaml
 from conftest import job_counts, run_snakemake
 
 # The default profile: five distinct cases, the baseline on four packings (three more beds).
-DOWNSTREAM = {"calibrate": 1, "bed": 1, "bed_replicate": 3, "case": 8, "figures": 1, "claims": 1, "report": 1,
+DOWNSTREAM = {"calibrate": 1, "bed": 1, "bed_replicate": 4, "case": 25, "figures": 1, "claims": 1, "report": 1,
               "all": 1}
 
 

@@ -220,7 +220,7 @@ def test_slurm_profile_dry_run_plans_with_the_rules_resources(tmp_path):
     assert prof["executor"] == "slurm"
     assert {"slurm_account", "slurm_partition"} <= set(prof["default-resources"])
     out = run_snakemake(wf, "-n", "--profile", "profiles/slurm").stdout
-    assert job_counts(out)["case"] == 8
+    assert job_counts(out)["case"] == 25
     assert "slurm_account=CHANGE_ME_account" in out
     # The paper's particle size asks for about a day per case, the default for minutes.
     paper = run_snakemake(wf, "-n", "--profile", "profiles/slurm", "--configfile", "config/paper.yaml").stdout

@@ -16,8 +16,8 @@ def _expected(n_sigma, n_cases, n_beds=0):
 
 def test_default_profile_plans_every_job(workflow_copy):
     out = run_snakemake(workflow_copy, "-n").stdout
-    # Six cases, case 6 = case 2; the baseline (case 2) on four packings.
-    assert job_counts(out) == _expected(4, 8, 3)
+    # Six cases, case 6 = case 2, every one on five packings.
+    assert job_counts(out) == _expected(4, 25, 4)
     assert "results/default/cases/W0.15_gwl4_r0.h5" in out
     assert "results/default/shear/sigma_100000.h5" in out
 
@@ -46,8 +46,8 @@ def test_replicates_add_case_jobs(workflow_copy):
     def two(c):
         c["leakage"]["replicates"] = 2
     out = run_snakemake(workflow_copy, "-n", "--configfile", _edited_config(workflow_copy, two)).stdout
-    assert job_counts(out)["case"] == 4 * 2 + 4    # case 2 keeps its own four
-    assert job_counts(out)["bed_replicate"] == 3   # replicates run on their own packings
+    assert job_counts(out)["case"] == 5 * 2         # every case on two packings
+    assert job_counts(out)["bed_replicate"] == 1   # replicates run on their own packings
     assert "W0.15_gwl4_r1.h5" in out and "beds/bed_r1.h5" in out
 
 
@@ -57,7 +57,8 @@ def test_a_case_can_ask_for_its_own_replicates(workflow_copy):
         c["cases"]["1"]["replicates"] = 1
     out = run_snakemake(workflow_copy, "-n", "-p", "--configfile", _edited_config(workflow_copy, baseline_three)).stdout
     counts = job_counts(out)
-    assert counts["case"] == 5 + 2 and counts["bed_replicate"] == 2
+    # case 1 on one packing, 3, 4, 5 on five; case 2 asks for three, but case 6 (its settings) runs on five
+    assert counts["case"] == 1 + 3 * 5 + 5 and counts["bed_replicate"] == 4
     assert "--seed 3" in out and "--case 2=results/default/cases/W0.15_gwl4_r2.h5" in out
     assert "W0.13_gwl4_r1" not in out
 
@@ -97,7 +98,7 @@ def test_one_case_change_reruns_only_that_case(workflow_copy, fake_cli_env):
         c["cases"]["1"]["gwl"] = 3.5
     changed = _edited_config(cwd, gwl)
     plan = _replan(cwd, env, changed)
-    assert plan == {"case": 1, "figures": 1, "claims": 1, "report": 1, "all": 1}
+    assert plan == {"case": 5, "figures": 1, "claims": 1, "report": 1, "all": 1}   # case 1 on its five packings
 
 
 def test_changes_reach_exactly_their_dependants(workflow_copy, fake_cli_env):
@@ -108,7 +109,7 @@ def test_changes_reach_exactly_their_dependants(workflow_copy, fake_cli_env):
     # Seepage settings matter only to the cases with water (4 of the 5 simulations).
     def seep(c):
         c["seepage"] = {"coupling_interval": 50}
-    assert _replan(cwd, env, _edited_config(cwd, seep, "seep.yaml"))["case"] == 4 + 3  # case 2 on four packings
+    assert _replan(cwd, env, _edited_config(cwd, seep, "seep.yaml"))["case"] == 4 * 5  # on five packings each
 
     # A shear setting reruns the shear tests and what uses them: the calibration is made
     # on the same box, so the calibrated bed and cases too (with contact.source table2,
@@ -116,7 +117,7 @@ def test_changes_reach_exactly_their_dependants(workflow_copy, fake_cli_env):
     def shear(c):
         c["shear"]["shear_velocity"] = 0.01
     plan = _replan(cwd, env, _edited_config(cwd, shear, "shear.yaml"))
-    assert plan.get("shear_test") == 4 and plan["calibrate"] == 1 and plan["bed"] == 1 and plan["case"] == 8
+    assert plan.get("shear_test") == 4 and plan["calibrate"] == 1 and plan["bed"] == 1 and plan["case"] == 25
 
     def shear_table2(c):
         c["shear"]["shear_velocity"] = 0.01
@@ -132,18 +133,18 @@ def test_changes_reach_exactly_their_dependants(workflow_copy, fake_cli_env):
         c["dem"] = {"threads": 1}
     assert _replan(cwd, env, _edited_config(cwd, threads, "threads.yaml")) == {}
 
-    # Case 2 moved onto case 5's settings: case 6 keeps W0.15_gwl4_r0 and case 5's
-    # artefact is reused, so only case 2's three further packings at the new level run.
+    # Case 2 moved onto case 5's settings: case 6 keeps W0.15_gwl4 and case 5's
+    # artefacts (the same five packings) are reused, so no case runs again.
     def move(c):
         c["cases"]["2"]["gwl"] = 3.0
     plan = _replan(cwd, env, _edited_config(cwd, move, "move.yaml"))
-    assert plan.get("case") == 3 and "bed" not in plan and plan.get("report") == 1
+    assert "case" not in plan and "bed" not in plan and plan.get("report") == 1
 
     # The particle size changes everything.
     def scale(c):
         c["particles"]["particle_scale"] = c["particles"]["particle_scale"] + 1.0
     plan = _replan(cwd, env, _edited_config(cwd, scale, "scale.yaml"))
-    assert plan["bed"] == 1 and plan["bed_replicate"] == 3 and plan["case"] == 8 and plan["shear_test"] == 4
+    assert plan["bed"] == 1 and plan["bed_replicate"] == 4 and plan["case"] == 25 and plan["shear_test"] == 4
 
 
 def test_case_jobs_resume_their_own_checkpoint(workflow_copy):

@@ -173,7 +173,9 @@ def test_the_fine_profile_is_the_default_at_the_ladders_scale_2(workflow_copy):
     assert fine["particles"]["particle_scale"] == 2.0 and fine["profile"] == "fine"
     for key in ("profile", "description", "particles"):
         fine.pop(key), default.pop(key)
+    # the realisations beyond the first run longer: the horizon is later at scale 2
+    assert fine["leakage"].pop("replicate_duration") > default["leakage"].pop("replicate_duration")
     assert fine == default  # nothing else differs
     counts = job_counts(run_snakemake(workflow_copy, "-n", "--configfile", "config/fine.yaml", "--quiet",
                                       "rules").stdout)
-    assert counts["case"] == 8 and counts["bed"] == 1 and counts["bed_replicate"] == 3
+    assert counts["case"] == 25 and counts["bed"] == 1 and counts["bed_replicate"] == 4

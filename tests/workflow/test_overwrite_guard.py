@@ -58,7 +58,7 @@ def test_changed_settings_refused_beside_finished_artefacts(workflow_copy, fake_
     # Asked for: planned (a dry run still records nothing), then run.
     plan = job_counts(run_snakemake(cwd, "-n", "--configfile", changed, "--config", "overwrite=true",
                                     env=env).stdout)
-    assert plan["bed"] == 1 and plan["case"] == 8
+    assert plan["bed"] == 1 and plan["case"] == 25
     assert (cwd / "results/default/config.yaml").read_text() == record
     run_snakemake(cwd, "-j2", "--configfile", changed, "--config", "overwrite=true", env=env)
     new = yaml.safe_load((cwd / "results/default/config.yaml").read_text())

@@ -54,7 +54,8 @@ def test_smoke_profile_end_to_end(tmp_path):
         assert (R / "figures" / f"{name}.png").exists(), name
     rows = list(csv.DictReader(open(R / "claims.csv")))
     # C1-C14 and the calibrated horizon's anchor line H, at each horizon the smoke run fixes
-    assert len(rows) in (15, 30) and [r["id"] for r in rows[:15]] == [f"C{i}" for i in range(1, 15)] + ["H"]
+    ids = ["C1", "C2", "C3", "C4", "C5", "C5z"] + [f"C{i}" for i in range(6, 15)] + ["H"]
+    assert len(rows) in (len(ids), 2 * len(ids)) and [r["id"] for r in rows[:len(ids)]] == ids
     assert (R / "peak_location.md").exists()
     # The calibration fed the chain: the bed and the cases ran on its micro-parameters.
     import h5py

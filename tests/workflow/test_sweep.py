@@ -125,7 +125,7 @@ def test_dry_run_plans_one_case_job_per_point(workflow_copy):
     assert "--case sweep_W0.2_gwl3=results/sw/cases/W0.2_gwl3_r0.h5" in out
     # The default target is untouched by the sweep.
     out = run_snakemake(workflow_copy, "-n", "--configfile", prof).stdout
-    assert job_counts(out)["case"] == 8 and "sweep" not in job_counts(out)
+    assert job_counts(out)["case"] == 25 and "sweep" not in job_counts(out)
 
 
 def test_sweep_replicates_add_jobs(workflow_copy):
