@@ -1,8 +1,8 @@
 # Verdicts that do not depend on the draw: the default profile on bed seeds 6-10, disjoint from the
-# default's 1-5, every case to 4.5 s (1.25 x the calibrated horizon and more); its claims beside the
-# default's (`leakdem claims` on results/disjoint_seeds) show which verdicts follow the packings.
+# default's 1-5, every case to 3.3 s (past 1.25 x the default's
+# calibrated horizons, 1.7-2.1 s); its claims beside the default's (`leakdem claims` on results/disjoint_seeds) show which verdicts follow the packings.
 profile: disjoint_seeds
-description: 'The default on the next five bed seeds (6-10), every case to 4.5 s:
+description: 'The default on the next five bed seeds (6-10), every case to 3.3 s:
   a second, disjoint ensemble.'
 geometry:
   pipe_z: 1.5
@@ -18,7 +18,7 @@ leakage:
   - 5.5
   - 2.0
   - 4.0
-  paper_steps: 1125000.0
+  paper_steps: 825000.0
   output_interval: 0.1
   snapshots: 13
   scale_opening_with_particles: true
