@@ -105,7 +105,7 @@ def test_jammed_packings_are_left_out_of_the_pairs_and_counted():
     assert np.isnan(pc.change.values[[3, 7, 10]]).all()
     ok = np.isfinite(a) & np.isfinite(b)
     assert pc.change.values[ok] == pytest.approx(a[ok] / b[ok] - 1, **TOL)
-    assert "3 jammed left out" in pc.change.note()
+    assert "3 left out (jammed, or ended before the reading)" in pc.change.note()
     with pytest.raises(ValueError):
         paired_change(a, b[:-1])
 

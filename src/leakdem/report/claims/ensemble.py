@@ -125,7 +125,7 @@ class Ensemble:
         return Interval(self.mean - h, self.mean + h)
 
     def note(self) -> str:
-        j = f", {self.n_jammed} jammed left out" if self.n_jammed else ""
+        j = f", {self.n_jammed} left out (jammed, or ended before the reading)" if self.n_jammed else ""
         return f"n = {self.n} of {self.values.size} packings{j}"
 
 
