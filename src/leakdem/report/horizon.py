@@ -171,7 +171,7 @@ def smoothed_peak(run: Run, rule: str = DEFAULT_PEAK_RULE):
     key = ("smoothed_peak", rule)
     if key not in run._cache:
         ts = run.series("t")
-        run._cache[key] = (ts, smooth(ts, peak_series(run, rule), smoothing_window(ts)))
+        run._cache[key] = (ts, smooth(ts, peak_series(run, rule), run.smoothing_window()))
     return run._cache[key]
 
 
@@ -251,7 +251,7 @@ def calibrated_horizon(replicates: list[Run], fall: float = PAPER_FALL, window_s
     if rule not in PEAK_RULES:
         raise ValueError(f"peak rule must be one of {', '.join(PEAK_RULES)}; got {rule!r}")
     if window_s is None:
-        window_s = smoothing_window(replicates[0].series("t"))
+        window_s = replicates[0].smoothing_window()
     times = [calibrated_time(r.series("t"), peak_series(r, rule), fall, window_s) for r in replicates]
     ok = [x for x in times if math.isfinite(x)]
     text = rule_text(replicates[0], rule, window_s, fall)

@@ -121,6 +121,30 @@ class Run:
     def paper_dt(self) -> float:
         return float(self.attrs.get("paper_dt", math.nan))
 
+    def full_duration(self) -> float:
+        """The whole leakage its case was set to run (s): the first realisation's, which
+        leakage.replicate_duration does not cut short; NaN where the config does not say."""
+        c = self.config()
+        lk = c.get("leakage") or {}
+        particles = (c.get("scene") or c).get("particles") or {}
+        base = float(lk.get("duration", 0.0) or 0.0)
+        if base <= 0:  # paper_dt maps one paper step to this run's seconds, time scaling included
+            return float(lk.get("paper_steps", math.nan)) * self.paper_dt
+        if lk.get("scale_opening_with_particles", True) and lk.get("time_scaling", "none") in ("beverloo", "power"):
+            exponent = 1.5 if lk.get("time_scaling") == "beverloo" else float(lk.get("time_exponent", 1.5))
+            base /= float(particles.get("particle_scale", self.attrs.get("particle_scale", 1.0))) ** exponent
+        return base
+
+    def smoothing_window(self) -> float:
+        """The horizon's moving-average window (s) for this run: that of its case's whole
+        leakage, so a realisation that stopped early (leakage.replicate_duration) is
+        smoothed as its first realisation is."""
+        from .horizon import smoothing_window
+        t = self.series("t")
+        full = self.full_duration()
+        span = float(t[-1] - t[0]) if t.size > 1 else 0.0
+        return smoothing_window(np.array([0.0, max(span, full)]) if math.isfinite(full) else t)
+
     @property
     def seed(self) -> int:
         """Seed of the bed (the packing) this realisation ran on; -1 if not recorded."""

@@ -282,7 +282,7 @@ def _smoothed_series(run: Run, name: str):
     key = ("smoothed", name)
     if key not in run._cache:
         ts = run.series("t")
-        run._cache[key] = (ts, smooth(ts, run.series(name), smoothing_window(ts)))
+        run._cache[key] = (ts, smooth(ts, run.series(name), run.smoothing_window()))
     return run._cache[key]
 
 

@@ -149,7 +149,7 @@ def write_peak_location(study: Study, path, peak_rule: str = DEFAULT_PEAK_RULE):
         for r in runs:
             tr = peak_tracks(r, g)
             ts = r.series("t")
-            half = 0.5 * smoothing_window(ts)
+            half = 0.5 * r.smoothing_window()
             xa = r.axis(g)[0]
             w = peak_window(r, g)
             jammed = r.has("removed/t") and r.opening_jammed()
@@ -157,7 +157,7 @@ def write_peak_location(study: Study, path, peak_rule: str = DEFAULT_PEAK_RULE):
             for name, (v, px, pz) in tr.items():
                 low = (np.abs(pz - w.z_min) <= 0.5 * cell + 1e-9) & (np.abs(px - w.x_axis) <= w.half_width + 1e-9)
                 zones = zone_of(px, pz, g, r.surface0(), xa)
-                vs = smooth(ts, v, smoothing_window(ts))
+                vs = smooth(ts, v, r.smoothing_window())
                 if which == "all":
                     sel = ts <= (t_h if math.isfinite(t_h) else ts[-1]) + 1e-9
                     val = float(np.nanmax(vs[sel])) if sel.any() else math.nan

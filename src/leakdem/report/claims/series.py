@@ -95,7 +95,7 @@ def _lead(runs, t_h):
         if t.size < 2:
             rates.append(math.nan)
             continue
-        k = max(1, int(round(smoothing_window(r.series("t")) / max(float(np.median(np.diff(t))), 1e-12))))
+        k = max(1, int(round(r.smoothing_window() / max(float(np.median(np.diff(t))), 1e-12))))
         k = min(k, t.size)  # a window no longer than the series (np.convolve 'same' would grow it)
         ys = np.convolve(y, np.ones(k) / k, mode="same")
         rates.append(float(np.nanmax(np.gradient(ys, t))))

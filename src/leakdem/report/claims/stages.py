@@ -94,7 +94,7 @@ def pit_history(run: Run, study: Study) -> dict:
         fl = ms.flank_angles(xs, h, h_ref=float(np.nanmean(h0)), x_axis=run.axis(g)[0],
                              axis_window=0.25 * g["width"])
         out["angle"][k], out["left"][k], out["right"][k] = fl.angle_mean, fl.left.angle, fl.right.angle
-    window = smoothing_window(t)
+    window = run.smoothing_window()
     out.update(t=t, bin=bin_w, window=window, angle_s=smooth(t, out["angle"], window),
                wall=np.fmin(out["edge_l"] - 0.0, g["width"] - out["edge_r"]))
     run._cache[key] = out

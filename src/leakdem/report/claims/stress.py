@@ -77,7 +77,7 @@ def averaged_circles(run: Run, t: float, g: dict):
     x, z, maps, valid, note = circle_maps(run, w.radius, g)
     ts = run.series("t")
     dt = float(np.median(np.diff(ts))) if ts.size > 1 else 0.0
-    half = max(0, int(round(0.5 * smoothing_window(ts) / dt))) if dt > 0 else 0
+    half = max(0, int(round(0.5 * run.smoothing_window() / dt))) if dt > 0 else 0
     k = run.sample_index(t)
     key = ("averaged_circles", k, half)
     if key not in run._cache:
