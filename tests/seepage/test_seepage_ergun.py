@@ -155,3 +155,20 @@ def test_ergun_coupling_mass_balance(mesh_cache, packing):
     beta = ergun_beta(c.porosity, c.params.d_p, c.params.g)
     K = kozeny_carman(c.porosity, c.params.d_p)
     assert np.allclose(c.conductivity, K / (1.0 + beta * K * q), rtol=1e-3)
+
+
+def test_onset_flux_under_ergun_takes_ergun_s_onset(mesh_cache, packing):
+    # The velocity inlet's flux is the onset head solution's under the run's own law: Ergun's
+    # inertial term makes it smaller than Darcy's on the same packing, and that flux is held.
+    x, z, r = packing
+    kw = dict(gwl=4.0, h_far=0.2, h_defect=0.05, top_boundary="onset_flux", d_p=0.045)
+    darcy = SeepageCoupling(SeepageParams(**kw), mesh_cache)
+    ergun = SeepageCoupling(SeepageParams(law="ergun", **kw), mesh_cache)
+    darcy.update(x, z, r)
+    ergun.update(x, z, r)
+    head = SeepageCoupling(SeepageParams(**{**kw, "top_boundary": "head"}, law="ergun"), mesh_cache)
+    head.update(x, z, r)
+    assert ergun.onset_flux < 0.8 * darcy.onset_flux
+    q = head.boundary_fluxes()["inflow_top"]
+    assert ergun.boundary_fluxes()["inflow_top"] == pytest.approx(q, rel=1e-6)
+    assert ergun.onset_flux * ergun.top_length == pytest.approx(q, rel=1e-6)

@@ -455,13 +455,35 @@ class SeepageCoupling:
         top = self.fluid.boundary["top"]
         return float(self.fluid.face_lengths[top].sum())
 
-    def _fix_onset_flux(self, K):
-        """``onset_flux``: solve once with the head on the water table, and from then on
-        hold its inflow as the inlet's Darcy flux (m/s)."""
-        head_solver = self.solver
-        head_solver.solve(K)
-        self.onset_flux = -head_solver.boundary_flux("top") / self.top_length
+    def _fix_onset_flux(self, K, n):
+        """``onset_flux``: solve once with the head on the water table (under the run's
+        flow law), and from then on hold its inflow as the inlet's Darcy flux (m/s)."""
+        self._law_solve(K, n)
+        self.onset_flux = -self.solver.boundary_flux("top") / self.top_length
         self.solver = self._solver_with_inlet(self.onset_flux)
+
+    def _law_solve(self, K, n):
+        """Solve the head with the flow law on Kozeny-Carman's ``K``; returns the cell
+        conductivity the solve used (layers' multiplier included)."""
+        p = self.params
+        if p.law == "darcy":
+            self._head = self.solver.solve(K)
+            if self.solver.cell_multiplier is not None:
+                K = K * self.solver.cell_multiplier  # the cell value: area-weighted mean
+            self.last_law_iterations = 1
+            return K
+        # The law iterates on the cell conductivity (layers' multiplier included); the
+        # solver takes it without the multiplier, which it applies itself.
+        m = 1.0 if self.solver.cell_multiplier is None else self.solver.cell_multiplier
+
+        def cell_flux(K_cell):
+            self._head = self.solver.solve(K_cell / m)
+            g = self.fluid.cell_gradient(self.solver.face_normal_gradient())
+            return K_cell * np.hypot(g[:, 0], g[:, 1])
+
+        K, self.last_law_iterations = flow_law(
+            p.law, p.ergun_tolerance, p.ergun_max_iterations).solve(K * m, n, p.d_p, p.g, cell_flux)
+        return K
 
     # ------------------------------------------------------------- scheduling
     def should_update(self, step, x=None, z=None, r=None, alive=None) -> bool:
@@ -523,32 +545,15 @@ class SeepageCoupling:
         K = kozeny_carman(n, p.d_p, C0=p.C0, rho_w=p.rho_w, g=p.g, mu=p.mu)
         t2 = time.perf_counter()
         if p.top_boundary == "onset_flux" and self.onset_flux is None:
-            self._fix_onset_flux(K)
-        if p.law == "darcy":
-            self._head = self.solver.solve(K)
-            if self.solver.cell_multiplier is not None:
-                K = K * self.solver.cell_multiplier  # the cell value: area-weighted mean
-            self.last_law_iterations = 1
-        else:
-            # The law iterates on the cell conductivity (layers' multiplier included); the
-            # solver takes it without the multiplier, which it applies itself.
-            m = 1.0 if self.solver.cell_multiplier is None else self.solver.cell_multiplier
-
-            def cell_flux(K_cell):
-                self._head = self.solver.solve(K_cell / m)
-                g = self.fluid.cell_gradient(self.solver.face_normal_gradient())
-                return K_cell * np.hypot(g[:, 0], g[:, 1])
-
-            K, self.last_law_iterations = flow_law(
-                p.law, p.ergun_tolerance, p.ergun_max_iterations).solve(
-                    K * m, n, p.d_p, p.g, cell_flux)
+            self._fix_onset_flux(K, n)
+        K = self._law_solve(K, n)
         t3 = time.perf_counter()
         self._grad = self.fluid.cell_gradient(self.solver.face_normal_gradient())
         self._n, self._n_raw, self._K = n, n_raw, K
         # Fluxes belong to this solve: take them now, not lazily later.
         sv = self.solver
         self._fluxes = np.array([-sv.boundary_flux("top"), sv.boundary_flux("defect"),
-                                 sv.boundary_flux("walls"), sv.boundary_flux("pipe")])
+                                 sv.boundary_flux("walls"), sv.boundary_flux("pipe"), self._top_head()])
         fx, fz = self._forces(host, r)
         t4 = time.perf_counter()
         self.n_solves += 1
@@ -677,17 +682,23 @@ class SeepageCoupling:
         re_open = p.rho_w * abs(q_open) * p.d_p / (p.mu * (1.0 - n_open))
         dh = float(p.gwl) - float(self.defect_elevation)
         bound = width * math.sqrt(2.0 * p.g * dh) if dh > 0 else math.nan
-        # The head on the top faces: each one's cell value carried to the face along the
-        # scheme's own normal gradient (exactly gwl on a fixed-head face).
-        top = np.flatnonzero(self.fluid.boundary["top"])
-        tc = self.fluid.face_cells[top, 0]
-        fl = self.fluid
-        d = np.sum((fl.face_centres[top] - fl.cell_centres[tc]) * fl.face_normals[top], axis=1)
-        h_face = self._head[tc] + self.solver.face_normal_gradient()[top] * d
-        top_head = float(np.average(h_face, weights=fl.face_lengths[top])) if top.size else math.nan
+        top_head = float(self._fluxes[4]) if self._fluxes.size > 4 else math.nan
         return {"re_mean": float(np.average(re, weights=area)), "re_opening": float(re_open),
                 "orifice_ratio": float(self._fluxes[0]) / bound if bound > 0 else math.nan,
                 "top_head": top_head}
+
+    def _top_head(self) -> float:
+        """The mean head on the top faces of the solve just made: each face's cell value
+        carried to the face along the scheme's own normal gradient (exactly gwl on a
+        fixed-head face). Taken at the solve, so a restart records what the run did."""
+        fl = self.fluid
+        top = np.flatnonzero(fl.boundary["top"])
+        if not top.size:
+            return math.nan
+        tc = fl.face_cells[top, 0]
+        d = np.sum((fl.face_centres[top] - fl.cell_centres[tc]) * fl.face_normals[top], axis=1)
+        h_face = self._head[tc] + self.solver.face_normal_gradient()[top] * d
+        return float(np.average(h_face, weights=fl.face_lengths[top]))
 
     def boundary_fluxes(self):
         """Volumetric fluxes of the last solve (m^3/s per m of thickness).
@@ -703,6 +714,6 @@ class SeepageCoupling:
         if not self.active or self._head is None:
             return {"inflow_top": 0.0, "outflow_defect": 0.0, "walls": 0.0,
                     "pipe": 0.0, "imbalance": 0.0}
-        qin, qout, walls, pipe = (float(v) for v in self._fluxes)
+        qin, qout, walls, pipe = (float(v) for v in self._fluxes[:4])
         return {"inflow_top": qin, "outflow_defect": qout, "walls": walls, "pipe": pipe,
                 "imbalance": (qin - qout) / qout if qout != 0 else float("nan")}
