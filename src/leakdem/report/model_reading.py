@@ -115,7 +115,8 @@ def state_rows(v: Variant) -> list[tuple[str, str]]:
         t = frac * v.horizon.t
         p = ev.values(lambda r, tt: _c5_readings(r, v.horizon.t, g)["vals"][lab][0], b, t)
         z = ev.values(lambda r, tt: _c5_readings(r, v.horizon.t, g)["vals"][lab][1], b, t)
-        rows.append((f"higher shoulder at {lab} of the horizon: kPa; z (m); D above the crown",
+        where = "at the horizon" if lab == "horizon" else f"at {lab} of the horizon"
+        rows.append((f"higher shoulder {where}: kPa; z (m); D above the crown",
                      f"{_mean_ci(p, 1e-3, 1)}; {_mean_ci(z)}; {(z.mean - crown) / D:.2f}"))
     zp = paper_c5_heights(g)
     rows.append(("the paper's shoulder on this geometry", f"77 -> 69 kPa at z {zp[0]:.2f} -> {zp[1]:.2f} m "
