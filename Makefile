@@ -64,6 +64,7 @@ DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/runs/fig06_defa
                results/model_reading.md:docs/runs/model_reading.md:leakdem+model-reading \
                results/model_reading.csv:docs/runs/model_reading.csv:leakdem+model-reading \
                results/default/pfc_circles.md:docs/runs/pfc_circles.md:leakdem+pfc-circles+--folder+results/default \
+               results/crown_head/pfc_circles.md:docs/runs/pfc_circles_crown.md:leakdem+pfc-circles+--folder+results/crown_head \
                results/disjoint_seeds/claims.md:docs/runs/claims_disjoint_seeds.md:leakdem+claims+on+results/disjoint_seeds \
                results/claims_seeds.md:docs/runs/claims_seeds.md:leakdem+claims-compare \
                results/shoulder_defect/figures/figV1_settlement_by_defect.png:docs/runs/figV1_shoulder_defect.png:snakemake+-j2+--configfile+config/examples/shoulder_defect.yaml \

@@ -48,10 +48,12 @@ def claims_headline(src: Path) -> str:
 def run_record(src: Path) -> str:
     """The default run's wall time and machine, from its record's first bullet lines."""
     text = Path(src).read_text()
-    bullets = [ln for ln in text.splitlines() if ln.startswith("- ")][:4]
+    lines = text.splitlines()
+    measured = [ln for ln in lines if ln.startswith("Measured ")][:1]
+    bullets = [ln for ln in lines if ln.startswith("- ")][:3]
     if not bullets:
         raise ValueError(f"{src} has no record lines")
-    return "\n".join(bullets) + f"\n\n(from [`{src}`]({src}))"
+    return "\n".join(measured + [""] + bullets if measured else bullets) + f"\n\n(from [`{src}`]({src}))"
 
 
 BLOCKS = {"claims-headline": claims_headline, "run-record": run_record}
