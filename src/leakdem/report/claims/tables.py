@@ -77,6 +77,29 @@ def headline(claims) -> str:
     return text
 
 
+def _provenance_lines(study: Study | None) -> list[str]:
+    """Date, revisions and machines: of this table and of the artefacts it reads."""
+    import datetime
+    import json
+    import os
+    from ...io import git_revision, host_cpu
+    revs, cpus, digests = set(), set(), set()
+    for r in (study.runs if study is not None else []):
+        for x in study.replicates(r):
+            revs.add(str(x.attrs.get("git_revision", "unknown"))[:7])
+            digests.add(str(x.attrs.get("run_digest", "unknown")))
+            try:
+                cpus.add(json.loads(x.attrs.get("versions", "{}")).get("cpu", "unknown"))
+            except (TypeError, json.JSONDecodeError):
+                cpus.add("unknown")
+    lines = [f"- date: {datetime.date.today().isoformat()}",
+             f"- revision: {git_revision()[:7]} (this table)" + (f"; the artefacts computed at {', '.join(sorted(revs))} "
+                                                             f"(run digest {', '.join(sorted(digests))})" if revs else ""),
+             f"- machine: {os.cpu_count()} cores, {host_cpu()['cpu']} (this table)"
+             + (f"; the artefacts on {', '.join(sorted(cpus))}" if cpus else ""), ""]
+    return lines
+
+
 def summary_table(claims) -> str:
     """The one-screen summary: id, claim, paper, verdict, n and the intervals."""
     return markdown_table(claims, SUMMARY_COLUMNS)
@@ -233,7 +256,7 @@ def write_markdown(claims, path, title="Claims C1-C14", study: Study | None = No
     by_h: dict = {}
     for c in claims:
         by_h.setdefault(c.horizon, []).append(c)
-    parts = [f"# {title}", ""]
+    parts = [f"# {title}", ""] + _provenance_lines(study)
     if by_h:
         first_name, first_cs = next(iter(by_h.items()))
         t0 = first_cs[0].t_s
