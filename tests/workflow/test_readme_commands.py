@@ -62,6 +62,10 @@ keeps this list equal to what is parsed):
     leakdem info case2.h5 [--json]
     leakdem info ARTEFACT.h5
     leakdem info FILE
+    leakdem model-reading --variant "axis, onset flux (default)=results/default" --variant "axis, fixed head=results/axis_head" --variant "crown, fixed head=results/crown_head"
+    leakdem pfc-circles --folder results/default
+    leakdem pfc-circles --folder results/crown_head --label "crown reading, fixed head"
+    leakdem claims-compare --table seeds-1-5=results/default/claims.csv --table seeds-6-10=results/disjoint_seeds/claims.csv --out results/claims_seeds.md
     make test, make reproduce, make test PYTHON=python3.12, make reproduce CORES=8,
     make install, make install PYTHON=python3.13, make bench, make docs, make docs-figures,
     make docs-table
@@ -98,7 +102,7 @@ NOT_RUN = ("leakdem bed", "leakdem shear", "leakdem calibrate", "leakdem case  -
            "leakdem bench", "leakdem export", "leakdem sweep", "leakdem figures", "leakdem claims",
            "leakdem report", "leakdem convergence --config", "leakdem anchor ...", "pip ", ".venv/bin/pip", "git clone", "rm ",
            "cffconvert", "python benchmarks/", "leakdem case ...", "leakdem verify", "NUMBA_NUM_THREADS=",
-           "python docs/layered_column.py")
+           "python docs/layered_column.py", "leakdem model-reading", "leakdem pfc-circles", "leakdem claims-compare")
 
 
 def _blocks(lang, docs=None):
