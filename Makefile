@@ -78,7 +78,7 @@ docs-figures:
 	  else echo "docs-figures: $$src is missing (run '$$cmd'); $$dst left as it is" >&2; fi; \
 	done; \
 	if [ $$copied -eq 0 ]; then echo "docs-figures: nothing to copy: run 'make reproduce' first" >&2; exit 2; fi; \
-	$(VENV)/bin/python -m leakdem.report.headline README.md && echo "README.md: generated blocks refreshed"
+	$(VENV)/bin/python -m leakdem.report.headline README.md docs/manual/index.md && echo "README.md, docs/manual/index.md: generated blocks refreshed"
 
 # The manual's configuration table (docs/manual/configuration.md builds it from the schema
 # and config/config.yaml); printed after checking the schema against the package.

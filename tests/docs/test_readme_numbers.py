@@ -11,8 +11,9 @@ from leakdem.report.headline import END, refresh, stale_blocks
 REPO = Path(__file__).resolve().parents[2]
 
 
-def test_readme_blocks_are_current():
-    assert stale_blocks(REPO / "README.md") == [], "run make docs-figures to refresh the README's blocks"
+def test_readme_and_front_page_blocks_are_current():
+    for page in (REPO / "README.md", REPO / "docs/manual/index.md"):
+        assert stale_blocks(page) == [], f"run make docs-figures to refresh {page.name}'s blocks"
 
 
 def test_a_wrong_number_in_a_block_fails(tmp_path):

@@ -42,7 +42,7 @@ def claims_headline(src: Path) -> str:
         raise ValueError(f"{src}: no headline line in its summary")
     when = part[1].splitlines()[0].strip(" ()")
     prov = _provenance(text)
-    return (f"{head}\n\nRead {when}; from [`{src}`]({src})" + (f" ({prov})" if prov else "") + ".")
+    return f"{head}\n\nRead {when}; from `{src}`" + (f" ({prov})" if prov else "") + "."
 
 
 def run_record(src: Path) -> str:
@@ -53,7 +53,7 @@ def run_record(src: Path) -> str:
     bullets = [ln for ln in lines if ln.startswith("- ")][:3]
     if not bullets:
         raise ValueError(f"{src} has no record lines")
-    return "\n".join(measured + [""] + bullets if measured else bullets) + f"\n\n(from [`{src}`]({src}))"
+    return "\n".join(measured + [""] + bullets if measured else bullets) + f"\n\n(from `{src}`)"
 
 
 BLOCKS = {"claims-headline": claims_headline, "run-record": run_record}
@@ -67,10 +67,19 @@ def _blocks(text: str):
         yield m, end
 
 
+def _root(readme: Path) -> Path:
+    """The repository root the blocks' sources are named from: the README's folder, or
+    the one above a manual page that holds ``docs/``."""
+    for folder in (readme.parent, *readme.parents):
+        if (folder / "docs" / "runs").is_dir():
+            return folder
+    return readme.parent
+
+
 def refresh(readme: Path, root: Path | None = None) -> str:
-    """The README with every generated block rewritten from its source."""
+    """The README (or a manual page) with every generated block rewritten from its source."""
     readme = Path(readme)
-    root = readme.parent if root is None else Path(root)
+    root = _root(readme) if root is None else Path(root)
     text = readme.read_text()
     out, pos = [], 0
     for m, end in _blocks(text):
@@ -95,16 +104,18 @@ def stale_blocks(readme: Path, root: Path | None = None) -> list[str]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("readme", type=Path)
+    ap.add_argument("readme", type=Path, nargs="+", help="README.md and the manual pages with generated blocks")
     ap.add_argument("--check", action="store_true", help="write nothing; exit 1 when a block is stale")
     args = ap.parse_args(argv)
-    if args.check:
-        stale = stale_blocks(args.readme)
-        for name in stale:
-            print(f"{args.readme}: generated block {name} is stale (run make docs-figures)", file=sys.stderr)
-        return 1 if stale else 0
-    args.readme.write_text(refresh(args.readme))
-    return 0
+    stale_any = False
+    for path in args.readme:
+        if args.check:
+            for name in stale_blocks(path):
+                stale_any = True
+                print(f"{path}: generated block {name} is stale (run make docs-figures)", file=sys.stderr)
+        else:
+            path.write_text(refresh(path))
+    return 1 if stale_any else 0
 
 
 if __name__ == "__main__":  # pragma: no cover
