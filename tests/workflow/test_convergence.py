@@ -281,7 +281,7 @@ def test_runs_are_read_at_the_base_runs_calibrated_horizon(tmp_path):
 
 def test_a_run_cut_at_half_length_finds_the_whole_runs_horizon():
     # The study's half-length runs follow the same trajectory as the whole run on the same
-    # packing; with the same 1 s window (runs of 5 s or more) they find the same horizon.
+    # packing; with the same 1 s window (runs of 3 s or more) they find the same horizon.
     from leakdem.report.horizon import calibrated_time, smoothing_window
     rng = np.random.default_rng(3)
     t = np.arange(0.0, 12.0 + 1e-9, 0.1)

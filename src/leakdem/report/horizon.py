@@ -51,13 +51,13 @@ PAPER_SURGE_PA, PAPER_AFTER_PA = 76e3, 66e3         # GWL 4 m, paper Sec. 3.3.2 
 PAPER_FALL = 1.0 - PAPER_AFTER_PA / PAPER_SURGE_PA   # 0.1316
 # Moving-average window of the domain peak before its fall is read: the paper's curve
 # "declines with fluctuations"; a 1 s window (10 samples at the default 0.1 s output) keeps
-# the fall from being decided by one cell's force-chain flicker. Runs shorter than five
-# windows (5 s: the smoke profile's) use a tenth of their length, so the window cannot
-# flatten the surge; a run of 5 s or more keeps the full window, so a run cut short (the
-# convergence study's half-length runs) finds the same horizon as the whole run on the
-# same packing.
+# the fall from being decided by one cell's force-chain flicker. Runs shorter than three
+# windows (the smoke profile's 1.5 s) use a tenth of their length, so the window cannot
+# flatten the surge; a run of 3 s or more keeps the full window, so a run cut short (the
+# convergence study's half-length runs, the studies' runs to 1.25 x the default's horizon of
+# about 2 s) finds the same horizon as the whole run on the same packing.
 SMOOTH_S = 1.0
-FULL_WINDOW_RUN_S = 5.0 * SMOOTH_S
+FULL_WINDOW_RUN_S = 3.0 * SMOOTH_S
 
 
 def smoothing_window(t) -> float:
