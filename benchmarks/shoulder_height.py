@@ -33,7 +33,6 @@ from leakdem.report.horizon import calibrated_horizon
 from leakdem.report.study import Missing, Run
 
 FAR_FIELD_D = 3.0   # circles this many pipe diameters from the defect's vertical or farther: the far field
-PAPER_HEIGHTS_D = (1.0, 0.5)   # C5: z 2.5 -> 2.0 m over the crown at 1.5 m, D = 1 m
 
 
 def profile(run: Run, t: float) -> dict:
@@ -76,6 +75,17 @@ def default_runs(root: Path = Path("results/default")) -> list[Path]:
     return sorted(root.glob("cases/W0.15_gwl4_r*.h5")) + fine + sorted(root.glob("ladder/cases/anchor-*.h5"))
 
 
+def paper_heights_text(paths) -> str:
+    """C5's heights (z 2.5 -> 2.0 m of the paper's box) in D above the crown of the first
+    run's own geometry (leakdem.report.claims.stress.paper_c5_heights)."""
+    from leakdem.report.claims.stress import paper_c5_heights
+    g = Run(paths[0]).geometry()
+    D = float(g["pipe_diameter"])
+    crown = float(g["pipe_z"]) + 0.5 * D
+    z0, z1 = paper_c5_heights(g)
+    return f"{(z0 - crown) / D:.2f} D, then {(z1 - crown) / D:.2f} D above this geometry's crown."
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", nargs="*", type=Path, help="case artefacts (.h5); default: see the docstring")
@@ -90,7 +100,7 @@ def main(argv=None) -> int:
          "docstring). Heights in pipe diameters above the crown, of the shoulder window's largest circle "
          "value (the claims' reading), of its excess over the far field at the same height, and of its ratio "
          f"to it; the far field is every circle {FAR_FIELD_D:g} pipe diameters or more from the defect's vertical. The "
-         f"window's lowest row is the floor. The paper: {PAPER_HEIGHTS_D[0]:g} D, then {PAPER_HEIGHTS_D[1]:g} D.",
+         "window's lowest row is the floor. The paper: " + paper_heights_text(a.runs),
          "", "| run | scale | reading | t (scaled s) | shoulder max | at (D) | excess max | at (D) | ratio max | at (D) |",
          "|---|---|---|---|---|---|---|---|---|---|"]
     heights = {"max": [], "excess": [], "ratio": []}
