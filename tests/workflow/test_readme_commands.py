@@ -51,6 +51,7 @@ keeps this list equal to what is parsed):
     snakemake -j2 --configfile my-sweep.yaml sweep   (documented as failing)
     snakemake -j2 --configfile FILE --config overwrite=true
     snakemake -j1 results/default/bed.h5
+    snakemake -j2 results/disjoint_seeds/claims.csv --configfile config/studies/disjoint_seeds.yaml
     snakemake --unlock --configfile config/smoke.yaml
     snakemake --profile profiles/slurm --configfile config/paper.yaml
     snakemake --profile profiles/slurm sweep --configfile my-sweep.yaml
