@@ -81,3 +81,21 @@ def test_claims_compare_counts_the_agreeing_predictions(tmp_path):
     assert leakdem_cli.main(["-q", "claims-compare", "--table", f"one={tmp_path / 'a.csv'}",
                              "--table", f"two={tmp_path / 'b.csv'}", "--out", str(out)]) == 0
     assert "**2 of 3 predictions get the same verdict**" in out.read_text()
+
+
+def test_a_case_on_a_moved_pipe_is_read_around_that_pipe(tmp_path):
+    # A case artefact keeps its geometry under the config's scene section (a bed or a
+    # profile at the top): the run, the study and the claims' crown follow it.
+    import json
+    from leakdem.report.claims.core import geometry
+    from leakdem.report.study import Run, Study, artefact_geometry
+    p = fabricate.make_case(tmp_path / "W0.15_gwl4_r0.h5", "2", 0.15, 4.0, gwl_max=4.0)
+    with h5py.File(p, "r+") as f:
+        conf = json.loads(f.attrs["config_json"])
+        geom = dict(conf.pop("geometry"), pipe_z=0.3)
+        conf["scene"] = {"geometry": geom}
+        f.attrs["config_json"] = json.dumps(conf)
+    assert artefact_geometry(json.loads(h5py.File(p, "r").attrs["config_json"]))["pipe_z"] == 0.3
+    assert Run(p, ["2"]).geometry()["pipe_z"] == 0.3
+    g, crown = geometry(Study({"2": [p]}, None, None))
+    assert g["pipe_z"] == 0.3 and crown == pytest.approx(0.3 + 0.5 * fabricate.GEOM["pipe_diameter"])
