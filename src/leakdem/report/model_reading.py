@@ -56,13 +56,13 @@ class Variant:
         cases = sorted((self.folder / "cases").glob("*.h5"))
         if not cases:
             raise ConfigError("--variant", f"{label}={folder}", "a results folder with case artefacts in cases/")
-        by_key: dict = {}
+        # Each artefact names its case (the claims' series need the paper's names); a case
+        # sharing another's settings (case 6 = case 2) is read under the name it recorded.
+        self.cases: dict = {}
         for p in cases:
-            stem = p.stem.rsplit("_r", 1)[0]     # W0.15_gwl4_r3 -> W0.15_gwl4
-            by_key.setdefault(stem, []).append(p)
-        # Case names: Table 3's where the key is one of them (the claims' series need them).
-        names = {"W0.13_gwl4": "1", "W0.15_gwl4": "2", "W0.17_gwl4": "3", "W0.15_gwl0": "4", "W0.15_gwl3": "5"}
-        self.cases = {names.get(k, k): sorted(v, key=lambda q: int(q.stem.rsplit("_r", 1)[1])) for k, v in by_key.items()}
+            self.cases.setdefault(str(Run(p).attrs.get("case", p.stem)), []).append(p)
+        for paths in self.cases.values():
+            paths.sort(key=lambda q: Run(q).seed)
         if "2" not in self.cases:
             raise ConfigError("--variant", f"{label}={folder}", "a folder with the baseline (W0.15_gwl4_r*.h5)")
         bed = self.folder / "bed.h5"

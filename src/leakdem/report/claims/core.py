@@ -110,6 +110,7 @@ class Evaluation:
     peak_rule: str = DEFAULT_PEAK_RULE
     _reps: list = field(default=None, repr=False)
     _split: tuple = field(default=None, repr=False)
+    _darcy: str = field(default=None, repr=False)   # the reading's flow regime (registry.darcy_state)
 
     @property
     def t(self) -> float:
@@ -347,8 +348,9 @@ def combine(parts: list[Judgement], reason: str = "") -> Judgement:
         undecided = [j.packings_to_decide for j in parts if j.verdict == NOT_MEASURABLE]
         need = None if any(k is None for k in undecided) else max(undecided)
     text = reason or "; ".join(j.reason for j in parts)
-    return Judgement(v, text, need, parts[0].estimate if parts else math.nan,
-                     parts[0].interval if parts else Judgement(v, "").interval)
+    if not parts:
+        return Judgement(v, text, need)
+    return Judgement(v, text, need, parts[0].estimate, parts[0].interval)
 
 
 def _iv(iv, scale: float, digits: int, unit: str, sign: bool = False) -> str:

@@ -240,7 +240,9 @@ def judge(fn, template: Claim, study: Study, ev: Evaluation | None) -> Claim:
             else:
                 c.packings_to_decide = "no number would decide (the reason is in ours)"
         if ev is not None and template.id not in TIMELESS:
-            c.darcy = darcy_state(study, ev)
+            if ev._darcy is None:  # one reading time, one state: not once per claim
+                ev._darcy = darcy_state(study, ev)
+            c.darcy = ev._darcy
     except NotApplicable as exc:
         c.ours, c.verdict = f"not applicable: {exc}", "not applicable"
         c.verdict_old = c.verdict

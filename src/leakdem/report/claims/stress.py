@@ -181,6 +181,15 @@ def c4(ev: Evaluation):
 
 
 def _c5_readings(run: Run, t_h: float, g: dict) -> dict:
+    """The higher shoulder at 1/3, 2/3 of ``t_h`` and at it; read once per run and horizon
+    (C5, C5z, their per-packing orderings and the studies all ask for it)."""
+    key = ("c5_readings", float(t_h), tuple(sorted(g.items())))
+    if key not in run._cache:
+        run._cache[key] = _read_c5(run, t_h, g)
+    return run._cache[key]
+
+
+def _read_c5(run: Run, t_h: float, g: dict) -> dict:
     D = float(g["pipe_diameter"])
     vals = {}
     for lab, f in (("1/3", 1 / 3), ("2/3", 2 / 3), ("horizon", 1.0)):
