@@ -36,9 +36,10 @@ leakage:
   time_scaling: beverloo
   # Every case runs on the same five packings (bed seeds 1-5), so a change between two cases
   # is read per packing. The first runs the whole paper-steps duration; the others stop at
-  # 4.5 s, past 1.25 x the calibrated horizon, the latest reading the claims take.
+  # 3.5 s: past 1.25 x the calibrated horizon (2.06 s -> 2.58 s), the latest reading the
+  # claims take, and half the horizon's 1 s moving average beyond it (3.08 s).
   replicates: 5
-  replicate_duration: 4.5   # s
+  replicate_duration: 3.5   # s
 
 shear:
   normal_stresses: [50000.0, 100000.0, 150000.0, 200000.0]   # Pa
@@ -92,14 +93,22 @@ convergence:
   duration_fraction: 0.5
 
 # The particle-size ladder (`snakemake -j2 ladder`, not part of the default target): case
-# 2 at every rung on packings of its own, each run 32 paper seconds (past every rung's own
-# calibrated horizon); the rung at this profile's scale reuses the default run's case 2.
+# 2 at every rung on packings of its own, each run 23 paper seconds (about twice the
+# calibrated horizon) or 3 scaled seconds where that is longer (the horizon's full smoothing
+# window); the rung at this profile's scale reuses the default run's cases (their
+# realisations last 3.5 s = 18.2 paper s, past every reading). The change ladder (`snakemake -j2 change_ladder`)
+# runs the other cases on the same packings at the cheap rungs, so that each change the
+# claims judge has its own discretisation error.
 ladder:
   case: "2"
-  particle_scale: [5.0, 4.0, 3.0, 2.5, 2.0, 1.5]
+  # Rungs down to 2.5 (an hour on two cores with the change ladder); finer rungs, 2 and 1.5
+  # (about 1.7 CPU h a packing at 1.5), carry the line nearer to 1 when added here.
+  particle_scale: [5.0, 4.0, 3.0, 2.5]
   replicates: 3
-  rung_replicates: {"3": 4, "1.5": 2}   # scale 3: the default run's four; 1.5: two packings (about 1.7 CPU h each)
-  paper_duration: 32.0          # paper s = scaled s x particle_scale^1.5
+  rung_replicates: {"5": 5, "4": 5, "3": 5}   # scale 3: the default run's five packings
+  paper_duration: 23.0          # paper s = scaled s x particle_scale^1.5
+  change_cases: ["1", "3", "4", "5"]
+  change_particle_scale: [5.0, 4.0, 3.0, 2.5]
   anchor_particle_scale: 1.0    # the anchor (target `anchor`): case 2 at the paper's disks, first packing
   anchor_paper_duration: 4.0    # paper s
   anchor_checkpoint_interval: 0.25   # scaled s between its checkpoints (about 12,000 steps at scale 1)

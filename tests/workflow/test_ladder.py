@@ -11,7 +11,7 @@ from snakemake.utils import validate
 from conftest import REPO, job_counts, run_snakemake
 from leakdem.errors import ConfigError
 from leakdem.report.ladder import (LadderConfig, extrapolate, fit_time_exponent, plan_anchor, plan_ladder,
-                                   rung_stats, BEVERLOO_EXPONENT)
+                                   rung_stats, BEVERLOO_EXPONENT, MIN_RUN_S)
 
 
 def _run(scale, alpha, rate=1000.0, jitter=1.0, jammed=False):
@@ -104,7 +104,8 @@ def test_the_plan_gives_every_rung_its_packings_and_the_paper_duration():
     from leakdem.config import RunConfig
     for v in plan.values():
         run = RunConfig.from_dict(v.config)
-        assert run.duration() == pytest.approx(20.0 / v.value ** BEVERLOO_EXPONENT)
+        # the paper duration, or the horizon's full smoothing window where that is longer
+        assert run.duration() == pytest.approx(max(20.0 / v.value ** BEVERLOO_EXPONENT, MIN_RUN_S))
         assert v.config["bed"]["seed"] == cfg["bed"]["seed"] + v.replicate
         assert list(v.config["cases"]) == ["2"]
 
@@ -142,7 +143,8 @@ def test_the_anchor_is_the_ladders_case_at_the_paper_disks_checkpointed_often():
 
 def test_the_anchor_target_runs_its_own_bed_and_case_after_the_ladder(workflow_copy):
     counts = job_counts(run_snakemake(workflow_copy, "-n", "anchor", "--quiet", "rules").stdout)
-    assert counts["anchor"] == 1 and counts["ladder_case"] == 15 and counts["ladder_bed"] == 15
+    # the rungs' own runs (5 and 4 with five packings, 2.5 with three) and the anchor
+    assert counts["anchor"] == 1 and counts["ladder_case"] == 14 and counts["ladder_bed"] == 14
 
 
 def test_a_dry_case_cannot_be_laddered():
@@ -160,10 +162,10 @@ def test_power_time_scaling_divides_by_the_configured_exponent():
 def test_the_ladder_target_plans_its_own_runs_and_reuses_the_profiles(workflow_copy):
     out = run_snakemake(workflow_copy, "-n", "ladder", "--quiet", "rules").stdout
     counts = job_counts(out)
-    # scales 5, 4, 2.5, 2 with 3 packings and 1.5 with 2; scale 3 is the default run's case 2
-    assert counts["ladder_case"] == 14
-    assert counts["ladder_bed"] == 14
-    assert counts["case"] == 4
+    # scales 5 and 4 with five packings, 2.5 with three; scale 3 is the default run's case 2
+    assert counts["ladder_case"] == 13
+    assert counts["ladder_bed"] == 13
+    assert counts["case"] == 5
     assert counts["ladder"] == 1
 
 

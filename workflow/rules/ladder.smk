@@ -7,18 +7,22 @@
 # e.g. `snakemake -j2 results/default/ladder/cases/s2-r0.h5`.
 # Not part of the default target: the fine rungs cost hours on two cores (ladder.md).
 
-from leakdem.report.ladder import LadderConfig, plan_anchor, plan_ladder
+from leakdem.report.ladder import LadderConfig, plan_anchor, plan_change_ladder, plan_ladder
 
 LAD = f"{R}/ladder"
 LAD_STUDY = LadderConfig.from_dict(config["ladder"])
 try:
     LAD_PLAN = plan_ladder(config, LAD_STUDY)
     ANCHOR_PLAN = plan_anchor(config, LAD_STUDY)
+    CHANGE_PLAN = plan_change_ladder(config, LAD_STUDY)
     LAD_ERROR = ""
 except ConfigError as exc:
-    LAD_PLAN, ANCHOR_PLAN, LAD_ERROR = {}, {}, str(exc)
-# Every run the ladder's bed and case rules make: the rungs and the anchor.
-LAD_ALL = {**LAD_PLAN, **ANCHOR_PLAN}
+    LAD_PLAN, ANCHOR_PLAN, CHANGE_PLAN, LAD_ERROR = {}, {}, {}, str(exc)
+# Every run the ladder's bed and case rules make: the rungs, the anchor and the change
+# ladder's other cases (each on the bed of the rung's run on the same packing).
+LAD_ALL = {**LAD_PLAN, **ANCHOR_PLAN, **{n: v for n, (v, _, _) in CHANGE_PLAN.items()}}
+LAD_CASE = {**{n: LAD_STUDY.case for n in {**LAD_PLAN, **ANCHOR_PLAN}}, **{n: c for n, (_, c, _) in CHANGE_PLAN.items()}}
+LAD_BED = {**{n: n for n in {**LAD_PLAN, **ANCHOR_PLAN}}, **{n: b for n, (_, _, b) in CHANGE_PLAN.items()}}
 for _v in LAD_ALL.values() if not (LAD_ERROR or DRY_RUN) else ():
     _write_effective_config(f"{LAD}/configs/{_v.name}.yaml", _v.config)
 
@@ -27,7 +31,7 @@ def _ladder_reused(name):
     """The profile's own artefact of this run, where the profile runs the same case at the
     same scale with at least this many packings; else None."""
     v = LAD_ALL[name]
-    case = LAD_STUDY.case
+    case = LAD_CASE[name]
     if not math.isclose(v.value, float(config["particles"]["particle_scale"])) or case not in CASE_KEYS:
         return None
     keys = CASE_KEYS[case]
@@ -36,6 +40,10 @@ def _ladder_reused(name):
 
 LAD_RUNS = {n: (_ladder_reused(n) or f"{LAD}/cases/{n}.h5") for n in LAD_PLAN}
 LAD_OWN = [n for n in LAD_ALL if _ladder_reused(n) is None]
+# The change ladder reads the ladder's runs of its rungs beside its own.
+CHANGE_SCALES = [float(s) for s in LAD_STUDY.change_particle_scale]
+CHANGE_RUNS = {**{n: p for n, p in LAD_RUNS.items() if any(math.isclose(LAD_ALL[n].value, s) for s in CHANGE_SCALES)},
+               **{n: (_ladder_reused(n) or f"{LAD}/cases/{n}.h5") for n in CHANGE_PLAN}}
 
 wildcard_constraints:
     rung="|".join(re.escape(n) for n in LAD_OWN) or "no-run",
@@ -73,7 +81,7 @@ rule ladder_bed:
 
 rule ladder_case:
     input:
-        bed=f"{LAD}/beds/{{rung}}.h5",
+        bed=lambda wc: f"{LAD}/beds/{LAD_BED[wc.rung]}.h5",
         **CALIBRATION_INPUT,
         **LAYER_CALIBRATION_INPUT,
     output:
@@ -81,7 +89,7 @@ rule ladder_case:
     params:
         config=lad_config,
         calibration=CALIBRATION_ARG + LAYER_CALIBRATION_ARG,
-        case=LAD_STUDY.case,
+        case=lambda wc: LAD_CASE[wc.rung],
         work=lambda wc: f"{LAD}/work/{wc.rung}",
         settings=lambda wc: LAD_ALL[wc.rung].settings,
     # One core per run: two runs share the two cores, and the cost is a single-core figure.
@@ -108,6 +116,10 @@ if LAD_ERROR:
         run:
             raise ValueError(f"bad input: {LAD_ERROR}")
 
+    rule change_ladder:
+        run:
+            raise ValueError(f"bad input: {LAD_ERROR}")
+
 else:
 
     rule ladder:
@@ -130,6 +142,29 @@ else:
         shell:
             "MPLBACKEND=Agg leakdem ladder --config {params.config} {params.runs} --out-dir {LAD}"
             " --benchmark-dir {LAD}/benchmarks " + CALIBRATION_ARG + " > {log} 2>&1"
+
+    # The change ladder (`snakemake -j2 change_ladder`): ladder.change_cases beside the ladder's
+    # case at the rungs ladder.change_particle_scale, on the same packings; every change the
+    # claims judge is read per packing at each rung's own calibrated horizon and carried to
+    # scale 1, its deviation at the profile's scale written as change_discretisation.csv.
+    rule change_ladder:
+        input:
+            runs=list(CHANGE_RUNS.values()),
+            **CALIBRATION_INPUT,
+        output:
+            csv=f"{LAD}/change/change_ladder.csv",
+            md=f"{LAD}/change/change_ladder.md",
+            disc=f"{LAD}/change/change_discretisation.csv",
+        params:
+            config=CFG,
+            runs=" ".join(f"--run {n}={p}" for n, p in CHANGE_RUNS.items()),
+            settings=json.dumps({k: v for k, v in LAD_STUDY.to_dict().items() if not k.startswith("anchor_")},
+                                sort_keys=True),
+        log:
+            f"{LAD}/logs/change_ladder.log",
+        shell:
+            "MPLBACKEND=Agg leakdem change-ladder --config {params.config} {params.runs} --out-dir {LAD}/change"
+            " > {log} 2>&1"
 
     # The anchor (`snakemake -j2 anchor`): the case at ladder.anchor_particle_scale against the
     # ladder's prediction at every paper time. Hours at scale 1: its checkpoints (every

@@ -30,16 +30,24 @@ rule figures:
 # docs/runs/discretisation.csv (its source column names the ladder that measured it; claims.md
 # says which table it used). They are not an input, so asking for the claims never starts the
 # ladder's hours of runs (rerun the claims after it: --forcerun claims).
+# The change ladder's table (`snakemake -j2 change_ladder`: each change's own error) is read
+# the same way, beside it.
 CLAIMS_DISCRETISATION = f"{R}/ladder/discretisation.csv"
 SHIPPED_DISCRETISATION = "docs/runs/discretisation.csv"
+CLAIMS_CHANGE_DISCRETISATION = f"{R}/ladder/change/change_discretisation.csv"
+SHIPPED_CHANGE_DISCRETISATION = "docs/runs/change_discretisation.csv"
 PEAK_LOCATION = f"{R}/peak_location.md"
 
 
 def claims_discretisation(wc):
-    for path in (CLAIMS_DISCRETISATION, SHIPPED_DISCRETISATION):
-        if os.path.exists(path):
-            return f"--discretisation {path}"
-    return ""
+    args = []
+    for own, shipped in ((CLAIMS_DISCRETISATION, SHIPPED_DISCRETISATION),
+                         (CLAIMS_CHANGE_DISCRETISATION, SHIPPED_CHANGE_DISCRETISATION)):
+        for path in (own, shipped):
+            if os.path.exists(path):
+                args.append(f"--discretisation {path}")
+                break
+    return " ".join(args)
 
 
 rule claims:

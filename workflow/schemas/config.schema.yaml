@@ -937,6 +937,18 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 0.25
+      change_cases:
+        description: 'cases run beside ladder.case on the same packings at the rungs change_particle_scale
+          (target `change_ladder`): each change between two cases the claims judge is read per packing at
+          every rung and carried to scale 1, so its own discretisation error replaces none borrowed'
+        type: array
+        items: {type: string}
+        default: []
+      change_particle_scale:
+        description: the rungs of particle_scale the change ladder runs (at least two when change_cases is set)
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        default: []
   description:
     description: free text describing the profile, copied into the report
     type: string

@@ -58,7 +58,7 @@ def cmd_claims(args) -> int:
                                  write_peak_location)
     from ..report.study import Missing
     study = _study(args)
-    disc = Discretisation.from_csv(args.discretisation) if args.discretisation else Discretisation()
+    disc = Discretisation.from_csvs(args.discretisation) if args.discretisation else Discretisation()
     claims = evaluate(study, disc=disc, peak_rule=args.peak_rule)
     write_csv(claims, args.csv)
     if args.md:
@@ -124,11 +124,12 @@ def add_report_parsers(subparsers):
     c.add_argument("--plot", type=Path, help="also draw each claim's value against the evaluation horizon (.png)")
     c.add_argument("--peak-location", type=Path,
                    help="also write where the peak vertical stress lies, by zone and over time (.md)")
-    c.add_argument("--discretisation", type=Path, metavar="FILE",
+    c.add_argument("--discretisation", type=Path, metavar="FILE", action="append", default=[],
                    help="discretisation errors from the particle-size ladder (.csv: quantity,rel_error,source; "
-                        "quantities max_settlement, pit_width, removed_mass, peak_szz, shoulder_szz, R_H, R_V, "
-                        "delta_HV, horizon; rel_error relative, 0.05 for 5 %%); without it the discretisation "
-                        "error is stated as unmeasured")
+                        "quantities max_settlement, pit_width, removed_mass, peak_szz, peak_surge, shoulder_szz, "
+                        "R_H, R_V, delta_HV, horizon, or change:<quantity>:<case a>/<case b> from the change "
+                        "ladder; rel_error relative, 0.05 for 5 %%); repeat for several tables; without one the "
+                        "discretisation error is stated as unmeasured")
     c.add_argument("--peak-rule", choices=("above_pipe", "domain"), default="above_pipe",
                    help="the peak stress that fixes the calibrated horizon and is judged by C9, C12: above_pipe "
                         "(default: measurement circles above the pipe, the paper's Figures 9, 14, 17) or domain "

@@ -38,7 +38,7 @@ from ..config import section_from_dict
 from ..errors import ConfigError
 from .convergence import Variant, add_study_arguments, parse_runs
 
-__all__ = ["LadderConfig", "plan_ladder", "plan_anchor", "anchor_name", "read_ladder_run", "fit_time_exponent", "extrapolate",
+__all__ = ["LadderConfig", "plan_ladder", "plan_change_ladder", "change_run_name", "MIN_RUN_S", "plan_anchor", "anchor_name", "read_ladder_run", "fit_time_exponent", "extrapolate",
            "summarise_ladder", "write_ladder", "QUANTITIES", "BEVERLOO_EXPONENT"]
 
 BEVERLOO_EXPONENT = 1.5
@@ -69,7 +69,10 @@ class LadderConfig:
     paper_duration : length of every run in paper seconds (scaled time x s^1.5);
     anchor_particle_scale, anchor_paper_duration, anchor_checkpoint_interval : the anchor
     (target ``anchor``), the case on the first packing at the paper's disks, its length
-    in paper seconds and the scaled seconds between its checkpoints.
+    in paper seconds and the scaled seconds between its checkpoints; change_cases,
+    change_particle_scale : the cases run beside ``case`` on the same packings at these
+    rungs (target ``change_ladder``), so that a change between two cases is carried to
+    scale 1 as the ladder carries the baseline's values.
     """
 
     case: str = "2"
@@ -80,6 +83,8 @@ class LadderConfig:
     anchor_particle_scale: float = 1.0
     anchor_paper_duration: float = 4.0
     anchor_checkpoint_interval: float = 0.25
+    change_cases: tuple = ()
+    change_particle_scale: tuple = ()
 
     def __post_init__(self):
         scales = self.particle_scale
@@ -100,6 +105,19 @@ class LadderConfig:
                 raise ConfigError(f"ladder.rung_replicates.{key}", n, "an integer >= 1")
         if isinstance(self.paper_duration, bool) or not self.paper_duration > 0:
             raise ConfigError("ladder.paper_duration", self.paper_duration, "paper seconds > 0")
+        cases = self.change_cases
+        if not isinstance(cases, (tuple, list)) or any(not isinstance(c, str) or c == self.case for c in cases):
+            raise ConfigError("ladder.change_cases", list(cases) if isinstance(cases, (tuple, list)) else cases,
+                              f"a list of case names (strings) other than ladder.case {self.case!r}")
+        rungs = self.change_particle_scale
+        if not isinstance(rungs, (tuple, list)) or any(
+                isinstance(v, bool) or not isinstance(v, (int, float)) or not any(math.isclose(v, u) for u in scales)
+                for v in rungs):
+            raise ConfigError("ladder.change_particle_scale", list(rungs) if isinstance(rungs, (tuple, list)) else rungs,
+                              f"rungs of ladder.particle_scale {list(scales)}")
+        if cases and len(set(rungs)) < 2:
+            raise ConfigError("ladder.change_particle_scale", list(rungs),
+                              "at least two rungs when ladder.change_cases is set (a change is carried by a line in s)")
         for key, what in (("anchor_particle_scale", "a particle scale > 0"),
                           ("anchor_paper_duration", "paper seconds > 0"),
                           ("anchor_checkpoint_interval", "scaled seconds > 0")):
@@ -112,6 +130,8 @@ class LadderConfig:
         data = dict(data or {})
         if "case" in data and not isinstance(data["case"], str):
             data["case"] = str(data["case"])
+        if isinstance(data.get("change_cases"), (list, tuple)):
+            data["change_cases"] = [str(c) for c in data["change_cases"]]
         if isinstance(data.get("rung_replicates"), dict):
             data["rung_replicates"] = {str(k): v for k, v in data["rung_replicates"].items()}
         return section_from_dict(cls, data, "ladder")
@@ -139,7 +159,7 @@ def plan_anchor(config: dict, lad: LadderConfig) -> dict[str, Variant]:
     ``anchor_particle_scale``, lasting ``anchor_paper_duration`` paper seconds, with a
     checkpoint every ``anchor_checkpoint_interval`` scaled seconds (a run of hours that
     resumes across stops)."""
-    base = _case_base(config, lad)
+    base = _case_base(config, lad.case, "ladder.case")
     base["leakage"]["checkpoint_interval"] = float(lad.anchor_checkpoint_interval)
     name = anchor_name(lad)
     return {name: _variant(base, name, lad.anchor_particle_scale, 0, lad.anchor_paper_duration, config)}
@@ -149,35 +169,66 @@ def plan_ladder(config: dict, lad: LadderConfig) -> dict[str, Variant]:
     """Every run of the ladder by name (``s<scale>-r<k>``): the profile's config with the
     one case, the rung's particle scale, bed seed ``bed.seed + k`` and a duration of
     ``paper_duration`` paper seconds (``leakage.duration`` set so that the run lasts
-    paper_duration / s^1.5 scaled seconds under any time scaling of the profile)."""
-    base = _case_base(config, lad)
-    return {f"s{rung_label(s)}-r{k}": _variant(base, f"s{rung_label(s)}-r{k}", s, k, lad.paper_duration, config)
+    paper_duration / s^1.5 scaled seconds under any time scaling of the profile), or
+    ``MIN_RUN_S`` where that is longer."""
+    base = _case_base(config, lad.case, "ladder.case")
+    return {f"s{rung_label(s)}-r{k}": _variant(base, f"s{rung_label(s)}-r{k}", s, k, lad.paper_duration, config,
+                                                MIN_RUN_S)
             for s in lad.particle_scale for k in range(lad.packings(s))}
 
 
-def _case_base(config: dict, lad: LadderConfig) -> dict:
-    """The profile's config with the ladder's one case, one replicate and no sweep."""
-    if lad.case not in config["cases"]:
-        raise ConfigError("ladder.case", lad.case, f"one of the configured cases {sorted(config['cases'])}")
-    if config["cases"][lad.case]["gwl"] <= 0:
-        raise ConfigError("ladder.case", lad.case, "a case with water (gwl > 0)")
+def change_run_name(case: str, scale: float, k: int) -> str:
+    return f"c{case}-s{rung_label(scale)}-r{k}"
+
+
+def plan_change_ladder(config: dict, lad: LadderConfig) -> dict[str, tuple[Variant, str, str]]:
+    """The runs of the change ladder by name (``c<case>-s<scale>-r<k>``), each with its case
+    and the ladder run whose bed it shares (``s<scale>-r<k>``): every ``change_cases`` case
+    at every ``change_particle_scale`` rung on that rung's packings, as long as the ladder's
+    run on the same packing, so that a change is paired packing by packing and every case
+    of a rung is read with the same smoothing."""
+    out = {}
+    for case in lad.change_cases:
+        base = _case_base(config, case, "ladder.change_cases", water=False)
+        for s in lad.change_particle_scale:
+            for k in range(lad.packings(s)):
+                name = change_run_name(case, s, k)
+                out[name] = (_variant(base, name, s, k, lad.paper_duration, config, MIN_RUN_S), case,
+                             f"s{rung_label(s)}-r{k}")
+    return out
+
+
+# The shortest rung run (scaled s): the horizon's full moving-average window needs three
+# windows of run (leakage.report.horizon.FULL_WINDOW_RUN_S); a shorter run would be smoothed
+# with a tenth of its length, so its rung would be read with another window than the others.
+MIN_RUN_S = 3.0
+
+
+def _case_base(config: dict, case: str, key: str, water: bool = True) -> dict:
+    """The profile's config with one case, one replicate and no sweep."""
+    if case not in config["cases"]:
+        raise ConfigError(key, case, f"one of the configured cases {sorted(config['cases'])}")
+    if water and config["cases"][case]["gwl"] <= 0:
+        raise ConfigError(key, case, "a case with water (gwl > 0)")
     base = copy.deepcopy(config)
-    base["cases"] = {lad.case: {k: v for k, v in config["cases"][lad.case].items() if k != "replicates"}}
+    base["cases"] = {case: {k: v for k, v in config["cases"][case].items() if k != "replicates"}}
     base["leakage"] = dict(base["leakage"], replicates=1)
     base["sweep"] = {}
     return base
 
 
-def _variant(base: dict, name: str, scale: float, k: int, paper_duration: float, config: dict) -> Variant:
+def _variant(base: dict, name: str, scale: float, k: int, paper_duration: float, config: dict,
+             min_scaled_s: float = 0.0) -> Variant:
     """One run: ``base`` at particle scale ``scale`` on packing k (bed seed bed.seed + k),
-    lasting ``paper_duration`` paper seconds."""
+    lasting ``paper_duration`` paper seconds (at least ``min_scaled_s`` scaled seconds)."""
     from ..config import RunConfig
     cfg = copy.deepcopy(base)
     cfg["particles"] = dict(cfg["particles"], particle_scale=float(scale))
     cfg["bed"] = dict(cfg["bed"], seed=int(config["bed"]["seed"]) + k)
     cfg["leakage"]["duration"] = 0.0
     run = RunConfig.from_dict(cfg)
-    cfg["leakage"]["duration"] = paper_duration / float(scale) ** BEVERLOO_EXPONENT * run.time_factor()
+    cfg["leakage"]["duration"] = max(paper_duration / float(scale) ** BEVERLOO_EXPONENT, min_scaled_s) \
+        * run.time_factor()
     return Variant(name, "particle_scale", float(scale), cfg, replicate=k, own_bed=True)
 
 

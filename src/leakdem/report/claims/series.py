@@ -16,10 +16,11 @@ import numpy as np
 
 from ..horizon import smoothing_window
 from ..study import Missing
+from .uncertainty import case_label
 from .core import (Evaluation, change_stats, combine, fraction_stats, judged, kpa, merge_stats, monotone, pct,
                    peak_at, peak_surge, retention, settlement, value_stats)
 from .ensemble import NOT_MEASURABLE, NOT_REPRODUCED, REPRODUCED, Interval, Judgement, judge_fraction, \
-    judge_trend, judge_value
+    judge_trend, judge_value, widen
 
 PAPER_C7 = 0.32                       # S(17 cm) / S(13 cm) - 1, Sec. 3.3.1
 PAPER_C11 = (0.542, 0.168)            # S(GWL 4) vs GWL 0 and vs GWL 3, Sec. 3.3.2
@@ -48,8 +49,8 @@ def _gwl_triplet(study):
 # A change's discretisation error is its own (the ladder's rungs run on the pairs); until
 # the ladder has run a pair it is unmeasured, not borrowed from the baseline's absolute error
 # (a bias both cases share cancels in their ratio).
-def _change_disc(ev: Evaluation, quantity: str) -> float | None:
-    return ev.disc.get(f"change:{quantity}")
+def _change_disc(ev: Evaluation, quantity: str, a, b) -> float | None:
+    return ev.disc.change(quantity, case_label(a.W, a.gwl), case_label(b.W, b.gwl))
 
 
 def _pct_iv(iv) -> str:
@@ -66,7 +67,7 @@ def c7(ev: Evaluation):
     runs = _two_W(ev.study)
     lo, hi = runs[0], runs[-1]
     pc = ev.paired(settlement, hi, lo)
-    j = judge_trend(pc, PAPER_C7, _change_disc(ev, "max_settlement"))
+    j = judge_trend(pc, PAPER_C7, _change_disc(ev, "max_settlement", hi, lo))
     s_lo, s_hi = ev.values(settlement, lo), ev.values(settlement, hi)
     ours = (f"S(W={100 * hi.W:.0f} cm) = {s_hi.mean:.3g} m, S(W={100 * lo.W:.0f} cm) = {s_lo.mean:.3g} m (means); "
             + _trend_line("paired change", pc, j))
@@ -124,7 +125,11 @@ def c9(ev: Evaluation):
     # realisation of the baseline scatters (its prediction interval about its mean, relative).
     pc = ev.paired(surge_, runs[-1], runs[0])
     eb = ev.values(surge_, b)
+    # The change's own discretisation error (the change ladder), on r = a / b - 1 as |1 + r| x it.
+    e_s = _change_disc(ev, "peak_surge", runs[-1], runs[0])
     ci = pc.change.ci()
+    if ci.measured and e_s is not None:
+        ci = widen(ci, absolute=e_s * abs(1.0 + pc.change.mean)).interval
     noise = eb.pi().half / abs(eb.mean) if eb.n >= 2 and eb.mean else math.nan
     if not (ci.measured and math.isfinite(noise)):
         j_s = Judgement(NOT_MEASURABLE, f"surge change or the baseline's scatter unmeasured ({pc.change.note()})")
@@ -177,7 +182,7 @@ def c11(ev: Evaluation):
     parts, stats, lines = [], [], []
     for other, paper in ((dry, PAPER_C11[0]), (mid, PAPER_C11[1])):
         pc = ev.paired(settlement, top, other)
-        j = judge_trend(pc, paper, _change_disc(ev, "max_settlement"))
+        j = judge_trend(pc, paper, _change_disc(ev, "max_settlement", top, other))
         parts.append(j)
         stats.append(change_stats(pc, j, f"vs GWL {other.gwl:g} m"))
         lines.append(_trend_line(f"S(GWL {top.gwl:g} m) vs GWL {other.gwl:g} m", pc, j))
@@ -200,11 +205,16 @@ def c12(ev: Evaluation):
     k, n, left = ev.per_packing([top, mid, dry], ordered)
     parts = [judge_fraction(k, n)]
     stats = [fraction_stats(k, n, left, parts[0], "declining, ordered by GWL")]
-    disc = ev.disc.get("peak_szz")
+    # A case's value at scale 1 is the baseline's times the case's ratio to it: the baseline's
+    # error (the ladder) and the ratio's (the change ladder) in quadrature; the ratio's alone
+    # is unmeasured without a change ladder, and the baseline's stands.
+    base_disc = ev.disc.get("peak_szz")
     lines = []
     for r, (ps, pf) in zip((mid, dry), PAPER_C12[1:]):
-        for name, q, paper in (("surge", surge_, ps), ("later", final_, pf)):
+        for name, q, paper, ratio_q in (("surge", surge_, ps, "peak_surge"), ("later", final_, pf, "peak_szz")):
             ens = ev.values(q, r)
+            e_ratio = _change_disc(ev, ratio_q, r, top)
+            disc = base_disc if e_ratio is None or base_disc is None else math.hypot(base_disc, e_ratio)
             jv = judge_value(ens, paper, disc)
             parts.append(jv)
             stats.append(value_stats(ens, jv, 1e-3, "kPa", 1, f"GWL {r.gwl:g} m {name}"))
@@ -216,8 +226,11 @@ def c12(ev: Evaluation):
             f"horizon, the anchor line); " + "; ".join(lines) + f"; peak: {rule}; each declines and surges and falls "
             f"ordered by GWL on {k} of {n} packings")
     return judged(ours, j, merge_stats(*stats), ev.values(final_, mid).mean, math.nan, PAPER_C12[1][1],
-                  uncertainty="the paper's GWL 3 and 0 m values against our 90 % prediction intervals (with "
-                              + ev.disc.note("peak_szz") + "); the ordering per packing")
+                  uncertainty="the paper's GWL 3 and 0 m values against our 90 % prediction intervals (with the "
+                              "baseline's " + ev.disc.note("peak_szz") + ", and each ratio to the baseline's "
+                              + ("from the change ladder" if ev.disc.change("peak_szz", case_label(mid.W, mid.gwl),
+                                                                            case_label(top.W, top.gwl)) is not None
+                                 else "unmeasured") + "); the ordering per packing")
 
 
 def c13(ev: Evaluation):
@@ -227,7 +240,7 @@ def c13(ev: Evaluation):
     for idx, name, q, paper in ((2, "R_V", "R_V", PAPER_C13[0]), (1, "R_H", "R_H", PAPER_C13[1]),
                                 (3, "Delta_HV", "delta_HV", PAPER_C13[2])):
         pc = ev.paired(lambda r, t, idx=idx: retention(r, t)[idx], top, dry)
-        j = judge_trend(pc, paper, _change_disc(ev, q))
+        j = judge_trend(pc, paper, _change_disc(ev, q, top, dry))
         parts.append(j)
         stats.append(change_stats(pc, j, name))
         lines.append(_trend_line(name, pc, j))

@@ -272,12 +272,12 @@ def write_markdown(claims, path, title="Claims C1-C14", study: Study | None = No
               "*predictions* are counted; *anchors* (C1, the calibration's target; H, the number that fixes the "
               "calibrated horizon) and the *sanity check* (C3) are stated, never counted.", "",
               UNCERTAINTY_NOTE + " Discretisation: " + ("; ".join(f"{q} {100 * e:.1f} %" for q, e in disc.rel.items())
-                                                        + f" ({disc.path})" if disc is not None and disc.rel
+                                                        + f" ({disc.shown()})" if disc is not None and disc.rel
                                                         else "unmeasured (no --discretisation table)") + ".",
               ""]
     if disc is not None and disc.source:
         src = sorted(set(disc.source.values()))
-        parts += [f"Discretisation table used: `{disc.path}` ({'; '.join(src)}).", ""]
+        parts += [f"Discretisation tables used: `{disc.shown()}` ({'; '.join(src)}).", ""]
     hz = {}
     if study is not None:
         parts += _horizon_lines(study, peak_rule, disc)

@@ -29,14 +29,21 @@ from pathlib import Path
 
 from ...errors import ConfigError
 
-__all__ = ["QUANTITIES", "Discretisation", "Band", "single", "change"]
+__all__ = ["QUANTITIES", "CHANGE_PREFIX", "case_label", "Discretisation", "Band", "single", "change"]
 
-# A row "change:<quantity>" is the discretisation error of a change between two cases (its
-# ratio carried down the ladder); without one a change's error is unmeasured, never the
-# quantity's own absolute error.
+# A row "change:<quantity>:<case a>/<case b>" (cases as W<m>_gwl<m>) is the discretisation
+# error of that change between two cases, its ratio carried down the change ladder
+# (leakdem.report.change_ladder); "change:<quantity>" is one for every pair. Without one a
+# change's error is unmeasured, never the quantity's own absolute error.
 CHANGE_PREFIX = "change:"
-QUANTITIES = ("max_settlement", "pit_width", "removed_mass", "peak_szz", "shoulder_szz", "R_H", "R_V", "delta_HV",
-              "horizon")
+QUANTITIES = ("max_settlement", "pit_width", "removed_mass", "peak_szz", "peak_surge", "shoulder_szz", "R_H", "R_V",
+              "delta_HV", "horizon")
+
+
+def case_label(W: float, gwl: float) -> str:
+    """A case in a change row's pair: its opening (paper m) and water table (m), as in its
+    artefact's key (W0.17_gwl4)."""
+    return f"W{W:g}_gwl{gwl:g}"
 
 
 @dataclass
@@ -46,6 +53,30 @@ class Discretisation:
     rel: dict = field(default_factory=dict)
     source: dict = field(default_factory=dict)
     path: Path | None = None
+    paths: tuple = ()
+
+    @classmethod
+    def from_csvs(cls, paths) -> "Discretisation":
+        """Several tables in one (a later table's row replaces an earlier one's)."""
+        rel, src = {}, {}
+        paths = [Path(p) for p in paths]
+        for p in paths:
+            d = cls.from_csv(p)
+            rel.update(d.rel)
+            src.update(d.source)
+        return cls(rel, src, paths[0] if paths else None, tuple(paths))
+
+    def shown(self) -> str:
+        return ", ".join(str(p) for p in (self.paths or ((self.path,) if self.path else ())))
+
+    def change(self, quantity: str, a: str | None = None, b: str | None = None) -> float | None:
+        """The discretisation error of the change a / b of ``quantity``: its pair's row, else
+        a row for every pair, else None (unmeasured)."""
+        if a is not None and b is not None:
+            e = self.rel.get(f"{CHANGE_PREFIX}{quantity}:{a}/{b}")
+            if e is not None:
+                return e
+        return self.rel.get(f"{CHANGE_PREFIX}{quantity}")
 
     @classmethod
     def from_csv(cls, path) -> "Discretisation":
@@ -57,10 +88,13 @@ class Discretisation:
             rows = list(csv.DictReader(f))
         for k, row in enumerate(rows):
             q = (row.get("quantity") or "").strip()
-            if q.removeprefix(CHANGE_PREFIX) not in QUANTITIES:
+            name, pair = q, ""
+            if q.startswith(CHANGE_PREFIX):
+                name, _, pair = q.removeprefix(CHANGE_PREFIX).partition(":")
+            if name not in QUANTITIES or (pair and pair.count("/") != 1):
                 raise ConfigError(f"--discretisation row {k + 2}: quantity", q,
-                                  f"one of {', '.join(QUANTITIES)}, or {CHANGE_PREFIX}<one of them> for the "
-                                  "discretisation error of a change between two cases")
+                                  f"one of {', '.join(QUANTITIES)}, or {CHANGE_PREFIX}<one of them>[:<case a>/<case b>] "
+                                  "for the discretisation error of a change between two cases")
             try:
                 e = float(row.get("rel_error", ""))
             except ValueError:
@@ -77,7 +111,8 @@ class Discretisation:
     def note(self, quantity: str) -> str:
         e = self.rel.get(quantity)
         if e is None:
-            return "discretisation error unmeasured" + ("" if self.path is None else f" ({quantity} not in {self.path.name})")
+            return "discretisation error unmeasured" + ("" if self.path is None else
+                                                        f" ({quantity} not in {self.shown()})")
         return f"discretisation {100 * e:.1f} %" + (f" ({self.source[quantity]})" if self.source.get(quantity) else "")
 
 
