@@ -26,7 +26,11 @@ bench: install
 	@echo "make bench: DEM throughput at particle_scale 2 and 1 (the paper's size), 1 and 2 threads."
 	@echo "  The first run generates and caches a settled bed per scale in results/bench/ (~36,000 disks,"
 	@echo "  1-2 min; ~146,000 disks, 10-13 min on two cores); every later run starts timing at once."
-	$(VENV)/bin/leakdem bench --scale 2 1
+	$(VENV)/bin/leakdem bench --scale 2 1 --json docs/runs/bench.json
+	@if command -v lmp >/dev/null 2>&1 || command -v lmp_serial >/dev/null 2>&1; then \
+	  echo "bench: LAMMPS found: timing it on the same bed (../shared/lammps-same-bed/README.md)"; \
+	  $(VENV)/bin/python benchmarks/lammps_same_bed.py --out docs/runs/lammps_same_bed.csv; \
+	else echo "bench: no LAMMPS (lmp) on the PATH: docs/runs/lammps_same_bed.csv left as it is"; fi
 
 # The manual (Sphinx, MyST Markdown, sources in docs/manual): docs/_build/html/index.html.
 # The test suite builds it the same way (tests/docs), so CI (make test) fails on a warning.
@@ -54,6 +58,8 @@ DOCS_FIGURES = results/default/figures/fig06_flow_field.png:docs/runs/fig06_defa
                results/default/ladder/ladder_claims.md:docs/runs/ladder_claims.md:snakemake+-j2+ladder \
                results/default/ladder/ladder.csv:docs/runs/ladder.csv:snakemake+-j2+ladder \
                results/default/ladder/discretisation.csv:docs/runs/discretisation.csv:snakemake+-j2+ladder \
+               results/default/ladder/change/change_ladder.md:docs/runs/change_ladder.md:snakemake+-j2+change_ladder \
+               results/default/ladder/change/change_discretisation.csv:docs/runs/change_discretisation.csv:snakemake+-j2+change_ladder \
                results/default/ladder/anchor/anchor.csv:docs/runs/anchor.csv:snakemake+-j2+anchor \
                results/default/ladder/anchor/anchor.md:docs/runs/anchor.md:snakemake+-j2+anchor \
                results/default/ladder/anchor/anchor.png:docs/runs/anchor.png:snakemake+-j2+anchor \

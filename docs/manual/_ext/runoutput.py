@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import csv
 import io
+import html
 import json
 import os
 import re
@@ -227,6 +228,9 @@ class RunOutput(SphinxDirective):
         "width": directives.unchanged,
         "columns": directives.unchanged,
         "ratio-against": directives.unchanged,
+        # A Markdown run output's sections from this heading on (its start, case-insensitive)
+        # are folded, each under its own title, so a long table opens on its summary.
+        "fold-from": directives.unchanged,
     }
 
     def run(self):
@@ -306,9 +310,18 @@ class RunOutput(SphinxDirective):
         if suffix in IMAGE_SUFFIXES:
             return self._image(path)
         if suffix == ".md":
-            out = []
+            out, folding, open_fold = [], self.options.get("fold-from", "").strip().lower(), False
             for kind, text in markdown_body(path.read_text()):
+                if kind == "heading" and folding and (open_fold or text.lower().startswith(folding)):
+                    if open_fold:
+                        out.append(nodes.raw("", "</details>", format="html"))
+                    out.append(nodes.raw("", f'<details class="runoutput-fold"><summary>{html.escape(text)}</summary>',
+                                         format="html"))
+                    open_fold = True
+                    continue
                 out += [nodes.rubric(text=text)] if kind == "heading" else self._parse_markdown(text)
+            if open_fold:
+                out.append(nodes.raw("", "</details>", format="html"))
             return out
         if suffix == ".csv":
             rows = _csv(path)

@@ -91,7 +91,29 @@ def cmd_bench(args):
         records += run_benchmark(scale, threads=tuple(args.threads), steps=args.steps,
                                  cache_dir=args.cache_dir, opening=args.opening)
     print(format_table(records))
+    if args.json:
+        _write_bench_json(args.json, records)
     return EXIT_OK
+
+
+def _write_bench_json(path, records) -> None:
+    """The run output ``make bench`` keeps (docs/runs/bench.json): the records with the date,
+    revision, machine and command that made them."""
+    import datetime
+    import json
+    import os
+    from pathlib import Path
+
+    from ..io import git_revision, host_cpu
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    out = {"date": datetime.date.today().isoformat(), "revision": git_revision()[:7],
+           "machine": f"{os.cpu_count()} cores, {host_cpu()['cpu']}",
+           "command": "leakdem " + " ".join(sys.argv[1:]), "records": records}
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(out, indent=1, default=float) + "\n")
+    os.replace(tmp, path)
+    print(f"bench: wrote {path}")
 
 
 def cmd_bed(args):
@@ -187,6 +209,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--steps", type=int, default=2000, help="timed DEM steps per measurement")
     b.add_argument("--opening", type=float, default=0.4, help="pipe opening of the flowing bed (m)")
     b.add_argument("--cache-dir", default="results/bench", help="folder where settled beds are cached")
+    b.add_argument("--json", type=Path, metavar="FILE",
+                   help="also write the records with their date, revision, machine and command (a run output: "
+                        "make bench writes docs/runs/bench.json)")
     b.add_argument("--leakage", type=float, metavar="SECONDS",
                    help="instead: run case 2 (W 15 cm, GWL 4 m, seepage on) for SECONDS of simulated time from the "
                         "cached bed at the largest --threads; prints effective particle-steps per second "
