@@ -17,6 +17,7 @@ exits 1 when the schema disagrees with the package or the manual page lacks the 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -158,10 +159,17 @@ def config_table(root=".") -> str:
     root = Path(root)
     schema = yaml.safe_load((root / SCHEMA).read_text())
     profile = yaml.safe_load((root / PROFILE).read_text()) or {}
-    lines = [BEGIN,
-             "| key | schema default | `config/config.yaml` | meaning |",
-             "|---|---|---|---|"]
+    lines = [BEGIN]
+    section = None
+    # One table per section, under a line that can be linked to (#config-<section>); every
+    # key its own anchor (#config-<section>-<key>), so a page or a message can point at it.
     for r in config_rows(schema, profile):
+        top = r["key"].split(".")[0]
+        if top != section:
+            section = top
+            what = " ".join(str(schema["properties"].get(top, {}).get("description", "")).split())
+            lines += ["", f"(config-{anchor(top)})=", f"**`{top}`**" + (f": {what}" if what else ""), "",
+                      "| key | schema default | `config/config.yaml` | meaning |", "|---|---|---|---|"]
         s, p = _value(r["schema"]), _value(r["profile"])
         same = r["schema"] == r["profile"]
         meaning = r["meaning"].replace("|", "\\|")
@@ -169,9 +177,15 @@ def config_table(root=".") -> str:
             meaning += "; one of " + ", ".join(f"`{a}`" for a in r["allowed"])
         if r["range"]:
             meaning += f"; allowed {r['range']}"
-        lines.append(f"| `{r['key']}` | {s} | {p if same else f'**{p}**'} | {meaning} |")
-    lines.append(END)
+        lines.append(f"| `{r['key']}` | {s} | {p if same else f'**{p}**'} | {meaning}"
+                     f'<a id="config-{anchor(r["key"])}"></a> |')
+    lines += ["", END]
     return "\n".join(lines)
+
+
+def anchor(key: str) -> str:
+    """The HTML id part of a configuration key (``seepage.n_min`` -> ``seepage-n-min``)."""
+    return re.sub(r"[^a-z0-9]+", "-", key.lower()).strip("-")
 
 
 def page_with_table(page: str, table: str) -> str:

@@ -124,3 +124,46 @@ def test_the_change_ladder_target_runs_the_other_cases_beside_the_ladders(workfl
     assert counts["ladder_bed"] == per_rung
     assert counts["ladder_case"] == per_rung * (1 + len(lad.change_cases))
     assert counts["case"] == 25 and counts["change_ladder"] == 1
+
+
+def _fabricated_rungs(root, drift_case3=0.0):
+    """Synthetic artefacts of cases 1-5 on three packings at scales 5, 4 and 3; case 3's
+    every intensity drifts by ``drift_case3`` x (s - 1), the others do not move with s."""
+    from fabricate import make_case
+    cases = {"1": (0.13, 4.0), "2": (0.15, 4.0), "3": (0.17, 4.0), "4": (0.15, 0.0), "5": (0.15, 3.0)}
+    runs = []
+    for s in (5.0, 4.0, 3.0):
+        for k, jit in enumerate((0.0, 0.02, -0.02)):
+            for c, (W, gwl) in cases.items():
+                name = f"s{s:g}-r{k}" if c == "2" else f"c{c}-s{s:g}-r{k}"
+                path = root / f"{name}.h5"
+                j = (1 + jit) * (1 + 0.01 * ((k + int(c)) % 3 - 1)) * (1 + (drift_case3 * (s - 1) if c == "3" else 0))
+                make_case(path, c, W, gwl, gwl_max=4.0, seed=k + 1, jitter=j - 1)
+                runs.append(f"--run={name}={path}")
+    return runs
+
+
+def _disc_rows(path):
+    import csv
+    with open(path, newline="") as f:
+        return {r["quantity"]: float(r["rel_error"]) for r in csv.DictReader(f)}
+
+
+@pytest.mark.parametrize("drift", [0.0, 0.05])
+def test_the_change_ladder_measures_a_ratio_that_moves_with_the_scale_and_none_that_does_not(tmp_path, drift):
+    from leakdem.cli import main
+    runs = _fabricated_rungs(tmp_path, drift)
+    out = tmp_path / "out"
+    cfg = tmp_path / "config.yaml"  # the effective config, as the workflow writes it
+    cfg.write_text(yaml.safe_dump(_config()))
+    assert main(["change-ladder", "--config", str(cfg), *runs, "--out-dir", str(out)]) == 0
+    rows = _disc_rows(out / "change_discretisation.csv")
+    w_pair = "change:max_settlement:W0.17_gwl4/W0.13_gwl4"
+    g_pair = "change:max_settlement:W0.15_gwl4/W0.15_gwl0"
+    # a ratio that does not move with s has no error; case 3's drift, linear in s, is
+    # carried to 1 exactly: rho_3 / rho_1 = 1 + 2 drift
+    assert rows[g_pair] == pytest.approx(0.0, abs=1e-6)
+    assert rows[w_pair] == pytest.approx(2 * drift / (1 + 2 * drift), abs=1e-6)
+    md = (out / "change_ladder.md").read_text()
+    line = next(ln for ln in md.splitlines() if ln.startswith("| W0.17_gwl4/W0.13_gwl4 | max_settlement |"))
+    assert ("| yes |" in line) == (drift > 0)

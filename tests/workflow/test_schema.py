@@ -119,7 +119,9 @@ def test_manual_documents_every_config_key():
     generated = config_table(REPO)
     table = generated[generated.index(BEGIN):generated.index(END)]
     rows = {}
-    for line in table.splitlines()[3:]:
+    for line in table.splitlines():
+        if not line.startswith("| `"):
+            continue  # a section's title, its table's header, blank lines
         cells = [c.strip() for c in line.strip("|").split(" | ")]
         rows[cells[0].strip("`")] = cells
     profile = yaml.safe_load((REPO / "config/config.yaml").read_text())

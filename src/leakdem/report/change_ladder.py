@@ -344,7 +344,17 @@ def cmd_change_ladder(args) -> int:
     profile_scale = float(config["particles"]["particle_scale"])
     summary = summarise(by_rung, profile_scale)
     pairs_text = {pair_label(labels[a], labels[b]): what for a, b, what in pairs}
-    command = "leakdem change-ladder " + " ".join(a if " " not in a else repr(a) for a in sys.argv[2:])
+    # The command with its --run list counted, not spelled out (the workflow's rule spells it).
+    rest, skip = [], False
+    for a in sys.argv[2:]:
+        if skip or a.startswith("--run="):
+            skip = False
+            continue
+        if a == "--run":
+            skip = True
+            continue
+        rest.append(a if " " not in a else repr(a))
+    command = f"leakdem change-ladder {' '.join(rest)} (and {len(runs)} --run NAME=ARTEFACT)"
     out = write_outputs(by_rung, summary, pairs_text, args.out_dir, profile_scale, command, borrowed, revisions)
     print(f"change ladder: {len(runs)} runs on {len(by_rung)} rungs; wrote {', '.join(str(p) for p in out.values())}")
     return 0
