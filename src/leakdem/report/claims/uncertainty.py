@@ -66,8 +66,10 @@ class Discretisation:
             src.update(d.source)
         return cls(rel, src, paths[0] if paths else None, tuple(paths))
 
-    def shown(self) -> str:
-        return ", ".join(str(p) for p in (self.paths or ((self.path,) if self.path else ())))
+    def shown(self, names: bool = False) -> str:
+        """The tables read, by path (``names``: by file name)."""
+        paths = self.paths or ((self.path,) if self.path else ())
+        return ", ".join(p.name if names else str(p) for p in map(Path, paths))
 
     def change(self, quantity: str, a: str | None = None, b: str | None = None) -> float | None:
         """The discretisation error of the change a / b of ``quantity``: its pair's row, else
@@ -112,7 +114,7 @@ class Discretisation:
         e = self.rel.get(quantity)
         if e is None:
             return "discretisation error unmeasured" + ("" if self.path is None else
-                                                        f" ({quantity} not in {self.shown()})")
+                                                        f" ({quantity} not in {self.shown(names=True)})")
         return f"discretisation {100 * e:.1f} %" + (f" ({self.source[quantity]})" if self.source.get(quantity) else "")
 
 
