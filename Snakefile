@@ -46,6 +46,7 @@ include: "workflow/rules/report.smk"
 include: "workflow/rules/sweep.smk"
 include: "workflow/rules/convergence.smk"
 include: "workflow/rules/ladder.smk"
+include: "workflow/rules/studies.smk"
 
 
 rule all:

@@ -30,6 +30,7 @@ extensions = [
     "sphinx-mathjax-offline",  # MathJax served from the build itself: the pages need no network
     "runoutput",
     "configtable",
+    "studytable",
 ]
 source_suffix = {".md": "markdown"}
 root_doc = "index"

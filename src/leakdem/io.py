@@ -17,7 +17,7 @@ from ._kernel_cache import DIGEST as KERNEL_DIGEST
 
 
 # What a case computes does not depend on these: reading, reporting and the command line.
-NOT_RUN_CODE = ("report", "cli", "export", "verify", "docs.py", "bench.py", "helpformat.py", "__main__.py")
+NOT_RUN_CODE = ("report", "studies", "cli", "export", "verify", "docs.py", "bench.py", "helpformat.py", "__main__.py")
 
 
 def run_sources(root: Path | None = None) -> list[Path]:

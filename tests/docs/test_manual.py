@@ -25,9 +25,10 @@ RUNS = REPO / "docs" / "runs"
 sys.path.insert(0, str(MANUAL / "_ext"))
 import runoutput  # noqa: E402
 
-# The run outputs the manual names by file, committed or still to come (issue 25).
-EXPECTED_RUN_OUTPUTS = ["claims_default.md", "default_run.md", "ladder.md", "ladder.png", "inlet_study.md",
-                        "bench.json", "peak_location.md", "lammps_same_bed.csv"]
+# The run outputs the manual names by file, committed or still to come: every one of the
+# studies' registry (leakdem.studies.STUDIES).
+from leakdem.studies import run_outputs  # noqa: E402
+EXPECTED_RUN_OUTPUTS = sorted({o.name for _, o in run_outputs()})
 
 
 def _sources():
@@ -119,10 +120,20 @@ def test_every_page_parses_and_every_internal_link_and_image_resolves(built):
 
 def test_every_named_run_output_is_wired_in():
     names = {name for _, name, _ in _runoutput_blocks()}
-    missing = [n for n in EXPECTED_RUN_OUTPUTS if n not in names]
-    assert not missing, f"no page shows {missing}"
-    # Every committed run output is shown by a page (a runoutput block or a download link).
     text = "\n".join(p.read_text() for p in _sources())
+    # Every run output of the registry is shown on one of its study's pages (a runoutput
+    # block or a download link).
+    for s, o in run_outputs():
+        shown = [pg for pg in s.pages if (o.name in {n for page, n, _ in _runoutput_blocks()
+                                                      if page.relative_to(MANUAL).with_suffix("").as_posix() == pg})
+                 or f"../runs/{o.name}" in (MANUAL / f"{pg}.md").read_text()
+                 or f"runs/{o.name}" in (MANUAL / f"{pg}.md").read_text()]
+        assert shown, f"{o.name} (study {s.name}) is on none of its pages {s.pages}"
+    # Every committed run output is a registry entry and shown by a page.
+    registered = set(EXPECTED_RUN_OUTPUTS)
+    unregistered = [p.name for p in sorted(RUNS.iterdir()) if p.is_file() and p.name not in registered
+                    and not p.name.startswith("verify_")]
+    assert not unregistered, f"docs/runs/ files no study of leakdem.studies names: {unregistered}"
     orphans = [p.name for p in sorted(RUNS.iterdir()) if p.is_file() and p.name not in names
                and f"../runs/{p.name}" not in text]
     assert not orphans, f"docs/runs/ files no page shows: {orphans}"

@@ -328,6 +328,7 @@ def build_parser() -> argparse.ArgumentParser:
     from ..report.anchor import add_anchor_parser
     from ..report.ladder import add_ladder_parser
     from ..report.change_ladder import add_change_ladder_parser
+    from ..studies.cli import add_study_parser
     from ..report.model_reading import add_model_reading_parser
     from ..report.pfc_circles import add_pfc_circles_parser
     from ..report.compare_claims import add_claims_compare_parser
@@ -339,6 +340,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_convergence_parser(sub)
     add_ladder_parser(sub)
     add_change_ladder_parser(sub)
+    add_study_parser(sub)
     add_anchor_parser(sub)
     add_model_reading_parser(sub)
     add_pfc_circles_parser(sub)

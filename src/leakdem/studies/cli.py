@@ -1,0 +1,48 @@
+"""``leakdem study``: run a study of the registry, list them, or collect their run outputs."""
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+
+def add_study_parser(sub) -> None:
+    from ..helpformat import HelpFormatter
+    from .registry import STUDIES
+    c = sub.add_parser(
+        "study", help="run a study beside the reproduction (or list them, or collect their run outputs)",
+        formatter_class=HelpFormatter,
+        description="Every study beside the reproduction is one entry of leakdem.studies.STUDIES: what it reads, "
+                    "its command (a Snakemake target or a leakdem command), the run outputs it writes and the "
+                    "manual pages that show them. 'leakdem study NAME' runs its command from the repository root; "
+                    "--list lists them; --collect copies every finished run output into docs/runs/ (make "
+                    "docs-figures). Studies: " + ", ".join(STUDIES) + ".")
+    c.add_argument("name", nargs="?", help="the study to run")
+    c.add_argument("--list", action="store_true", help="list the studies, their commands and run outputs")
+    c.add_argument("--collect", action="store_true",
+                   help="copy every finished run output into docs/runs/ (those not made yet are listed)")
+    c.add_argument("--dry-run", action="store_true", help="print the study's command instead of running it")
+    c.add_argument("--root", type=Path, default=Path("."), help="the repository root")
+    c.set_defaults(func=cmd_study)
+
+
+def cmd_study(args) -> int:
+    from ..errors import ConfigError
+    from .registry import STUDIES, collect, study
+    if args.list:
+        for s in STUDIES.values():
+            print(f"{s.name}: {s.summary}\n  run: {s.command_text or '-'}\n  reads: {s.reads or '-'}\n"
+                  f"  code: {s.code}\n  writes: {', '.join('docs/runs/' + o.name for o in s.outputs)}")
+        return 0
+    if args.collect:
+        copied, missing = collect(args.root)
+        print(f"study --collect: {len(copied)} run outputs copied, {len(missing)} not made yet")
+        return 0 if copied else 2
+    if not args.name:
+        raise ConfigError("study", None, f"a study's name (one of {', '.join(STUDIES)}), --list or --collect")
+    s = study(args.name)
+    if not s.command:
+        raise ConfigError("study", args.name, f"a study that can still be run ({s.note})")
+    if args.dry_run:
+        print(s.command_text)
+        return 0
+    return subprocess.run(list(s.command), cwd=args.root).returncode
