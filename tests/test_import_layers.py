@@ -50,6 +50,9 @@ LAYERS = {
     "export": "export",
     # report: claims, figures, tables and studies from artefacts; runs no scene.
     "report": "report",
+    # studies: the registry of the studies and their run outputs, and `leakdem study`; it
+    # names what runs each study and may read the report's modules, never a scene's.
+    "studies": "studies",
     # verify: the verification gallery, built on the engine, seepage and measurements only.
     "verify": "verify",
     # bench: the throughput benchmarks, on a bed and case of the scenes.
@@ -73,7 +76,8 @@ ALLOWED = {
     "report": {"report", "artefacts", "config", "measure", "base"},
     "verify": {"verify", "engine", "seepage", "measure", "base"},
     "bench": {"bench", "scenes"} | BELOW_SCENES,
-    "cli": {"cli", "bench", "verify", "report", "export", "scenes"} | BELOW_SCENES,
+    "studies": {"studies", "report", "artefacts", "config", "base"},
+    "cli": {"cli", "bench", "verify", "report", "studies", "export", "scenes"} | BELOW_SCENES,
 }
 
 # Top-level names no module of the package may import.
