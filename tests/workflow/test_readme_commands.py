@@ -27,7 +27,7 @@ What is run, in a throw-away copy of the workflow (so nothing is written in the 
 - the cluster table's per-rule requests, checked against the dry runs' resources.
 
 Not run (listed in ``NOT_RUN``): simulations, a running anchor's reading, installs (``leakdem bed/shear/calibrate/case/
-bench/export/sweep/verify``; ``tests/verify`` runs ``leakdem verify --quick``), benchmark
+bench/export/sweep/verify``; ``tests/verify`` runs ``leakdem verify --quick``; ``leakdem study``: ``tests/workflow/test_studies.py``), benchmark
 scripts, ``make`` without ``-n``, ``pip``, ``git clone``, ``rm``).
 
 The commands covered by the documents of this revision (``test_docstring_lists_the_commands``
@@ -46,6 +46,8 @@ keeps this list equal to what is parsed):
     snakemake -j2 --configfile config/examples/two_layer.yaml
     snakemake -j2 convergence
     snakemake -j2 ladder
+    snakemake -j2 change_ladder
+    snakemake -j2 inflow_mesh
     snakemake -j2 anchor
     snakemake -j2 sweep --configfile my-sweep.yaml
     snakemake -j2 --configfile my-sweep.yaml sweep   (documented as failing)
@@ -103,7 +105,8 @@ NOT_RUN = ("leakdem bed", "leakdem shear", "leakdem calibrate", "leakdem case  -
            "leakdem bench", "leakdem export", "leakdem sweep", "leakdem figures", "leakdem claims",
            "leakdem report", "leakdem convergence --config", "leakdem anchor ...", "pip ", ".venv/bin/pip", "git clone", "rm ",
            "cffconvert", "python benchmarks/", "leakdem case ...", "leakdem verify", "NUMBA_NUM_THREADS=",
-           "python docs/layered_column.py", "leakdem model-reading", "leakdem pfc-circles", "leakdem claims-compare")
+           "python docs/layered_column.py", "leakdem model-reading", "leakdem pfc-circles", "leakdem claims-compare",
+           "leakdem study")
 
 
 def _blocks(lang, docs=None):
