@@ -109,7 +109,7 @@ def test_the_run_digest_covers_the_physics_and_not_the_reports(tmp_path):
     root = tmp_path / "leakdem"
     shutil.copytree(io.run_sources()[0].parent, root, ignore=shutil.ignore_patterns("__pycache__"))
     names = {p.relative_to(root).as_posix() for p in io.run_sources(root)}
-    assert {"dem/kernels.py", "seepage/coupling.py", "scenes/case.py", "config.py"} <= names
+    assert {"dem/kernels.py", "seepage/coupling.py", "scenes/case.py", "config/run.py"} <= names
     assert not any(n.startswith(("report/", "cli/")) for n in names)
     d0 = io.run_digest(root)
     (root / "report" / "ladder.py").write_text("# edited\n")

@@ -1,7 +1,7 @@
 # JSON schema (in YAML) of the workflow configuration; validated when the Snakefile loads.
-# Keep keys and defaults equal to the dataclasses in src/leakdem/config.py
+# Keep keys and defaults equal to the dataclasses in src/leakdem/config/ (scene.py, run.py)
 # (tests/workflow/test_schema.py checks this); the minimum / maximum / enum keywords are
-# the package's LIMITS and CHOICES (src/leakdem/config.py; `python -m leakdem.docs --check`
+# the package's LIMITS and CHOICES (src/leakdem/config/limits.py; `python -m leakdem.docs --check`
 # and tests/test_config_truth.py fail when they differ).
 $schema: https://json-schema.org/draft/2020-12/schema
 title: leakdem workflow configuration

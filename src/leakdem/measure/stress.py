@@ -37,6 +37,10 @@ Parts of a contact lying outside the grid are dropped. Cells partly outside the
 granular body (at walls, the pipe or the free surface) under-read, since the
 area includes empty space; use :func:`wall_cell_mask` to exclude cells touching
 walls when looking for peaks.
+
+One file of about 600 lines: every stress measure here reads the same per-contact
+contribution (the Love-Weber sum), and splitting the cell, circle and wall variants apart
+would separate them from the one sum they must agree with.
 """
 
 from __future__ import annotations

@@ -23,6 +23,10 @@ line, because three rungs cannot also fix an order), with the fit's standard err
 the finest rung's replicate spread as its uncertainty; the profile scale's deviation
 from it is written as ``discretisation.csv`` (quantity, rel_error, source), which the
 claims take as the discretisation part of their uncertainty.
+
+One file of about 700 lines: the plan, the reading of a run, the extrapolation and the
+tables are one study's steps, each used by the next (the time law, the anchor, the claims
+down the ladder and the change ladder live beside it).
 """
 from __future__ import annotations
 

@@ -48,6 +48,11 @@ of the inflow ``top_flux * width`` leaves through the opening.
 
 Particles whose centre is outside the fluid mesh (above the water table, in
 the pipe, or not alive) get zero force in both models.
+
+One file of about 700 lines: the coupling's state (mesh, porosity, solver, inlet, the
+flow law's iteration and the checkpointed flux) is one object whose parts read each
+other's fields at every solve; its pieces that stand alone (meshes, porosity, flow laws,
+permeability) are modules of their own.
 """
 from __future__ import annotations
 
