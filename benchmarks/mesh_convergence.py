@@ -29,7 +29,7 @@ import h5py
 import numpy as np
 import yaml
 
-from leakdem.report.convergence import ConvergenceConfig, plan_variants, read_run
+from leakdem.studies.convergence import ConvergenceConfig, plan_variants, read_run
 
 ROOT = Path(__file__).resolve().parents[1]
 

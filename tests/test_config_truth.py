@@ -83,8 +83,8 @@ def test_every_entry_point_refuses_the_file_as_the_workflow_does(tmp_path, caplo
 def _section_class(section):
     from leakdem.config import (BedConfig, CalibrationConfig, CaseSpec, DemConfig, GeometryConfig, LeakageConfig,
                                 ParticleConfig, SeepageConfig, ShearConfig, SweepConfig)
-    from leakdem.report.convergence import ConvergenceConfig
-    from leakdem.report.ladder import LadderConfig
+    from leakdem.studies.convergence import ConvergenceConfig
+    from leakdem.studies.ladder import LadderConfig
     return {"geometry": GeometryConfig, "particles": ParticleConfig, "dem": DemConfig, "bed": BedConfig,
             "shear": ShearConfig, "calibration": CalibrationConfig, "leakage": LeakageConfig,
             "seepage": SeepageConfig, "sweep": SweepConfig, "convergence": ConvergenceConfig,

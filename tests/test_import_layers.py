@@ -48,10 +48,11 @@ LAYERS = {
     "scenes": "scenes",
     # export: artefacts to VTK and summaries; reads artefacts, runs no scene.
     "export": "export",
-    # report: claims, figures, tables and studies from artefacts; runs no scene.
+    # report: the reproduction's report: claims, figures, tables from artefacts; runs no scene.
     "report": "report",
-    # studies: the registry of the studies and their run outputs, and `leakdem study`; it
-    # names what runs each study and may read the report's modules, never a scene's.
+    # studies: every study beside the reproduction (convergence, ladders, time law, anchor,
+    # sweep, model reading, PFC circles, claims compared) and their registry with `leakdem
+    # study`; they read the report's artefact readers and claims, never run a scene.
     "studies": "studies",
     # verify: the verification gallery, built on the engine, seepage and measurements only.
     "verify": "verify",
@@ -198,7 +199,9 @@ def test_the_parser_reads_the_package():
     """Relative and absolute forms, imports inside functions, ``from . import module``."""
     known = set(modules(ROOT, PACKAGE))
     got = {n for n, _ in imports_of("leakdem.dem.simulation", ROOT / "dem" / "simulation.py", known)}
-    assert {"leakdem.defects", "leakdem.io", "leakdem.dem.kernels", "leakdem.dem.model"} <= got
+    assert {"leakdem.defects", "leakdem.errors", "leakdem.dem.kernels", "leakdem.dem.model"} <= got
+    # a relative import inside a function (the checkpoint's entry points)
+    assert "leakdem.dem.checkpoint" in got
     # cli/report.py imports the figures inside its functions.
     got = {n for n, _ in imports_of("leakdem.cli.report", ROOT / "cli" / "report.py", known)}
     assert "leakdem.report.figures" in got

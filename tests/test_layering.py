@@ -109,7 +109,7 @@ def test_one_artefact_opener():
     """Every reader opens artefacts through leakdem.artefacts.open_artefact: no module but
     it checks an artefact's kind attribute by hand (the speed/accuracy study reads its own
     case files)."""
-    own = {"leakdem.artefacts", "leakdem.report.convergence"}
+    own = {"leakdem.artefacts", "leakdem.studies.convergence"}
     hand = []
     for path in sorted(ROOT.rglob("*.py")):
         if _module(path) in own:

@@ -4,7 +4,7 @@ whole area and reads low, as PFC's does."""
 import numpy as np
 import pytest
 
-from leakdem.report.pfc_circles import circle_grid_stress
+from leakdem.studies.pfc_circles import circle_grid_stress
 
 
 def _square_lattice(d=0.02, extent=2.0):

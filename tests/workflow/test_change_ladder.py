@@ -8,10 +8,10 @@ from snakemake.utils import validate
 
 from conftest import REPO, job_counts, run_snakemake
 from leakdem.errors import ConfigError
-from leakdem.report.change_ladder import claim_pairs, extrapolate_change, summarise
+from leakdem.studies.change_ladder import claim_pairs, extrapolate_change, summarise
 from leakdem.report.claims.ensemble import judge_trend, Ensemble
 from leakdem.report.claims.uncertainty import Discretisation
-from leakdem.report.ladder import MIN_RUN_S, LadderConfig, plan_change_ladder, plan_ladder
+from leakdem.studies.ladder import MIN_RUN_S, LadderConfig, plan_change_ladder, plan_ladder
 
 
 def _config():

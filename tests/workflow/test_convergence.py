@@ -12,7 +12,7 @@ from snakemake.utils import validate
 
 from conftest import REPO, job_counts, run_snakemake
 from leakdem.errors import ConfigError
-from leakdem.report.convergence import (METRICS, RESULTS, ConvergenceConfig, _rel, plan_variants,
+from leakdem.studies.convergence import (METRICS, RESULTS, ConvergenceConfig, _rel, plan_variants,
                                         read_run, recommend, summarise, write_outputs)
 
 SCHEMA = str(REPO / "workflow/schemas/config.schema.yaml")
@@ -267,7 +267,7 @@ def test_duration_fraction_is_validated():
 
 def test_runs_are_read_at_the_base_runs_calibrated_horizon(tmp_path):
     import fabricate
-    from leakdem.report.convergence import study_horizon
+    from leakdem.studies.convergence import study_horizon
     p = fabricate.make_case(tmp_path / "base.h5", "2", 0.15, 4.0, gwl_max=4.0)
     t_h = study_horizon(p)
     assert t_h == pytest.approx(0.7 * 1.5, rel=0.08)      # the synthetic baseline's 13.2 % fall

@@ -10,7 +10,7 @@ from snakemake.utils import validate
 
 from conftest import REPO, job_counts, run_snakemake
 from leakdem.errors import ConfigError
-from leakdem.report.ladder import (LadderConfig, extrapolate, fit_time_exponent, plan_anchor, plan_ladder,
+from leakdem.studies.ladder import (LadderConfig, extrapolate, fit_time_exponent, plan_anchor, plan_ladder,
                                    rung_stats, BEVERLOO_EXPONENT, MIN_RUN_S)
 
 

@@ -3,7 +3,7 @@ the claims read at scale 1 compare the extrapolated values with the paper's numb
 import math
 
 from leakdem.report.claims.core import Claim
-from leakdem.report.ladder_claims import BASELINE_CLAIMS, write_ladder_claims
+from leakdem.studies.ladder_claims import BASELINE_CLAIMS, write_ladder_claims
 
 
 def _rung(verdicts, t=2.0, n=3):

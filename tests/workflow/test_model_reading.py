@@ -11,7 +11,7 @@ import pytest
 import fabricate
 from leakdem import cli as leakdem_cli
 from leakdem.errors import ConfigError
-from leakdem.report.model_reading import Variant, read_variants, water_table
+from leakdem.studies.model_reading import Variant, read_variants, water_table
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +57,7 @@ def test_a_folder_without_the_baseline_is_refused(tmp_path):
 
 def test_claims_compare_counts_the_agreeing_predictions(tmp_path):
     import csv as csv_
-    from leakdem.report.compare_claims import compare
+    from leakdem.studies.compare_claims import compare
     from leakdem.report.claims import COLUMNS
 
     def table(verdicts):

@@ -14,7 +14,7 @@ from conftest import REPO, run_snakemake
 from leakdem.config import (PAPER_CASES, BedConfig, CalibrationConfig, CaseSpec, DemConfig, GeometryConfig,
                             LeakageConfig, ParticleConfig, RunConfig, SeepageConfig, ShearConfig)
 from leakdem.dem.model import ContactModel
-from leakdem.report.convergence import ConvergenceConfig
+from leakdem.studies.convergence import ConvergenceConfig
 
 SCHEMA_PATH = REPO / "workflow/schemas/config.schema.yaml"
 SCHEMA = yaml.safe_load(SCHEMA_PATH.read_text())

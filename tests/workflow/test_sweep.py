@@ -174,7 +174,7 @@ def test_sweep_table_and_plot_from_artefacts(tmp_path):
     rows = list(csv.DictReader(open(out_csv)))
     assert len(rows) == 12
     assert rows[0]["case"] == "sweep_W0.13_gwl0" and rows[0]["key"] == "W0.13_gwl0_r0"
-    from leakdem.report.sweep import COLUMNS
+    from leakdem.studies.sweep import COLUMNS
     assert list(rows[0]) == [c for c, _, _ in COLUMNS]
     # Each value is the artefact's own: its summary, the last sample or the largest of a
     # series, as the column says (read here straight from the file, not through the study).

@@ -6,8 +6,8 @@ import h5py
 import numpy as np
 import pytest
 
-from leakdem.report import anchor as anchor_mod
-from leakdem.report.time_law import fit_by_collapse
+from leakdem.studies import anchor as anchor_mod
+from leakdem.studies.time_law import fit_by_collapse
 
 
 def _run(scale, alpha, jitter=1.0, settle_alpha=None, limit=(1000.0, 0.01), slope=(100.0, 0.002)):

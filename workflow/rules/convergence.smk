@@ -9,7 +9,7 @@
 
 import re
 
-from leakdem.report.convergence import ConvergenceConfig, plan_variants
+from leakdem.studies.convergence import ConvergenceConfig, plan_variants
 
 from leakdem.errors import ConfigError
 

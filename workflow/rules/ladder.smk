@@ -7,7 +7,7 @@
 # e.g. `snakemake -j2 results/default/ladder/cases/s2-r0.h5`.
 # Not part of the default target: the fine rungs cost hours on two cores (ladder.md).
 
-from leakdem.report.ladder import LadderConfig, plan_anchor, plan_change_ladder, plan_ladder
+from leakdem.studies.ladder import LadderConfig, plan_anchor, plan_change_ladder, plan_ladder
 
 LAD = f"{R}/ladder"
 LAD_STUDY = LadderConfig.from_dict(config["ladder"])

@@ -11,7 +11,7 @@ stopped at first, ``leakdem.interrupt``); 1 anything else.
 
 Subcommands: bench, bed, case, export, info, verify here; shear and calibrate in ``cli.shear``;
 figures, claims, report and sweep in ``cli.report``; convergence registers its own
-(``report.convergence``).
+(``studies.convergence``).
 """
 from __future__ import annotations
 
@@ -324,14 +324,14 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--strict", action="store_true", help="exit with status 1 when a check fails")
     v.set_defaults(func=cmd_verify)
 
-    from ..report.convergence import add_convergence_parser
-    from ..report.anchor import add_anchor_parser
-    from ..report.ladder import add_ladder_parser
-    from ..report.change_ladder import add_change_ladder_parser
+    from ..studies.convergence import add_convergence_parser
+    from ..studies.anchor import add_anchor_parser
+    from ..studies.ladder import add_ladder_parser
+    from ..studies.change_ladder import add_change_ladder_parser
     from ..studies.cli import add_study_parser
-    from ..report.model_reading import add_model_reading_parser
-    from ..report.pfc_circles import add_pfc_circles_parser
-    from ..report.compare_claims import add_claims_compare_parser
+    from ..studies.model_reading import add_model_reading_parser
+    from ..studies.pfc_circles import add_pfc_circles_parser
+    from ..studies.compare_claims import add_claims_compare_parser
     from .report import add_report_parsers, add_sweep_parser
     from .shear import add_calibrate_parser, add_shear_parser
     add_shear_parser(sub)

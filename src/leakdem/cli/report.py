@@ -153,7 +153,7 @@ def add_report_parsers(subparsers):
 def cmd_sweep(args) -> int:
     from ..errors import ConfigError
     from ..report.study import Missing, parse_case_args
-    from ..report.sweep import plot_sweep, sweep_rows, write_csv
+    from ..studies.sweep import plot_sweep, sweep_rows, write_csv
     cases = parse_case_args(args.case)
     if not cases:
         raise ConfigError("--case", None, "at least one NAME=ARTEFACT of the sweep")
@@ -174,7 +174,7 @@ def add_sweep_parser(subparsers):
         "sweep", help="tabulate and plot a parameter sweep from its case artefacts",
         description="One CSV row per case artefact (opening, water level, replicate, eroded mass, "
                     "settlement, pit, peak vertical stress, stage times, cost); SI units, listed in "
-                    "leakdem.report.sweep.COLUMNS.")
+                    "leakdem.studies.sweep.COLUMNS.")
     p.add_argument("--case", action="append", default=[], metavar="NAME=PATH",
                    help="sweep case artefact as NAME=PATH, once per replicate")
     p.add_argument("--csv", required=True, type=Path, help="output table (.csv)")

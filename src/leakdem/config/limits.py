@@ -184,11 +184,11 @@ LIMITS = {
     # A case's own key (schema: cases.<name>.defect_angle); +-180 deg are both the invert.
     "cases.defect_angle": Limit(-180.0, 180.0, text="an angle in [-180, 180] deg from the crown "
                                                     "(positive towards +x)"),
-    # Checked by the study's own section (leakdem.report.convergence.ConvergenceConfig).
+    # Checked by the study's own section (leakdem.studies.convergence.ConvergenceConfig).
     "convergence.replicates": _ge(2, "an integer >= 2"),
     "convergence.tolerance": Limit(0.0, 1.0, True, True, "a fraction in (0, 1)"),
     "convergence.duration_fraction": Limit(0.0, 1.0, low_strict=True, text="a fraction in (0, 1]"),
-    # Checked by the ladder's own section (leakdem.report.ladder.LadderConfig).
+    # Checked by the ladder's own section (leakdem.studies.ladder.LadderConfig).
     "ladder.replicates": _ge(1, _INT1),
     "ladder.paper_duration": _gt(0, "paper seconds > 0"),
     "ladder.anchor_particle_scale": _gt(0, "a particle scale > 0"),

@@ -33,7 +33,7 @@ __all__ = ["QUANTITIES", "CHANGE_PREFIX", "case_label", "Discretisation", "Band"
 
 # A row "change:<quantity>:<case a>/<case b>" (cases as W<m>_gwl<m>) is the discretisation
 # error of that change between two cases, its ratio carried down the change ladder
-# (leakdem.report.change_ladder); "change:<quantity>" is one for every pair. Without one a
+# (leakdem.studies.change_ladder); "change:<quantity>" is one for every pair. Without one a
 # change's error is unmeasured, never the quantity's own absolute error.
 CHANGE_PREFIX = "change:"
 QUANTITIES = ("max_settlement", "pit_width", "removed_mass", "peak_szz", "peak_surge", "shoulder_szz", "R_H", "R_V",

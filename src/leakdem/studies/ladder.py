@@ -238,7 +238,7 @@ def _variant(base: dict, name: str, scale: float, k: int, paper_duration: float,
 
 # ---------------------------------------------------------------------------- one run
 def _smoothed(run, t_series, y, t):
-    from .horizon import smooth, smoothing_window
+    from ..report.horizon import smooth, smoothing_window
     return float(np.interp(t, t_series, smooth(t_series, y, smoothing_window(t_series))))
 
 
@@ -265,14 +265,14 @@ def _state(run, t) -> dict:
         out[q] = _smoothed(run, ts, y, t) if q in SMOOTHED else float(np.interp(t, ts, y))
     # The peak the horizon reads and the shoulders the claims read (measurement circles
     # above the pipe, on the horizon's moving average: leakdem.report.horizon, claims.stress).
-    from .claims.stress import shoulders_at
-    from .horizon import smoothed_peak
+    from ..report.claims.stress import shoulders_at
+    from ..report.horizon import smoothed_peak
     tp, yp = smoothed_peak(run)
     out["peak_szz"] = float(np.interp(t, tp, yp))
     sh = shoulders_at(run, t, run.geometry())
     out["shoulder_szz"] = float(np.nanmean([sh["left"][0], sh["right"][0]]))
     if run.has("fabric/counts_domain"):
-        from .claims import retention
+        from ..report.claims import retention
         _, out["R_H"], out["R_V"], _ = retention(run, t)
     return out
 
@@ -282,8 +282,8 @@ def read_ladder_run(path, scale: float, benchmark=None) -> dict:
 
     ``scale`` is the run's particle scale; times in the returned curves are scaled
     seconds (multiply by ``scale**alpha`` for paper time)."""
-    from .horizon import calibrated_horizon
-    from .study import Missing, Run
+    from ..report.horizon import calibrated_horizon
+    from ..report.study import Missing, Run
     r = Run(path)
     t = r.series("t")
     out = {"path": str(path), "scale": float(scale), "jammed": bool(r.opening_jammed()),
@@ -454,7 +454,7 @@ COLLAPSE_QUANTITIES = {"eroded mass": ("removed_mass",), "settlement": ("max_set
 
 
 def collapse_fits(runs, profile_scale: float, n_boot: int | None = None) -> dict:
-    """The whole-curve fits of the time law (:mod:`leakdem.report.time_law`) on every rung
+    """The whole-curve fits of the time law (:mod:`leakdem.studies.time_law`) on every rung
     and on the rungs up to the profile's scale: ``{rungs: {quantity: CollapseFit}}``."""
     from .time_law import N_BOOT, fit_by_collapse
     n = N_BOOT if n_boot is None else n_boot
@@ -502,7 +502,7 @@ def write_ladder(runs: list[dict], summary: dict, out_dir, profile: str = "", pa
             row[k] = r.get(k, math.nan)
         rows.append(row)
     pd.DataFrame(rows).to_csv(out / "ladder.csv", index=False)
-    from .claims.uncertainty import QUANTITIES as CLAIM_QUANTITIES
+    from ..report.claims.uncertainty import QUANTITIES as CLAIM_QUANTITIES
     disc = []  # the quantities the claims read (the recorded domain peak is not one)
     for q, e in summary["extrapolated"].items():
         err = summary["profile_error"][q]
@@ -572,7 +572,7 @@ def _markdown(runs, summary, profile, paper_step_seconds, lad) -> str:
           "The exponent that makes the rungs' mean curves in paper time (scaled time x s^alpha) agree best: "
           "alpha from 1 to 2 in steps of 0.01 minimising the mean variance between rung means over a common "
           "window, over the curve's squared mean; +- the standard deviation of the fit over a bootstrap of each "
-          "rung's packings (leakdem.report.time_law). 'spread' is that measure at the fitted alpha and at 1.5.", "",
+          "rung's packings (leakdem.studies.time_law). 'spread' is that measure at the fitted alpha and at 1.5.", "",
           "| rungs | from | alpha | +- | window (paper s) | spread at alpha | spread at 1.5 | 1.5 within 2 +-? |",
           "|---|---|---|---|---|---|---|---|"]
     for subset, fits in summary.get("collapse", {}).items():

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
-from .claims.stress import _c5_readings, paper_c5_heights
+from ..report.claims.stress import _c5_readings, paper_c5_heights
 from .model_reading import READINGS, Variant
 
 __all__ = ["circle_grid_stress", "pfc_shoulders", "write_pfc_circles", "add_pfc_circles_parser"]

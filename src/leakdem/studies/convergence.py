@@ -235,8 +235,8 @@ def plan_variants(config: dict, conv: ConvergenceConfig) -> dict[str, Variant]:
 def _state_at(path, t) -> dict:
     """The results at time ``t`` (s), the claims' way: series interpolated, the domain peak
     on its moving average, R_H and R_V of the whole soil domain where recorded."""
-    from .claims import retention, smoothed
-    from .study import Run
+    from ..report.claims import retention, smoothed
+    from ..report.study import Run
     r = Run(path)
     out = {m: r.at(name, t) for m, (name, _, _) in METRICS.items()}
     out["peak_szz"] = smoothed(r, "peak_szz", t)
@@ -247,8 +247,8 @@ def _state_at(path, t) -> dict:
 
 def study_horizon(base_path) -> float:
     """The calibrated horizon (s) of the study's base run; NaN where it never falls that far."""
-    from .horizon import calibrated_horizon
-    from .study import Missing, Run
+    from ..report.horizon import calibrated_horizon
+    from ..report.study import Missing, Run
     try:
         return calibrated_horizon([Run(base_path)]).t
     except Missing:
@@ -277,7 +277,7 @@ def read_run(path, benchmark=None, t=None, horizon_s=math.nan) -> dict:
                   "n_particles_initial"):
             v = f.attrs.get(k, np.nan)
             out[k] = float(v)
-    from .study import Run
+    from ..report.study import Run
     out["jammed"] = bool(Run(path).opening_jammed()) if has_log else False
     out["cpu_seconds"] = math.nan
     if benchmark is not None and Path(benchmark).exists():

@@ -13,7 +13,7 @@ profile at its scale.
 For every pair of cases the claims compare and every quantity they compare it on, the
 change's ratio rho = a / b is taken packing by packing; its mean over a rung's paired
 packings is carried to scale 1 by a weighted line in s through the finest three rungs (as
-:func:`leakdem.report.ladder.extrapolate` carries the baseline's values: first-order
+:func:`leakdem.studies.ladder.extrapolate` carries the baseline's values: first-order
 Richardson, the rung means weighted by their standard errors, the intercept's uncertainty
 from those errors and from the rung means' scatter about the line). The profile rung's
 deviation from it, |rho_profile - rho_1| / |rho_profile|, is written as
@@ -37,7 +37,7 @@ import numpy as np
 from scipy import stats
 
 from ..errors import ConfigError
-from .claims.uncertainty import case_label
+from ..report.claims.uncertainty import case_label
 
 __all__ = ["QUANTITIES", "pair_label", "case_label", "claim_pairs", "rung_changes", "extrapolate_change",
            "summarise", "write_outputs"]
@@ -61,7 +61,7 @@ def pair_label(a: str, b: str) -> str:
 
 
 def _read(quantity: str, run, t: float, rule: str) -> float:
-    from .claims.core import peak_at, peak_surge, retention, settlement
+    from ..report.claims.core import peak_at, peak_surge, retention, settlement
     if quantity == "max_settlement":
         return settlement(run, t)
     if quantity == "removed_mass":
@@ -118,8 +118,8 @@ class RungRun:
 def rung_changes(runs: list[RungRun], baseline: str, pairs, labels: dict, rule: str) -> dict:
     """For one rung: its calibrated horizon and, for every pair and quantity, the ratios
     a / b on the packings where both flowed and lasted to the horizon."""
-    from .horizon import calibrated_horizon
-    from .study import Missing
+    from ..report.horizon import calibrated_horizon
+    from ..report.study import Missing
     base = [r.run for r in runs if r.case == baseline and not r.jammed]
     try:
         t = calibrated_horizon(base, rule=rule).t if base else math.nan
@@ -225,7 +225,7 @@ def write_outputs(by_rung: dict, summary: dict, pairs_text: dict, out_dir: Path,
                   command: str, borrowed=None, revisions=()) -> dict:
     """change_ladder.csv (every rung, pair and quantity; scale 1 extrapolated),
     change_discretisation.csv (the claims' rows) and change_ladder.md."""
-    from .claims.uncertainty import CHANGE_PREFIX
+    from ..report.claims.uncertainty import CHANGE_PREFIX
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -311,10 +311,10 @@ def cmd_change_ladder(args) -> int:
 
     import yaml
 
-    from .claims.core import DEFAULT_PEAK_RULE
-    from .claims.uncertainty import Discretisation
+    from ..report.claims.core import DEFAULT_PEAK_RULE
+    from ..report.claims.uncertainty import Discretisation
     from .ladder import LadderConfig, plan_change_ladder, plan_ladder
-    from .study import Run
+    from ..report.study import Run
     config = yaml.safe_load(Path(args.config).read_text())
     lad = LadderConfig.from_dict(config.get("ladder"))
     plan = {**plan_ladder(config, lad), **{n: v for n, (v, _, _) in plan_change_ladder(config, lad).items()}}

@@ -6,9 +6,9 @@ The ladder carries each result to scale 1 from coarser rungs; the anchor runs th
 sampled paper time tau of the anchor, every flowing ladder run is read at its scaled time
 tau / s^alpha, each rung's runs are averaged, and the rung means are carried to the
 anchor's scale by the ladder's line in s through its finest three rungs
-(:func:`leakdem.report.ladder.extrapolate`, with its uncertainty). That is done for
+(:func:`leakdem.studies.ladder.extrapolate`, with its uncertainty). That is done for
 Beverloo's alpha = 1.5 and for the exponent fitted by collapsing the curves
-(:mod:`leakdem.report.time_law`).
+(:mod:`leakdem.studies.time_law`).
 
 The prediction passes at tau when it lies within the noise floor of the anchor's value:
 the range over mean of the profile scale's packings at the same paper time (the default
@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
-from .study import Missing, Run, _attrs
+from ..report.study import Missing, Run, _attrs
 
 __all__ = ["CheckpointRun", "open_anchor", "anchor_curves", "predict", "compare", "envelope", "onset",
            "write_anchor"]
@@ -99,13 +99,13 @@ def open_anchor(artefact, work_dir, config: dict) -> tuple[Run, bool]:
 
 
 def _smooth_paper(t_paper, y):
-    from .horizon import smooth
+    from ..report.horizon import smooth
     return smooth(t_paper, y, PEAK_SMOOTH_PAPER_S)
 
 
 def anchor_curves(run: Run, scale: float, alpha: float) -> dict:
     """Paper time (scaled time x scale^alpha) and the compared quantities of one run."""
-    from .horizon import peak_series
+    from ..report.horizon import peak_series
     t = run.series("t")
     tp = t * scale ** alpha
     out = {"t": tp, "removed_mass": run.series("removed_mass"), "max_settlement": run.series("max_settlement")}

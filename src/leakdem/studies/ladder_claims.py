@@ -31,8 +31,8 @@ def claims_by_rung(runs_by_scale: dict, configs: dict, calibration=None) -> dict
     ``runs_by_scale``: ``{scale: [artefact, ...]}`` (the rung's packings, jammed ones
     included: the study counts them apart as the claims do); ``configs``: ``{scale:
     config}`` of the rung; ``calibration``: the calibration artefact (C14's model angle)."""
-    from .claims import Discretisation, evaluate
-    from .study import Study
+    from ..report.claims import Discretisation, evaluate
+    from ..report.study import Study
     out = {}
     for s, paths in sorted(runs_by_scale.items(), reverse=True):
         study = Study({"2": [Path(p) for p in paths]}, config=configs[s], calibration=calibration)

@@ -34,11 +34,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
-from .claims.core import Evaluation, peak_at, peak_surge, settlement
-from .claims.registry import evaluate_at
-from .claims.stress import _c5_readings, paper_c5_heights
-from .horizon import DEFAULT_PEAK_RULE, horizons
-from .study import Missing, Run, Study
+from ..report.claims.core import Evaluation, peak_at, peak_surge, settlement
+from ..report.claims.registry import evaluate_at
+from ..report.claims.stress import _c5_readings, paper_c5_heights
+from ..report.horizon import DEFAULT_PEAK_RULE, horizons
+from ..report.study import Missing, Run, Study
 
 __all__ = ["Variant", "read_variants", "water_table", "write_report", "add_model_reading_parser"]
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..naming import parse_case_key
-from .study import Missing, Run
+from ..report.study import Missing, Run
 
 __all__ = ["COLUMNS", "sweep_rows", "write_csv", "plot_sweep"]
 

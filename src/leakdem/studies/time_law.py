@@ -1,7 +1,7 @@
 """The time law fitted by collapsing whole curves: which exponent alpha in
 paper time = scaled time x s^alpha makes the ladder's rungs tell one story.
 
-The ladder's level-crossing fit (:func:`leakdem.report.ladder.fit_time_exponent`) reads
+The ladder's level-crossing fit (:func:`leakdem.studies.ladder.fit_time_exponent`) reads
 when each run first reaches a few levels of eroded mass or settlement; that weighs the
 onset of erosion, where rungs differ most in how they start, as much as the main phase.
 Here every flowing run's curve is mapped to paper time with a trial alpha, the rungs'
