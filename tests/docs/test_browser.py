@@ -29,6 +29,10 @@ DEFECTS_JS = """() => {
   for (const img of document.images) {
     if (!img.complete || img.naturalWidth === 0) out.push('image did not load: ' + img.getAttribute('src'));
   }
+  for (const img of col.querySelectorAll('.runoutput img')) {
+    const a = img.closest('a');
+    if (!a || !a.getAttribute('href')) out.push('figure without a link to its full-size image: ' + img.getAttribute('src'));
+  }
   for (const el of col.querySelectorAll('table, figure, img')) {
     const r = el.getBoundingClientRect();
     if (r.width === 0) continue;

@@ -347,8 +347,9 @@ class RunOutput(SphinxDirective):
         docdir = Path(self.env.doc2path(self.env.docname)).parent
         uri = Path(os.path.relpath(path, docdir)).as_posix()
         img = nodes.image(uri=uri, alt=self.options.get("alt", path.stem))
-        if self.options.get("width"):
-            img["width"] = self.options["width"]
+        # A width (the column's, unless given) makes Sphinx link the picture to its full-size
+        # file (html_scaled_image_link), so a figure can be opened at full size.
+        img["width"] = self.options.get("width") or "100%"
         if not self.options.get("caption"):
             return [img]
         fig = nodes.figure()

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -55,7 +56,9 @@ def plot_against_horizon(study: Study, path, n: int = 15, disc: Discretisation |
             if math.isfinite(c.paper):
                 paper[c.id] = c.paper
             last[c.id] = c
-    fig, axes = plt.subplots(4, 4, figsize=(15, 11), sharex=True)
+    # Four panels a row at the text column's width (about 730 px) and open at full size: the
+    # titles and labels are sized to read in the column.
+    fig, axes = plt.subplots(4, 4, figsize=(16, 14), sharex=True)
     for ax, (_, c) in zip(axes.flat, timed):
         y = np.array(vals[c.id], float)
         u = np.array(us[c.id], float)
@@ -74,21 +77,22 @@ def plot_against_horizon(study: Study, path, n: int = 15, disc: Discretisation |
             ax.axvline(f, color="tab:blue", ls=":", lw=0.6)
         if "paper_steps" in hs:
             ax.axvline(hs["paper_steps"].t / t_h, color="tab:orange", ls=":", lw=1)
-        ax.set_title(f"{c.id} ({c.kind}): {c.claim[:34]}", fontsize=8)
-        ax.set_ylabel(VALUE_LABELS.get(c.id, ""), fontsize=7)
-        ax.tick_params(labelsize=7)
+        ax.set_title(f"{c.id}: {textwrap.shorten(c.claim, 30, placeholder='...')}", fontsize=13)
+        ax.set_ylabel(VALUE_LABELS.get(c.id, ""), fontsize=11)
+        ax.tick_params(labelsize=10)
         if not np.isfinite(y).any():
             why = last[c.id].ours
             ax.text(0.5, 0.5, "not measurable:\n" + why[16:90], ha="center", va="center",
-                    fontsize=6, wrap=True, transform=ax.transAxes)
+                    fontsize=10, wrap=True, transform=ax.transAxes)
     for ax in axes.flat[len(timed):]:
         ax.axis("off")
-    axes.flat[0].legend(fontsize=6, loc="best")
+    axes.flat[0].legend(fontsize=10, loc="best")
     for ax in axes[-1]:
-        ax.set_xlabel("evaluation time / calibrated horizon (-)", fontsize=8)
+        ax.set_xlabel("time / calibrated horizon (-)", fontsize=11)
     fig.suptitle(f"Claims against the evaluation time (calibrated t = {t_h:.3g} s, dashed; {FRAGILITY[0]:g}x and "
                  f"{FRAGILITY[1]:g}x dotted; paper steps orange); shaded: ours +- uncertainty; green dashed: the paper",
-                 fontsize=10)
+                 fontsize=13, wrap=True)
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
