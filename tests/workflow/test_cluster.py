@@ -200,7 +200,7 @@ def test_profile_names_only_existing_rules_and_resources(profile):
     # Every rule that runs a simulation or reads the artefacts declares what it needs;
     # the study tables are small.
     for rule, res in rules.items():
-        if rule not in ("all", "sweep", "convergence", "ladder", "anchor"):
+        if rule not in ("all", "sweep", "convergence", "ladder", "change_ladder", "anchor"):
             assert res == {"mem_mb", "runtime"}, rule
 
 

@@ -12,6 +12,9 @@ rule shoulder_height:
         STUDY_BASELINE,
     output:
         f"{R}/shoulder_height.md",
+    resources:
+        mem_mb=ARTEFACT_MEM_MB,
+        runtime=20,
     log:
         f"{R}/logs/shoulder_height.log",
     shell:
@@ -23,6 +26,9 @@ rule pfc_circles:
         CASE_FILES,
     output:
         f"{R}/pfc_circles.md",
+    resources:
+        mem_mb=ARTEFACT_MEM_MB,
+        runtime=20,
     log:
         f"{R}/logs/pfc_circles.log",
     shell:
@@ -35,6 +41,9 @@ rule inflow_mesh:
         variants=[f"{R}/convergence/cases/mesh_factor-0.5.h5", f"{R}/convergence/cases/mesh_factor-0.25.h5"],
     output:
         f"{R}/inflow_mesh.md",
+    resources:
+        mem_mb=ARTEFACT_MEM_MB,
+        runtime=60,
     log:
         f"{R}/logs/inflow_mesh.log",
     shell:
