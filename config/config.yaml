@@ -101,14 +101,15 @@ convergence:
 # claims judge has its own discretisation error.
 ladder:
   case: "2"
-  # Rungs down to 2.5 (an hour on two cores with the change ladder); finer rungs, 2 and 1.5
-  # (about 1.7 CPU h a packing at 1.5), carry the line nearer to 1 when added here.
+  # Rungs down to 2.5 (about half an hour on two cores); finer rungs, 2 and 1.5 (about 1.7 CPU h
+  # a packing at 1.5), carry the line nearer to 1 when added here. The change ladder runs
+  # the four other cases at 5, 4 and 3: at 2.5 they would add 12 runs of about 400 CPU s.
   particle_scale: [5.0, 4.0, 3.0, 2.5]
   replicates: 3
   rung_replicates: {"5": 5, "4": 5, "3": 5}   # scale 3: the default run's five packings
   paper_duration: 23.0          # paper s = scaled s x particle_scale^1.5
   change_cases: ["1", "3", "4", "5"]
-  change_particle_scale: [5.0, 4.0, 3.0, 2.5]
+  change_particle_scale: [5.0, 4.0, 3.0]
   anchor_particle_scale: 1.0    # the anchor (target `anchor`): case 2 at the paper's disks, first packing
   anchor_paper_duration: 4.0    # paper s
   anchor_checkpoint_interval: 0.25   # scaled s between its checkpoints (about 12,000 steps at scale 1)

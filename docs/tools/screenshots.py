@@ -26,6 +26,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--full", action="store_true", help="whole pages instead of their first screen")
     args = ap.parse_args(argv)
+    args.html = args.html.resolve()
     exe = chromium() or _playwright_chromium()
     if exe is None:
         print("no Chromium: apt-get install chromium, or set LEAKDEM_CHROMIUM", file=sys.stderr)
