@@ -86,6 +86,18 @@ def host_cpu() -> dict:
     return {"cpu": model, "llvm_cpu": target}
 
 
+def run_output_header(command: str, computed_at=()) -> list[str]:
+    """The lines every Markdown run output opens with: its date, the revision that wrote it
+    (and those its artefacts were computed at), the machine and the command, as the
+    manual's ``runoutput`` directive reads them."""
+    import datetime
+    rev = git_revision()[:7]
+    made = sorted({str(r)[:7] for r in computed_at if r})
+    return [f"- date: {datetime.date.today().isoformat()}",
+            f"- revision: {rev}" + (f" (this output); artefacts computed at {', '.join(made)}" if made else ""),
+            f"- machine: {os.cpu_count()} cores, {host_cpu()['cpu']}", f"- command: `{command}`", ""]
+
+
 def provenance(config: dict, seed: int | None = None) -> dict:
     """Attributes every artefact carries: resolved config, seed, versions, revision, threads."""
     import numba

@@ -222,7 +222,7 @@ def _g(x, fmt=".3f"):
 
 
 def write_outputs(by_rung: dict, summary: dict, pairs_text: dict, out_dir: Path, profile_scale: float,
-                  command: str, borrowed=None, revisions=()) -> dict:
+                  command: str, borrowed=None, revisions=(), borrowed_path=None) -> dict:
     """change_ladder.csv (every rung, pair and quantity; scale 1 extrapolated),
     change_discretisation.csv (the claims' rows) and change_ladder.md."""
     from ..report.claims.uncertainty import CHANGE_PREFIX
@@ -247,19 +247,17 @@ def write_outputs(by_rung: dict, summary: dict, pairs_text: dict, out_dir: Path,
                               f"\"change ladder: particle_scale {profile_scale:g} against the line through scales "
                               f"{rungs} at 1\"")
     atomic_write_text(out_dir / "change_discretisation.csv", "\n".join(disc_lines) + "\n")
-    md = _markdown(by_rung, summary, pairs_text, profile_scale, command, borrowed, revisions)
+    md = _markdown(by_rung, summary, pairs_text, profile_scale, command, borrowed, revisions, borrowed_path)
     atomic_write_text(out_dir / "change_ladder.md", md)
     return {"csv": out_dir / "change_ladder.csv", "md": out_dir / "change_ladder.md",
             "disc": out_dir / "change_discretisation.csv"}
 
 
-def _markdown(by_rung, summary, pairs_text, profile_scale, command, borrowed, revisions) -> str:
-    from ..io import git_revision, host_cpu
+def _markdown(by_rung, summary, pairs_text, profile_scale, command, borrowed, revisions, borrowed_path=None) -> str:
+    from ..io import run_output_header
     scales = sorted(by_rung, reverse=True)
     lines = ["# The change ladder: each change's discretisation error, measured", "",
-             f"- date: {datetime.date.today().isoformat()}",
-             f"- revision: {git_revision()[:7]} (the tables); artefacts computed at {', '.join(sorted(revisions)) or '-'}",
-             f"- machine: {os.cpu_count()} cores, {host_cpu()['cpu']}", f"- command: `{command}`", "",
+             *run_output_header(command, revisions),
              "Every case of a rung on the same packings, read at the rung's calibrated horizon (the claims' rule on "
              "the rung's baseline packings). A change is the ratio rho = a / b packing by packing; its rung mean is "
              "carried to scale 1 by a weighted line in s through the finest three rungs. The error is the profile "
@@ -285,7 +283,8 @@ def _markdown(by_rung, summary, pairs_text, profile_scale, command, borrowed, re
                      f"{moves} | {_g(100 * d['rel_error'], '.1f')} % | {_g(100 * bq, '.1f') + ' %' if bq else '-'} |")
     lines += ["", "Pairs: " + "; ".join(f"{k}: {v}" for k, v in pairs_text.items()) + ".", "",
               "'borrowed before': the baseline's absolute discretisation error of the quantity (the ladder's table the "
-              "claims used for a change until its own was measured), where that table has the quantity.", ""]
+              "claims used for a change until its own was measured" + (f": {borrowed_path}" if borrowed_path else "")
+              + "), where that table has the quantity.", ""]
     return "\n".join(lines)
 
 
@@ -344,17 +343,9 @@ def cmd_change_ladder(args) -> int:
     profile_scale = float(config["particles"]["particle_scale"])
     summary = summarise(by_rung, profile_scale)
     pairs_text = {pair_label(labels[a], labels[b]): what for a, b, what in pairs}
-    # The command with its --run list counted, not spelled out (the workflow's rule spells it).
-    rest, skip = [], False
-    for a in sys.argv[2:]:
-        if skip or a.startswith("--run="):
-            skip = False
-            continue
-        if a == "--run":
-            skip = True
-            continue
-        rest.append(a if " " not in a else repr(a))
-    command = f"leakdem change-ladder {' '.join(rest)} (and {len(runs)} --run NAME=ARTEFACT)"
-    out = write_outputs(by_rung, summary, pairs_text, args.out_dir, profile_scale, command, borrowed, revisions)
+    from .ladder import _command
+    command = _command(sys.argv)
+    out = write_outputs(by_rung, summary, pairs_text, args.out_dir, profile_scale, command, borrowed, revisions,
+                        args.borrowed)
     print(f"change ladder: {len(runs)} runs on {len(by_rung)} rungs; wrote {', '.join(str(p) for p in out.values())}")
     return 0

@@ -515,13 +515,32 @@ def write_ladder(runs: list[dict], summary: dict, out_dir, profile: str = "", pa
     _plot(runs, summary, out / "ladder.png")
 
 
+def _command(argv) -> str:
+    """A study's command line with its --run list counted, not spelled out."""
+    rest, skip, n = [], False, 0
+    for a in argv[1:]:
+        if skip:
+            skip = False
+            continue
+        if a == "--run" or a.startswith("--run="):
+            skip, n = a == "--run", n + 1
+            continue
+        rest.append(a if " " not in a else repr(a))
+    return "leakdem " + " ".join(rest) + (f" (and {n} --run NAME=ARTEFACT)" if n else "")
+
+
 def _markdown(runs, summary, profile, paper_step_seconds, lad) -> str:
     own, matched = summary["own"], summary["matched"]
+    import sys
+
+    from ..io import run_output_header
     L = [f"# Particle-size ladder{f' ({profile} profile)' if profile else ''}", ""]
+    L += run_output_header(_command(sys.argv), [r["_run"].attrs.get("git_revision", "") for r in runs if "_run" in r])
     if lad is not None:
-        L += [f"Case {lad.case}, rungs {', '.join(rung_label(s) for s in lad.particle_scale)}; every run "
-              f"lasts {lad.paper_duration:g} paper seconds (scaled time x s^1.5). Paper time is scaled time "
-              f"x s^1.5 (Beverloo) throughout; the fitted exponent is below.", ""]
+        L += [f"Case {lad.case}, rungs {', '.join(sorted({rung_label(r['scale']) for r in runs}, key=float, reverse=True))}; "
+              f"every run lasts {lad.paper_duration:g} paper seconds (scaled time x s^1.5), or {MIN_RUN_S:g} scaled "
+              "seconds where that is longer. Paper time is scaled time x s^1.5 (Beverloo) throughout; the fitted "
+              "exponent is below.", ""]
     n_jam = sum(r["jammed"] for r in runs)
     L += [f"{len(runs)} runs, {n_jam} jammed (counted apart, not in any mean). Spread: range over mean of a "
           "rung's flowing runs.", ""]

@@ -72,7 +72,11 @@ def write_ladder_claims(by_rung: dict, summary: dict, path, profile_scale: float
     scales = sorted(by_rung, reverse=True)
     fine = [s for s in sorted(by_rung)[:2]]
     extra = _extrapolated_verdicts(summary)
-    L = ["# The claims down the ladder", "",
+    import sys
+
+    from ..io import run_output_header
+    from .ladder import _command
+    L = ["# The claims down the ladder", "", *run_output_header(_command(sys.argv)),
          "The baseline claims judged on each rung's own packings at its own calibrated horizon (no "
          "discretisation error: the rung is the discretisation); yes / no / n/m (not measurable). The claims "
          "that compare cases (C7-C13) need every case at the fine rungs and are not judged here. "
