@@ -51,7 +51,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         data = Path(tmp) / "bed.data"
         subprocess.run([sys.executable, str(args.inputs / "bed2lammps.py"), str(bed), str(data)], check=True)
-        n = sum(1 for ln in data.read_text().splitlines()[12:] if ln.strip())
+        n = next(int(ln.split()[0]) for ln in data.read_text().splitlines() if ln.strip().endswith(" atoms"))
         for model, (style, rolling) in MODELS.items():
             for cores in (1, 2):
                 cmd = ([lmp] if cores == 1 else ["mpirun", "--allow-run-as-root", "-np", "2", lmp]) + [
@@ -62,10 +62,12 @@ def main(argv=None) -> int:
                 if out.returncode:
                     raise RuntimeError(f"{' '.join(cmd)} failed:\n{out.stdout[-2000:]}{out.stderr[-2000:]}")
                 rate = n * args.steps / _loop_seconds(out.stdout) / 1e6
+                shown = ("OMP_NUM_THREADS=1 lmp" if cores == 1 else "mpirun --allow-run-as-root -np 2 lmp") + \
+                    f" -in bench_same_bed.in -var data bed.data -var size coarse -var nsteps {args.steps} -var model {model}"
                 rows.append({"code": "LAMMPS", "pair_style": style, "rolling_resistance": rolling, "particles": n,
-                             "cores": cores, "mparticle_steps_per_s": f"{rate:.2f}", "command": " ".join(cmd[-11:])})
+                             "cores": cores, "mparticle_steps_per_s": f"{rate:.2f}", "command": shown})
     for rec in run_benchmark(2.0, threads=(1, 2), steps=args.steps, cache_dir=REPO / "results" / "bench"):
-        if rec.get("name") == "static":
+        if rec.get("name") == "dem_static":
             rows.append({"code": "leakdem", "pair_style": "PFC linear + rrlinear (leakdem bench static bed)",
                          "rolling_resistance": "yes", "particles": rec["n_particles"], "cores": rec["threads"],
                          "mparticle_steps_per_s": f"{rec['particle_steps_per_s'] / 1e6:.2f}",
