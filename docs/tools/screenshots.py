@@ -33,6 +33,13 @@ def main(argv=None) -> int:
         return 2
     from playwright.sync_api import sync_playwright
     args.out.mkdir(parents=True, exist_ok=True)
+    import datetime
+    import os
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "src"))
+    from leakdem.io import git_revision, host_cpu
+    stamp = {"date": datetime.date.today().isoformat(), "revision": git_revision()[:7],
+             "machine": f"{os.cpu_count()} cores, {host_cpu()['cpu']}",
+             "command": "python docs/tools/screenshots.py " + " ".join(sys.argv[1:] if argv is None else argv)}
     rows = []
     with sync_playwright() as p:
         b = p.chromium.launch(executable_path=exe, args=["--no-sandbox"])
@@ -43,12 +50,12 @@ def main(argv=None) -> int:
             page.goto(f.as_uri(), wait_until="load")
             page.wait_for_timeout(150)
             rel = f.relative_to(args.html).with_suffix("").as_posix()
-            rows.append({"page": rel, "height_px": page.evaluate("document.documentElement.scrollHeight")})
+            rows.append({"page": rel, "height_px": page.evaluate("document.documentElement.scrollHeight"), **stamp})
             if rel in SHOTS:
                 page.screenshot(path=str(args.out / f"{rel}.png"), full_page=args.full)
         b.close()
     with open(args.out / "heights.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=["page", "height_px"])
+        w = csv.DictWriter(fh, fieldnames=["page", "height_px", "date", "revision", "machine", "command"])
         w.writeheader()
         w.writerows(rows)
     for r in rows:

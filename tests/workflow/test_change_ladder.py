@@ -158,12 +158,14 @@ def test_the_change_ladder_measures_a_ratio_that_moves_with_the_scale_and_none_t
     cfg.write_text(yaml.safe_dump(_config()))
     assert main(["change-ladder", "--config", str(cfg), *runs, "--out-dir", str(out)]) == 0
     rows = _disc_rows(out / "change_discretisation.csv")
-    w_pair = "change:max_settlement:W0.17_gwl4/W0.13_gwl4"
-    g_pair = "change:max_settlement:W0.15_gwl4/W0.15_gwl0"
+    # cases are named as their artefacts record them: the synthetic box holds the 4 m water
+    # table at 0.8 m, and the claims look a pair up by what the artefacts say
+    w_pair = "change:max_settlement:W0.17_gwl0.8/W0.13_gwl0.8"
+    g_pair = "change:max_settlement:W0.15_gwl0.8/W0.15_gwl0"
     # a ratio that does not move with s has no error; case 3's drift, linear in s, is
     # carried to 1 exactly: rho_3 / rho_1 = 1 + 2 drift
     assert rows[g_pair] == pytest.approx(0.0, abs=1e-6)
     assert rows[w_pair] == pytest.approx(2 * drift / (1 + 2 * drift), abs=1e-6)
     md = (out / "change_ladder.md").read_text()
-    line = next(ln for ln in md.splitlines() if ln.startswith("| W0.17_gwl4/W0.13_gwl4 | max_settlement |"))
+    line = next(ln for ln in md.splitlines() if ln.startswith("| W0.17_gwl0.8/W0.13_gwl0.8 | max_settlement |"))
     assert ("| yes |" in line) == (drift > 0)

@@ -333,7 +333,10 @@ def cmd_change_ladder(args) -> int:
     if not runs:
         raise ConfigError("--run", [], "the runs of the change ladder")
     cases = {c: {"defect_width": float(s["defect_width"]), "gwl": float(s["gwl"])} for c, s in config["cases"].items()}
+    # A case's label comes from its own artefacts (their opening and water table), the
+    # config's spec only where no run of it was given.
     labels = {c: case_label(s["defect_width"], s["gwl"]) for c, s in cases.items()}
+    labels.update({r.case: case_label(r.run.W, r.run.gwl) for r in runs})
     pairs = [p for p in claim_pairs(cases, lad.case) if {p[0], p[1]} <= {r.case for r in runs}]
     if not pairs:
         raise ConfigError("--run", sorted({r.case for r in runs}), "runs of both cases of a pair the claims compare")
