@@ -19,8 +19,13 @@ install: $(VENV)/.installed
 test: install
 	$(VENV)/bin/python -m pytest -q -n auto --maxprocesses 4 --dist loadgroup
 
+# The run's wall seconds go to results/default/wall_seconds.txt when it ran jobs (the
+# default-run study reads them: snakemake -j2 default_run).
 reproduce: install
-	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/snakemake -j$(CORES)
+	@start=$$(date +%s); before=$$(ls results/default/benchmarks 2>/dev/null | wc -l); \
+	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/snakemake -j$(CORES) || exit $$?; \
+	after=$$(ls results/default/benchmarks 2>/dev/null | wc -l); \
+	if [ "$$after" != "$$before" ]; then echo $$(( $$(date +%s) - start )) > results/default/wall_seconds.txt; fi
 
 bench: install
 	@echo "make bench: DEM throughput at particle_scale 2 and 1 (the paper's size), 1 and 2 threads."

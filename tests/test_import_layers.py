@@ -51,8 +51,9 @@ LAYERS = {
     # report: the reproduction's report: claims, figures, tables from artefacts; runs no scene.
     "report": "report",
     # studies: every study beside the reproduction (convergence, ladders, time law, anchor,
-    # sweep, model reading, PFC circles, claims compared) and their registry with `leakdem
-    # study`; they read the report's artefact readers and claims, never run a scene.
+    # sweep, model reading, PFC circles, claims compared, inlet, jamming, fluid mesh,
+    # shoulder height, the default run's record) and their registry with `leakdem study`;
+    # they read the report's artefact readers and claims, and some run scenes of their own.
     "studies": "studies",
     # verify: the verification gallery, built on the engine, seepage and measurements only.
     "verify": "verify",
@@ -77,7 +78,7 @@ ALLOWED = {
     "report": {"report", "artefacts", "config", "measure", "base"},
     "verify": {"verify", "engine", "seepage", "measure", "base"},
     "bench": {"bench", "scenes"} | BELOW_SCENES,
-    "studies": {"studies", "report", "artefacts", "config", "base"},
+    "studies": {"studies", "report", "scenes"} | BELOW_SCENES,
     "cli": {"cli", "bench", "verify", "report", "studies", "export", "scenes"} | BELOW_SCENES,
 }
 

@@ -1,6 +1,6 @@
 # The uniform counterpart of config/examples/two_layer.yaml: the same profile with the
 # fine sand up to the surface (no particles.layers), for comparison (docs/manual/layers.md;
-# python benchmarks/compare_layered.py results/two_layer results/two_layer_uniform).
+# python -m leakdem.studies.layered results/two_layer results/two_layer_uniform).
 # A complete profile: config/config.yaml is not read with --configfile.
 #   snakemake -j2 --configfile config/examples/two_layer_uniform.yaml
 profile: two_layer_uniform

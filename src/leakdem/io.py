@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import re
 import subprocess
 import tempfile
 from contextlib import contextmanager
@@ -86,16 +87,23 @@ def host_cpu() -> dict:
     return {"cpu": model, "llvm_cpu": target}
 
 
+def run_output_fields() -> dict:
+    """``{"date", "revision", "machine"}`` of a run output written now: the columns a CSV
+    run output carries and the lines a Markdown one opens with (``run_output_header``)."""
+    import datetime
+    return {"date": datetime.date.today().isoformat(), "revision": git_revision()[:7],
+            "machine": f"{os.cpu_count()} cores, {host_cpu()['cpu']}"}
+
+
 def run_output_header(command: str, computed_at=()) -> list[str]:
     """The lines every Markdown run output opens with: its date, the revision that wrote it
     (and those its artefacts were computed at), the machine and the command, as the
     manual's ``runoutput`` directive reads them."""
-    import datetime
-    rev = git_revision()[:7]
+    fields = run_output_fields()
     made = sorted({str(r)[:7] for r in computed_at if r})
-    return [f"- date: {datetime.date.today().isoformat()}",
-            f"- revision: {rev}" + (f" (this output); artefacts computed at {', '.join(made)}" if made else ""),
-            f"- machine: {os.cpu_count()} cores, {host_cpu()['cpu']}", f"- command: `{command}`", ""]
+    return [f"- date: {fields['date']}",
+            f"- revision: {fields['revision']}" + (f" (this output); artefacts computed at {', '.join(made)}" if made else ""),
+            f"- machine: {fields['machine']}", f"- command: `{command}`", ""]
 
 
 def provenance(config: dict, seed: int | None = None) -> dict:
@@ -239,3 +247,52 @@ def write_dataset(group, name, data, units: str, description: str = ""):
 _HOST = host_cpu()
 git_revision()
 run_digest()
+
+
+# The provenance a run output carries about itself: a ``machine:`` (``date:``, ``revision:``,
+# ``command:``) line in a Markdown file's first 40 lines, a column of one value in a CSV
+# file, a key of a JSON object.
+CARRIED_KEYS = ("machine", "date", "revision", "command")
+_CARRIED_LINE = re.compile(r"^[\s>*_\-]*(machine|run date|date|revision|git revision|command)[*_]*\s*:\s*(.+?)\s*$",
+                           re.IGNORECASE)
+# The one-line form of older records: "Measured <date> at revision <rev> on <machine>."
+_MEASURED_LINE = re.compile(r"^Measured (\d{4}-\d\d-\d\d) at revision (\w+) on (.+?)\.?\s*$")
+
+
+def carried_provenance(path) -> dict:
+    """What a run output says about its own run: ``{machine, date, revision, command}``,
+    those it names (the manual's ``runoutput`` directive shows them)."""
+    import csv
+    path = Path(path)
+    out = {}
+    suffix = path.suffix.lower()
+    try:
+        if suffix == ".json":
+            text = path.read_text()
+            try:
+                data = json.loads(text)
+            except json.JSONDecodeError:
+                data = None
+            if isinstance(data, dict):
+                for key in CARRIED_KEYS + ("git_revision", "host", "cpu"):
+                    if isinstance(data.get(key), (str, int, float)):
+                        out.setdefault("revision" if key == "git_revision" else key, str(data[key]))
+        elif suffix == ".csv":
+            with open(path, newline="") as f:
+                rows = list(csv.DictReader(f))
+            for key in CARRIED_KEYS:
+                values = {r.get(key, "") for r in rows}
+                if rows and len(values) == 1 and "" not in values and None not in values:
+                    out[key] = values.pop()
+        elif suffix in (".md", ".txt"):
+            for line in path.read_text(errors="replace").splitlines()[:40]:
+                m = _CARRIED_LINE.match(line)
+                if m:
+                    key = m.group(1).lower().replace("run date", "date").replace("git revision", "revision")
+                    out.setdefault(key, m.group(2).strip("` "))
+                elif (m := _MEASURED_LINE.match(line)):
+                    for key, value in zip(("date", "revision", "machine"), m.groups()):
+                        out.setdefault(key, value)
+    except (OSError, ValueError, UnicodeDecodeError):
+        pass
+    return out

@@ -131,8 +131,7 @@ def test_every_named_run_output_is_wired_in():
         assert shown, f"{o.name} (study {s.name}) is on none of its pages {s.pages}"
     # Every committed run output is a registry entry and shown by a page.
     registered = set(EXPECTED_RUN_OUTPUTS)
-    unregistered = [p.name for p in sorted(RUNS.iterdir()) if p.is_file() and p.name not in registered
-                    and not p.name.startswith("verify_")]
+    unregistered = [p.name for p in sorted(RUNS.iterdir()) if p.is_file() and p.name not in registered]
     assert not unregistered, f"docs/runs/ files no study of leakdem.studies names: {unregistered}"
     orphans = [p.name for p in sorted(RUNS.iterdir()) if p.is_file() and p.name not in names
                and f"../runs/{p.name}" not in text]

@@ -1,20 +1,13 @@
-"""The frozen-packing inflow study's Richardson extrapolation (benchmarks/inflow_mesh.py)."""
-import importlib.util
+"""The frozen-packing inflow study's Richardson extrapolation (leakdem.studies.inflow_mesh)."""
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "inflow_mesh.py"
-
-
 @pytest.fixture(scope="module")
 def study():
-    spec = importlib.util.spec_from_file_location("inflow_mesh", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from leakdem.studies import inflow_mesh
+    return inflow_mesh
 
 
 @pytest.mark.parametrize("p, c", [(1.0, 0.3), (2.0, -0.05), (0.6, 1.2)])

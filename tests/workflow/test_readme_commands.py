@@ -28,7 +28,8 @@ What is run, in a throw-away copy of the workflow (so nothing is written in the 
 
 Not run (listed in ``NOT_RUN``): simulations, a running anchor's reading, installs (``leakdem bed/shear/calibrate/case/
 bench/export/sweep/verify``; ``tests/verify`` runs ``leakdem verify --quick``; ``leakdem study``: ``tests/workflow/test_studies.py``), benchmark
-scripts, ``make`` without ``-n``, ``pip``, ``git clone``, ``rm``).
+scripts, the studies' modules (``python -m leakdem.studies.<name>``: they run simulations
+or read a finished run's artefacts), ``make`` without ``-n``, ``pip``, ``git clone``, ``rm``).
 
 The commands covered by the documents of this revision (``test_docstring_lists_the_commands``
 keeps this list equal to what is parsed):
@@ -48,6 +49,13 @@ keeps this list equal to what is parsed):
     snakemake -j2 ladder
     snakemake -j2 change_ladder
     snakemake -j2 inflow_mesh
+    snakemake -j2 shoulder_height
+    snakemake -j2 grace_period
+    snakemake -j2 inlet
+    snakemake -j2 mesh_convergence
+    snakemake -j2 crown_jam
+    snakemake -j2 jamming_width
+    snakemake -j2 verify
     snakemake -j2 anchor
     snakemake -j2 sweep --configfile my-sweep.yaml
     snakemake -j2 --configfile my-sweep.yaml sweep   (documented as failing)
@@ -106,7 +114,7 @@ NOT_RUN = ("leakdem bed", "leakdem shear", "leakdem calibrate", "leakdem case  -
            "leakdem report", "leakdem convergence --config", "leakdem anchor ...", "pip ", ".venv/bin/pip", "git clone", "rm ",
            "cffconvert", "python benchmarks/", "leakdem case ...", "leakdem verify", "NUMBA_NUM_THREADS=",
            "python docs/layered_column.py", "leakdem model-reading", "leakdem pfc-circles", "leakdem claims-compare",
-           "leakdem study")
+           "leakdem study", "python -m leakdem.studies.")
 
 
 def _blocks(lang, docs=None):

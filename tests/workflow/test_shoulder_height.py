@@ -1,20 +1,15 @@
-"""The shoulder-height study (benchmarks/shoulder_height.py) finds shoulders where a
+"""The shoulder-height study (leakdem.studies.shoulder_height) finds shoulders where a
 fabricated case plants them: 1.2 pipe diameters above the crown at the start, 0.5 at the
 calibrated horizon (fabricate.shoulder_height), read from C5's own circles."""
-import importlib.util
-
 import numpy as np
 import pytest
 
 import fabricate
-from conftest import REPO
 
 
 def _study():
-    spec = importlib.util.spec_from_file_location("shoulder_height", REPO / "benchmarks" / "shoulder_height.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from leakdem.studies import shoulder_height
+    return shoulder_height
 
 
 def test_the_planted_shoulder_heights_are_found_in_each_reading(tmp_path):

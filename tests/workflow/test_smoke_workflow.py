@@ -78,7 +78,7 @@ def test_smoke_profile_end_to_end(tmp_path):
     # conserves mass (the seepage's own balance) on both meshes it asks for.
     base = R / "cases" / f"{case_key(run.cases[sorted(run.cases)[0]], 0)}.h5"
     out = tmp_path / "inflow_mesh.md"
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "inflow_mesh.py"), "--config", str(R / "config.yaml"),
+    proc = subprocess.run([sys.executable, "-m", "leakdem.studies.inflow_mesh", "--config", str(R / "config.yaml"),
                            "--case", str(base), "--case-name", sorted(run.cases)[0], "--factors", "1", "0.5",
                            "--times", "0", "end", "--out", str(out)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]

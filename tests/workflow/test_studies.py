@@ -24,6 +24,12 @@ def test_every_study_has_a_command_outputs_and_pages_that_exist():
     assert len(names) == len(set(names)), "a run output belongs to one study"
 
 
+def test_the_verify_study_names_every_scene_of_the_gallery():
+    from leakdem.studies.registry import VERIFY_SCENES
+    from leakdem.verify import SCENES
+    assert VERIFY_SCENES == tuple(SCENES)
+
+
 def test_a_study_is_found_by_name_or_alias_and_a_wrong_name_is_refused(capsys):
     assert study("change_ladder") is STUDIES["change-ladder"]
     assert main(["study", "ladder", "--dry-run"]) == 0

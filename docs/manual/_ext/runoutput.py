@@ -53,9 +53,6 @@ logger = logging.getLogger(__name__)
 
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".svg", ".gif"}
 MISSING = "this run output is missing"
-CARRIED_KEYS = ("machine", "date", "revision", "command")
-_CARRIED_LINE = re.compile(r"^[\s>*_\-]*(machine|run date|date|revision|git revision|command)[*_]*\s*:\s*(.+?)\s*$",
-                           re.IGNORECASE)
 
 
 # ---------------------------------------------------------------------------- provenance
@@ -94,31 +91,10 @@ def git_provenance(path: Path, repo: Path) -> dict:
 
 
 def carried_provenance(path: Path) -> dict:
-    """What the file says about its own run: machine, date, revision, command."""
-    out = {}
-    suffix = path.suffix.lower()
-    try:
-        if suffix == ".json":
-            data = _json(path)
-            if isinstance(data, dict):
-                for key in CARRIED_KEYS + ("git_revision", "host", "cpu"):
-                    if isinstance(data.get(key), (str, int, float)):
-                        out.setdefault("revision" if key == "git_revision" else key, str(data[key]))
-        elif suffix == ".csv":
-            rows = _csv(path)
-            for key in CARRIED_KEYS:
-                values = {r.get(key, "") for r in rows}
-                if rows and len(values) == 1 and "" not in values:
-                    out[key] = values.pop()
-        elif suffix in (".md", ".txt"):
-            for line in path.read_text(errors="replace").splitlines()[:40]:
-                m = _CARRIED_LINE.match(line)
-                if m:
-                    key = m.group(1).lower().replace("run date", "date").replace("git revision", "revision")
-                    out.setdefault(key, m.group(2).strip("` "))
-    except (OSError, ValueError, UnicodeDecodeError):
-        pass
-    return out
+    """What the file says about its own run: machine, date, revision, command
+    (leakdem.io.carried_provenance, which ``leakdem study --provenance`` lists too)."""
+    from leakdem.io import carried_provenance as carried
+    return carried(path)
 
 
 # ---------------------------------------------------------------------------- readers
@@ -290,6 +266,8 @@ class RunOutput(SphinxDirective):
         extras = [f"{k} {own[k]}" for k in ("date", "revision", "machine") if own.get(k)]
         if extras:
             em += nodes.Text("; the run's own record: " + ", ".join(extras))
+        if not own.get("machine") and path.suffix.lower() not in IMAGE_SUFFIXES:
+            em += nodes.Text("; the file names no machine")
         run_cmd = own.get("command") or command
         if run_cmd:
             em += nodes.Text("; made by ")

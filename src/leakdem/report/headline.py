@@ -21,6 +21,9 @@ _BEGIN = re.compile(r"<!-- generated: (?P<name>[\w-]+) from (?P<src>\S+) -->\n")
 END = "<!-- generated: end -->"
 
 
+_HEADER_LINE = re.compile(r"- (date|revision|machine|command): ")
+
+
 def _provenance(text: str) -> str:
     """``date, revision, machine`` from a run output's ``- date:`` lines (empty if none)."""
     keys = {}
@@ -50,10 +53,12 @@ def run_record(src: Path) -> str:
     text = Path(src).read_text()
     lines = text.splitlines()
     measured = [ln for ln in lines if ln.startswith("Measured ")][:1]
-    bullets = [ln for ln in lines if ln.startswith("- ")][:3]
+    bullets = [ln for ln in lines if ln.startswith("- ") and not _HEADER_LINE.match(ln)][:3]
     if not bullets:
         raise ValueError(f"{src} has no record lines")
-    return "\n".join(measured + [""] + bullets if measured else bullets) + f"\n\n(from `{src}`)"
+    prov = _provenance(text)
+    tail = f"\n\n(from `{src}`" + (f": {prov}" if prov else "") + ")"
+    return "\n".join(measured + [""] + bullets if measured else bullets) + tail
 
 
 BLOCKS = {"claims-headline": claims_headline, "run-record": run_record}

@@ -28,7 +28,7 @@ from ..errors import ConfigError
 __all__ = ["Missing", "Run", "Study", "artefact_geometry", "parse_case_args"]
 
 
-# The jam verdict's window (s after the opening), as in benchmarks/bench_crown_jam.py.
+# The jam verdict's window (s after the opening), as in leakdem.studies.crown_jam.
 JAM_WINDOW_S = 0.5
 
 

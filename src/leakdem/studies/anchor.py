@@ -266,7 +266,9 @@ def write_anchor(cmp: dict, out_dir, meta: dict) -> dict:
                 row[f"runs_min_{q}"], row[f"runs_max_{q}"] = float(e["lo"][k]), float(e["hi"][k])
                 row[f"runs_n_{q}"], row[f"runs_at_or_above_{q}"] = int(e["n"][k]), int(e["at_or_above"][k])
         rows.append(row)
-    pd.DataFrame(rows).to_csv(out / "anchor.csv", index=False)
+    from ..io import run_output_fields
+    prov = run_output_fields()  # every row: the date, revision and machine of this table
+    pd.DataFrame([{**r, **prov} for r in rows]).to_csv(out / "anchor.csv", index=False)
     verdicts = {}
     L = ["# The anchor at the paper's disks", "",
          f"Case {meta['case']} at particle scale {meta['scale']:g} ({meta.get('n_particles', '-')} disks), "

@@ -221,6 +221,12 @@ def _g(x, fmt=".3f"):
     return "-" if x is None or not math.isfinite(x) else format(x, fmt)
 
 
+def _cell(v) -> str:
+    """A CSV cell: text with a comma or quote is quoted (the machine's name has one)."""
+    v = str(v)
+    return '"' + v.replace('"', '""') + '"' if ("," in v or '"' in v) else v
+
+
 def write_outputs(by_rung: dict, summary: dict, pairs_text: dict, out_dir: Path, profile_scale: float,
                   command: str, borrowed=None, revisions=(), borrowed_path=None) -> dict:
     """change_ladder.csv (every rung, pair and quantity; scale 1 extrapolated),
@@ -236,16 +242,20 @@ def write_outputs(by_rung: dict, summary: dict, pairs_text: dict, out_dir: Path,
         e = d["extrapolated"]
         rows.append({"pair": pair_label(a, b), "quantity": q, "scale": 1.0, "n": 0, "ratio_mean": e["value"],
                      "ratio_sd": math.nan, "u": e["u"], "slope": e["slope"], "slope_se": e["slope_se"]})
+    from ..io import run_output_fields
+    prov = run_output_fields()  # every row: the date, revision and machine of this table
+    rows = [{**r, **prov} for r in rows]
+    prov_cells = ",".join(_cell(v) for v in prov.values())
     cols = list(rows[0]) if rows else ["pair", "quantity", "scale"]
-    text = ",".join(cols) + "\n" + "".join(",".join(str(r[c]) for c in cols) + "\n" for r in rows)
+    text = ",".join(cols) + "\n" + "".join(",".join(_cell(r[c]) for c in cols) + "\n" for r in rows)
     atomic_write_text(out_dir / "change_ladder.csv", text)
-    disc_lines = ["quantity,rel_error,source"]
+    disc_lines = ["quantity,rel_error,source," + ",".join(prov)]
     for (a, b, q), d in summary.items():
         if math.isfinite(d["rel_error"]):
             rungs = ", ".join(f"{s:g}" for s in d["extrapolated"]["rungs"])
             disc_lines.append(f"{CHANGE_PREFIX}{q}:{pair_label(a, b)},{d['rel_error']!r},"
                               f"\"change ladder: particle_scale {profile_scale:g} against the line through scales "
-                              f"{rungs} at 1\"")
+                              f"{rungs} at 1\",{prov_cells}")
     atomic_write_text(out_dir / "change_discretisation.csv", "\n".join(disc_lines) + "\n")
     md = _markdown(by_rung, summary, pairs_text, profile_scale, command, borrowed, revisions, borrowed_path)
     atomic_write_text(out_dir / "change_ladder.md", md)

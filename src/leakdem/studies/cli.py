@@ -20,6 +20,8 @@ def add_study_parser(sub) -> None:
     c.add_argument("--list", action="store_true", help="list the studies, their commands and run outputs")
     c.add_argument("--collect", action="store_true",
                    help="copy every finished run output into docs/runs/ (those not made yet are listed)")
+    c.add_argument("--provenance", action="store_true",
+                   help="list every run output of docs/runs/ with the date, revision and machine it names")
     c.add_argument("--dry-run", action="store_true", help="print the study's command instead of running it")
     c.add_argument("--root", type=Path, default=Path("."), help="the repository root")
     c.set_defaults(func=cmd_study)
@@ -27,11 +29,26 @@ def add_study_parser(sub) -> None:
 
 def cmd_study(args) -> int:
     from ..errors import ConfigError
-    from .registry import STUDIES, collect, study
+    from .registry import STUDIES, collect, run_outputs, study
     if args.list:
         for s in STUDIES.values():
             print(f"{s.name}: {s.summary}\n  run: {s.command_text or '-'}\n  reads: {s.reads or '-'}\n"
                   f"  code: {s.code}\n  writes: {', '.join('docs/runs/' + o.name for o in s.outputs)}")
+        return 0
+    if args.provenance:
+        from ..io import carried_provenance
+        unnamed = 0
+        for s, o in run_outputs():
+            path = Path(args.root) / "docs" / "runs" / o.name
+            if not path.is_file():
+                print(f"{o.name}: not made yet (study {s.name})")
+                continue
+            own = carried_provenance(path)
+            image = path.suffix.lower() in (".png", ".svg", ".jpg")
+            unnamed += not own.get("machine") and not image
+            print(f"{o.name}: study {s.name}; date {own.get('date', '-')}, revision {own.get('revision', '-')}, "
+                  f"machine {own.get('machine', 'an image: its study names it' if image else 'NOT NAMED')}")
+        print(f"study --provenance: {unnamed} run outputs name no machine")
         return 0
     if args.collect:
         copied, missing = collect(args.root)

@@ -277,6 +277,8 @@ def read_run(path, benchmark=None, t=None, horizon_s=math.nan) -> dict:
                   "n_particles_initial"):
             v = f.attrs.get(k, np.nan)
             out[k] = float(v)
+        rev = f.attrs.get("git_revision", "")
+        out["git_revision"] = rev.decode() if isinstance(rev, bytes) else str(rev)
     from ..report.study import Run
     out["jammed"] = bool(Run(path).opening_jammed()) if has_log else False
     out["cpu_seconds"] = math.nan
@@ -414,7 +416,10 @@ def write_outputs(plan, runs, conv: ConvergenceConfig, out_dir, profile: str = "
     df = pd.DataFrame(rows)
     df.to_csv(out_dir / "convergence.csv", index=False)
 
+    from ..io import run_output_header
     lines = [f"# Speed/accuracy trade{f' ({profile})' if profile else ''}", "",
+             *run_output_header("snakemake -j2 convergence" + (f" (profile {profile})" if profile else ""),
+                                [r.get("git_revision", "") for r in runs.values()]),
              f"Case {conv.case}; one knob varied at a time, every other setting as in the profile. "
              "Deviation: relative to the knob's finest value (marked *ref*), all results "
              + (f"at the study's horizon, t = {horizon_s:.3g} s: the median calibrated horizon (smoothed domain "

@@ -2,7 +2,7 @@
 case's opening arrests the erosion at its start, per particle scale, material, opening
 and water table.
 
-    NUMBA_NUM_THREADS=1 python benchmarks/bench_crown_jam.py \
+    NUMBA_NUM_THREADS=1 python -m leakdem.studies.crown_jam \
         [--scales 3] [--materials table2 calibrated] [--widths 0.13 0.15 0.17] \
         [--gwls 0 4] [--seeds 1 2 3 4 5] [--window 0.5] [--pipe same] [--wall 0] \
         [--locked-in 1] [--calibration results/jam/calibration.h5] [--out results/jam]
@@ -47,6 +47,11 @@ an arch that formed at once (a handful of grains) from one that formed after a f
 Writes ``jam.csv`` (one row per run; a run already there is skipped, so a stopped study
 continues where it stopped), ``jam_series.csv`` (eroded mass against time per run) and
 ``jam.md`` (per setting: jammed / beds with the Wilson 95 % interval of the probability).
+Every CSV row ends in the ``date``, ``revision`` and ``machine`` of the run that wrote it
+(``leakdem.io.run_output_fields``; a file written before these columns existed gets them,
+blank on its old rows, when the study continues it); ``jam.md`` opens with
+``leakdem.io.run_output_header``: the command, and the revisions of the runs in the table,
+of their beds and of the calibration artefact.
 """
 from __future__ import annotations
 
@@ -56,6 +61,7 @@ import csv
 import logging
 import math
 import os
+import shlex
 import shutil
 import sys
 import tempfile
@@ -65,9 +71,10 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from leakdem.config import RunConfig, load_yaml
-from leakdem.scenes.bed import generate_bed, write_bed
-from leakdem.scenes.case import CaseRun
+from ..config import RunConfig, load_yaml
+from ..io import run_output_fields, run_output_header
+from ..scenes.bed import generate_bed, write_bed
+from ..scenes.case import CaseRun
 
 TABLE2 = (0.3, 0.3)
 COLUMNS = ["scale", "material", "mu", "mu_r", "pipe", "wall_m", "locked_in", "k0", "relax_ratio", "W_paper_m", "W_model_m",
@@ -77,6 +84,9 @@ COLUMNS = ["scale", "material", "mu", "mu_r", "pipe", "wall_m", "locked_in", "k0
 # is a trickle through a nearly closed arch (flowing runs carry tens to hundreds there).
 TRICKLE = 5
 KEY = ("scale", "material", "pipe", "wall_m", "locked_in", "W_paper_m", "gwl_m", "seed", "window_s")
+# Every row of both CSV files ends in these (leakdem.io.run_output_fields).
+PROVENANCE = ["date", "revision", "machine"]
+SERIES_COLUMNS = ["scale", "material", "pipe", "W_paper_m", "gwl_m", "seed", "t_s", "eroded_mass_kg_per_m"]
 
 
 def wilson(k: int, n: int, z: float = 1.96):
@@ -105,11 +115,26 @@ def calibrated_material(path: Path):
 
 
 def parse_pipe(text: str):
-    """``same`` -> None; ``mu=0,mu_r=0`` -> (0.0, 0.0)."""
+    """``same`` -> None; ``mu=0,mu_r=0`` -> (0.0, 0.0). Anything else raises a
+    ``ValueError`` that quotes the text and says the form expected."""
     if text == "same":
         return None
-    vals = dict(kv.split("=") for kv in text.split(","))
-    return float(vals["mu"]), float(vals["mu_r"])
+    form = f"--pipe {text!r}: expected 'same' or 'mu=<a>,mu_r=<b>' (two numbers >= 0)"
+    vals = {}
+    for kv in text.split(","):
+        name, sep, value = kv.partition("=")
+        name = name.strip()
+        if not sep or name not in ("mu", "mu_r") or name in vals:
+            raise ValueError(form)
+        try:
+            vals[name] = float(value)
+        except ValueError:
+            raise ValueError(form) from None
+        if not vals[name] >= 0.0 or math.isinf(vals[name]):
+            raise ValueError(form)
+    if set(vals) != {"mu", "mu_r"}:
+        raise ValueError(form)
+    return vals["mu"], vals["mu_r"]
 
 
 def base_config(profile: Path, scale: float, mu: float, mu_r: float, seed: int, window: float) -> dict:
@@ -162,7 +187,7 @@ def lock_in(sim, factor: float, tol: float, max_steps: int = 100_000) -> float:
     0.7) to the bed's tolerance or ``max_steps``; returns the unbalanced-force ratio reached
     (some shrunk packings keep a few disks rattling in a cage, so the mean ratio stalls near
     1e-2 although the packing has settled; the CSV records it)."""
-    from leakdem.scenes.bed import _relax
+    from ..scenes.bed import _relax
     sim.scale_radii(factor)
     sim.set_timestep(None)
     sim.set_local_damping(0.7)
@@ -229,19 +254,71 @@ def key_of(row) -> tuple:
 
 
 def read_rows(path: Path) -> list[dict]:
+    """The rows of a CSV file as dicts of text (by the header's names, so columns the
+    reader does not use, such as ``date``, ``revision``, ``machine``, are carried along)."""
     if not path.exists():
         return []
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))
 
 
-def write_md(rows: list[dict], path: Path, note: str):
+def open_append(path: Path, columns: list[str]):
+    """Open a CSV file to append rows of ``columns``: a new or empty file gets the header;
+    a file whose header is ``columns`` without some trailing provenance columns (written
+    before they existed) is rewritten once with the full header, its rows blank there. A
+    header lacking any other column is refused (a file of another study). Returns the
+    open file, to close by the caller."""
+    if path.exists() and path.stat().st_size > 0:
+        with open(path, newline="") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, [])
+            old = list(reader)
+        if header != columns:
+            missing = [c for c in columns if c not in header]
+            if any(c not in PROVENANCE for c in missing):
+                raise ValueError(f"{path} has the columns of another study (it lacks {', '.join(missing)}): "
+                                 "move it away or give another --out")
+            tmp = path.with_name(f".{path.name}.tmp")
+            with open(tmp, "w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(columns)
+                for line in old:
+                    rec = dict(zip(header, line))
+                    w.writerow([rec.get(c, "") for c in columns])
+            os.replace(tmp, path)
+        return open(path, "a", newline="")
+    fh = open(path, "w", newline="")
+    csv.writer(fh).writerow(columns)
+    fh.flush()
+    return fh
+
+
+def artefact_revisions(rows: list[dict], out: Path, calibration: Path | None) -> list[str]:
+    """The git revisions the table's results were computed at: each row's run, the bed it
+    ran on (where still under ``<out>/beds/``) and the calibration artefact, if read."""
+    revs = {r.get("revision") or "" for r in rows}
+    paths = {bed_path(out, float(r["scale"]), r["material"], int(r["seed"])) for r in rows}
+    if calibration is not None:
+        paths.add(calibration)
+    for p in sorted(paths):
+        if p.exists():
+            try:
+                with h5py.File(p, "r") as f:
+                    v = f.attrs.get("git_revision", "")
+            except OSError:
+                continue
+            revs.add(v.decode() if isinstance(v, bytes) else str(v))
+    return sorted(r for r in revs if r and r != "unknown")
+
+
+def write_md(rows: list[dict], path: Path, note: str, command: str = "python -m leakdem.studies.crown_jam",
+             computed_at=()):
     groups = {}
     for r in rows:
         k = (float(r["scale"]), r["material"], r["pipe"], float(r["W_paper_m"]), float(r["gwl_m"]),
              float(r["window_s"]), float(r["wall_m"]), float(r["locked_in"]))
         groups.setdefault(k, []).append(r)
-    lines = ["# Crown-opening jam probability", "", note, "",
+    lines = ["# Crown-opening jam probability", "", *run_output_header(command, computed_at), note, "",
              "| scale | material | pipe contacts | pipe wall (m) | radii x (K0) | W paper (cm) | W/d | water | "
              f"window (s) | jammed / beds | P(jam) | Wilson 95 % | seeds jammed | < {TRICKLE} grains in 2nd half | "
              "eroded kg/m (flowing runs, min-max) | wall s / run |",
@@ -267,8 +344,8 @@ def write_md(rows: list[dict], path: Path, note: str):
     path.write_text("\n".join(lines) + "\n")
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m leakdem.studies.crown_jam", description=__doc__.splitlines()[0])
     ap.add_argument("--profile", type=Path, default=Path("config/config.yaml"))
     ap.add_argument("--scales", type=float, nargs="+", default=[3.0])
     ap.add_argument("--materials", nargs="+", default=["table2", "calibrated"], choices=["table2", "calibrated"])
@@ -282,33 +359,51 @@ def main():
     ap.add_argument("--calibration", type=Path, default=Path("results/jam/calibration.h5"))
     ap.add_argument("--out", type=Path, default=Path("results/jam"))
     ap.add_argument("--stop-at", default=None, help="local time HH:MM after which no new run starts")
-    a = ap.parse_args()
+    return ap
+
+
+def main(argv=None) -> int:
+    ap = parser()
+    args = sys.argv[1:] if argv is None else list(argv)
+    a = ap.parse_args(args)
+    try:
+        pipe = parse_pipe(a.pipe)
+    except ValueError as exc:
+        ap.error(str(exc))
+    command = " ".join(["python -m leakdem.studies.crown_jam", shlex.join(args)]).strip()
     logging.getLogger("leakdem.scenes.case").setLevel(logging.ERROR)
     a.out.mkdir(parents=True, exist_ok=True)
     mats = {"table2": TABLE2}
     note = ("Verdict: `jammed` = no grain eroded in the second half of the window; the column "
             f"'< {TRICKLE} grains' counts the runs that jammed or only trickled there. "
             "Table 2: mu = mu_r = 0.3.")
+    calibration = None
     if "calibrated" in a.materials or a.calibration.exists():
+        calibration = a.calibration
         mu, mu_r, phi, conv = calibrated_material(a.calibration)
         mats["calibrated"] = (mu, mu_r)
         note += (f" Calibrated: mu = {mu:.4g}, mu_r = {mu_r:.4g} (direct shear {phi:.2f} deg, "
                  f"{'converged' if conv else 'NOT converged'}; {a.calibration}).")
-    pipe = parse_pipe(a.pipe)
     csv_path = a.out / "jam.csv"
     series_path = a.out / "jam_series.csv"
+    mesh_root = a.out / "work"
+    try:
+        fh = open_append(csv_path, COLUMNS + PROVENANCE)
+        sfh = open_append(series_path, SERIES_COLUMNS + PROVENANCE)
+    except ValueError as exc:
+        ap.error(str(exc))
     rows = read_rows(csv_path)
     done = {key_of(r) for r in rows}
-    mesh_root = a.out / "work"
-    new_csv = not csv_path.exists()
-    fh = open(csv_path, "a", newline="")
-    w = csv.DictWriter(fh, fieldnames=COLUMNS)
-    if new_csv:
-        w.writeheader()
-    sfh = open(series_path, "a", newline="")
+    w = csv.DictWriter(fh, fieldnames=COLUMNS + PROVENANCE)
     sw = csv.writer(sfh)
-    if series_path.stat().st_size == 0:
-        sw.writerow(["scale", "material", "pipe", "W_paper_m", "gwl_m", "seed", "t_s", "eroded_mass_kg_per_m"])
+    fields = run_output_fields()
+    prov = [fields[k] for k in PROVENANCE]
+
+    def finish():
+        fh.close()
+        sfh.close()
+        done_rows = read_rows(csv_path)
+        write_md(done_rows, a.out / "jam.md", note, command, artefact_revisions(done_rows, a.out, calibration))
     stop = None
     if a.stop_at:
         hh, mm = (int(v) for v in a.stop_at.split(":"))
@@ -330,10 +425,8 @@ def main():
                             continue
                         if stop is not None and time.localtime()[3:5] >= stop:
                             print(f"stop time {a.stop_at} reached: not starting more runs", flush=True)
-                            fh.close()
-                            sfh.close()
-                            write_md(read_rows(csv_path), a.out / "jam.md", note)
-                            return
+                            finish()
+                            return 0
                         if bed_wall is None:
                             bed_wall = ensure_bed(bed, cfg)
                         with tempfile.TemporaryDirectory() as tmp:
@@ -342,10 +435,10 @@ def main():
                         row.update(r)
                         row["bed_wall_s"] = bed_wall
                         bed_wall = 0.0
-                        w.writerow({k: fmt(row[k]) for k in COLUMNS})
+                        w.writerow({**{k: fmt(row[k]) for k in COLUMNS}, **fields})
                         fh.flush()
                         for t_, m_ in zip(st, sm):
-                            sw.writerow([scale, mat, a.pipe, W, gwl, seed, f"{t_:.4g}", f"{m_:.6g}"])
+                            sw.writerow([scale, mat, a.pipe, W, gwl, seed, f"{t_:.4g}", f"{m_:.6g}"] + prov)
                         sfh.flush()
                         done.add(key_of(row))
                         print(f"s{scale:g} {mat:10s} pipe {a.pipe} wall {a.wall:g} radii x{a.locked_in:g} "
@@ -353,11 +446,10 @@ def main():
                               f"seed {seed}: {r['eroded_count']:5d} grains ({r['eroded_mass_kg_per_m']:7.1f} kg/m), "
                               f"last {r['t_last_s']:.3f} s, {r['eroded_last_half']} in 2nd half -> {r['verdict']} "
                               f"({r['wall_s']:.0f} s)", flush=True)
-    fh.close()
-    sfh.close()
-    write_md(read_rows(csv_path), a.out / "jam.md", note)
+    finish()
     print((a.out / "jam.md").read_text())
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

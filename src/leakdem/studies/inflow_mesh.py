@@ -20,7 +20,7 @@ beside the profile's own run. Solved on the same meshes, their packings then tel
 trajectory's part (the packings' spread on the finest mesh) from the mesh's (the meshes'
 spread on one packing).
 
-    python benchmarks/inflow_mesh.py [--config results/default/config.yaml]
+    python -m leakdem.studies.inflow_mesh [--config results/default/config.yaml]
         [--case results/default/cases/W0.15_gwl4_r0.h5 [more artefacts]]
         [--factors 1 0.5 0.25 0.125] [--times 0 3 end] [--out results/default/inflow_mesh.md]
 
@@ -39,12 +39,10 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
-
 
 def coupling_for(rc, case_name, width, factor, cache):
-    from leakdem.config import seepage_params
-    from leakdem.seepage import SeepageCoupling
+    from ..config import seepage_params
+    from ..seepage import SeepageCoupling
     sp = rc.seepage
     scaled = dataclasses.replace(rc, seepage=dataclasses.replace(
         sp, cell_far_diameters=sp.cell_far_diameters * factor,
@@ -203,18 +201,16 @@ def parts_table(by_artefact, requests):
     return lines
 
 
-def provenance(runs):
-    """The study's own date, revision and machine, and the host and revision that computed
-    the packings (trajectories follow the host, so the packings are the artefacts')."""
-    import datetime
-    from leakdem.io import git_revision, host_cpu
+def provenance(runs, command):
+    """The run output's header (the machine is the solves'), then the host and revision that
+    computed the packings (trajectories follow the host, so the packings are the artefacts')."""
+    from ..io import run_output_header
     made = []
     for run in runs:
         cpu = json.loads(run.attrs.get("versions", "{}")).get("cpu", "an unrecorded CPU")
         made.append(f"{run.path.name} at {str(run.attrs.get('git_revision', 'unknown'))[:7]} on {cpu}")
-    return [f"- date: {datetime.date.today().isoformat()}", f"- revision: {git_revision()[:7]}",
-            f"- machine: {os.cpu_count()} cores, {host_cpu()['cpu']} (the solves); packings from "
-            + "; ".join(made)]
+    return [*run_output_header(command, [r.attrs.get("git_revision", "") for r in runs]),
+            "The solves ran on the machine above; the packings come from " + "; ".join(made) + "."]
 
 
 def snapshot_time(text):
@@ -230,18 +226,18 @@ def snapshot_time(text):
 
 
 def main(argv=None):
-    from leakdem.config import load_profile
-    from leakdem.report.study import Run
+    from ..config import load_profile
+    from ..report.study import Run
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--config", type=Path, default=REPO / "results/default/config.yaml",
+    ap.add_argument("--config", type=Path, default=Path("results/default/config.yaml"),
                     help="the profile the artefacts ran (the workflow writes it to results/<profile>/config.yaml)")
-    ap.add_argument("--case", type=Path, nargs="+", default=[REPO / "results/default/cases/W0.15_gwl4_r0.h5"],
+    ap.add_argument("--case", type=Path, nargs="+", default=[Path("results/default/cases/W0.15_gwl4_r0.h5")],
                     help="case artefacts of the profile's case: its run and mesh variants of it")
     ap.add_argument("--case-name", default="2", help="the profile's case the artefacts ran (default: 2)")
     ap.add_argument("--factors", type=float, nargs="+", default=[1.0, 0.5, 0.25, 0.125])
     ap.add_argument("--times", type=snapshot_time, nargs="+", default=["0", "3", "end"],
                     help="scaled times (s) of saved snapshots, or 'end' for each artefact's last (default: 0 3 end)")
-    ap.add_argument("--out", type=Path, default=REPO / "results/default/inflow_mesh.md")
+    ap.add_argument("--out", type=Path, default=Path("results/default/inflow_mesh.md"))
     a = ap.parse_args(argv)
     factors = sorted(a.factors, reverse=True)
     _, rc = load_profile(a.config)
@@ -258,9 +254,9 @@ def main(argv=None):
         for p, run in zip(a.case, runs):
             by_artefact[p.name] = solve_artefact(run, cps, factors, a.times)
     lines = ["# The fluid mesh's own error in the inflow (frozen packings)", "",
-             *provenance(runs), "",
+             *provenance(runs, _command(a)), "",
              f"Case {a.case_name}, particle_scale {rc.scene.particles.particle_scale:g}; each snapshot's packing "
-             "held still and the seepage solved alone on every mesh (`python benchmarks/inflow_mesh.py`). "
+             "held still and the seepage solved alone on every mesh (leakdem.studies.inflow_mesh). "
              "Deviation from the finest mesh; p and the converged inflow by Richardson extrapolation over the "
              f"three finest meshes, where they converge at an order in {ORDER_RANGE[0]:g}-{ORDER_RANGE[1]:g}. "
              "The coupled run's record: its own inflow at the snapshot's time (against the finest mesh on the "
@@ -277,7 +273,14 @@ def main(argv=None):
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text("\n".join(lines) + "\n")
     print(f"wrote {a.out}")
+    return 0
+
+
+def _command(a) -> str:
+    return (f"python -m leakdem.studies.inflow_mesh --config {a.config} --case {' '.join(map(str, a.case))} "
+            f"--case-name {a.case_name} --factors {' '.join(f'{f:g}' for f in a.factors)} --times {' '.join(a.times)} "
+            f"--out {a.out}")
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -1,7 +1,7 @@
 """Jamming of the opening, by measurement: the opening width, in mean particle diameters,
 below which arches stop the erosion of a dry bed.
 
-    NUMBA_NUM_THREADS=1 python benchmarks/bench_jamming.py [--ratios 1 1.5 2 ...]
+    NUMBA_NUM_THREADS=1 python -m leakdem.studies.jamming_width [--ratios 1 1.5 2 ...]
         [--seeds 1 2 3 4 5] [--duration 2.0] [--out results/jamming]
 
 Scene: the smoke profile's box (1.6 m x 0.8 m, pipe of 0.4 m diameter centred 0.3 m above
@@ -26,7 +26,10 @@ ratio or any wider one jammed. "Mass above the pipe" is the bed's mass above the
 level, the cover that can drain into the pipe.
 
 Prints one line per run and a table per ratio; writes ``jamming.csv`` (per ratio),
-``jamming_runs.csv`` (per run) and ``jamming_series.csv`` (eroded mass against time).
+``jamming_runs.csv`` (per run) and ``jamming_series.csv`` (eroded mass against time), each
+row ending in the columns ``date``, ``revision`` and ``machine`` of the run
+(``leakdem.io.run_output_fields``). Reads no input file: the beds are built in a temporary
+folder and the scene is the in-memory config below.
 """
 from __future__ import annotations
 
@@ -40,12 +43,19 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from leakdem.config import RunConfig
-from leakdem.scenes.bed import generate_bed, load_bed_state, write_bed
-from leakdem.scenes.case import run_case
+from ..config import RunConfig
+from ..io import run_output_fields
+from ..scenes.bed import generate_bed, load_bed_state, write_bed
+from ..scenes.case import run_case
 
 RATIOS = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 12.0)
 SCALE = 2.0
+# The columns of the three CSV files; every row ends in PROVENANCE (run_output_fields).
+KEYS = ["ratio", "runs", "jammed_runs", "eroded_mass", "eroded_fraction", "rate_last_third", "verdict"]
+RUN_KEYS = ["ratio", "seed", "width_m", "eroded_count", "eroded_mass", "eroded_fraction", "rate_last_third",
+            "column_start", "column_end", "verdict", "cpu_s"]
+SERIES_KEYS = ["ratio", "seed", "t_s", "eroded_mass_kg_per_m"]
+PROVENANCE = ["date", "revision", "machine"]
 
 
 def base_config(duration: float, seed: int) -> dict:
@@ -125,13 +135,45 @@ def jam_stop_ratio(rows: list[dict]):
     return stop
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def write_csvs(out: Path, runs: list[dict], rows: list[dict], stop, fields: dict | None = None) -> list[Path]:
+    """Write ``jamming.csv`` (per ratio, with the ratio where jamming stops),
+    ``jamming_runs.csv`` (per run) and ``jamming_series.csv`` (eroded mass against time)
+    under ``out``; every row ends in ``date``, ``revision``, ``machine`` (``fields``, by
+    default ``run_output_fields()``). Returns the three paths."""
+    fields = run_output_fields() if fields is None else fields
+    prov = [fields[k] for k in PROVENANCE]
+    paths = [out / "jamming.csv", out / "jamming_runs.csv", out / "jamming_series.csv"]
+    with open(paths[0], "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(KEYS + ["jam_stops_at"] + PROVENANCE)
+        for row in rows:
+            w.writerow([row[k] for k in KEYS] + [stop] + prov)
+    with open(paths[1], "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(RUN_KEYS + PROVENANCE)
+        for r in runs:
+            w.writerow([r[k] for k in RUN_KEYS] + prov)
+    with open(paths[2], "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(SERIES_KEYS + PROVENANCE)
+        for r in runs:
+            for t, m in zip(r["series_t"], r["series_m"]):
+                w.writerow([r["ratio"], r["seed"], f"{t:.6g}", f"{m:.6g}"] + prov)
+    return paths
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m leakdem.studies.jamming_width",
+                                 description=__doc__.splitlines()[0])
     ap.add_argument("--ratios", type=float, nargs="+", default=list(RATIOS), help="openings W/d (-)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5], help="bed seeds (one bed each)")
     ap.add_argument("--duration", type=float, default=2.0, help="simulated seconds per run")
     ap.add_argument("--out", type=Path, default=Path("results/jamming"))
-    a = ap.parse_args()
+    return ap
+
+
+def main(argv=None) -> int:
+    a = parser().parse_args(argv)
     # Each case below the configured jam ratio warns that it will jam: expected here.
     logging.getLogger("leakdem.scenes.case").setLevel(logging.ERROR)
     a.out.mkdir(parents=True, exist_ok=True)
@@ -163,26 +205,9 @@ def main():
               f"{row['eroded_fraction']:>10.3f}{row['rate_last_third']:>13.1f}  {row['verdict']}")
     print(f"jamming stops at W/d = {stop}" if stop is not None else "every ratio jammed at least once")
     print(f"{time.process_time() - t_all:.0f} CPU s in all")
-    keys = ["ratio", "runs", "jammed_runs", "eroded_mass", "eroded_fraction", "rate_last_third", "verdict"]
-    with open(a.out / "jamming.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(keys + ["jam_stops_at"])
-        for row in rows:
-            w.writerow([row[k] for k in keys] + [stop])
-    run_keys = ["ratio", "seed", "width_m", "eroded_count", "eroded_mass", "eroded_fraction", "rate_last_third",
-                "column_start", "column_end", "verdict", "cpu_s"]
-    with open(a.out / "jamming_runs.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(run_keys)
-        for r in runs:
-            w.writerow([r[k] for k in run_keys])
-    with open(a.out / "jamming_series.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["ratio", "seed", "t_s", "eroded_mass_kg_per_m"])
-        for r in runs:
-            for t, m in zip(r["series_t"], r["series_m"]):
-                w.writerow([r["ratio"], r["seed"], f"{t:.6g}", f"{m:.6g}"])
+    write_csvs(a.out, runs, rows, stop)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -501,7 +501,9 @@ def write_ladder(runs: list[dict], summary: dict, out_dir, profile: str = "", pa
         for k in COST:
             row[k] = r.get(k, math.nan)
         rows.append(row)
-    pd.DataFrame(rows).to_csv(out / "ladder.csv", index=False)
+    from ..io import run_output_fields
+    prov = run_output_fields()  # every row: the date, revision and machine of this table
+    pd.DataFrame([{**r, **prov} for r in rows]).to_csv(out / "ladder.csv", index=False)
     from ..report.claims.uncertainty import QUANTITIES as CLAIM_QUANTITIES
     disc = []  # the quantities the claims read (the recorded domain peak is not one)
     for q, e in summary["extrapolated"].items():
@@ -509,8 +511,9 @@ def write_ladder(runs: list[dict], summary: dict, out_dir, profile: str = "", pa
         if math.isfinite(err) and q in CLAIM_QUANTITIES:
             disc.append({"quantity": q, "rel_error": err,
                          "source": f"ladder: particle_scale {summary['profile_scale']:g} against the line through "
-                                   f"scales {', '.join(format(s, 'g') for s in e['rungs'])} at 1"})
-    pd.DataFrame(disc, columns=["quantity", "rel_error", "source"]).to_csv(out / "discretisation.csv", index=False)
+                                   f"scales {', '.join(format(s, 'g') for s in e['rungs'])} at 1", **prov})
+    pd.DataFrame(disc, columns=["quantity", "rel_error", "source", *prov]).to_csv(out / "discretisation.csv",
+                                                                                index=False)
     (out / "ladder.md").write_text(_markdown(runs, summary, profile, paper_step_seconds, lad))
     _plot(runs, summary, out / "ladder.png")
 

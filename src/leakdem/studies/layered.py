@@ -7,11 +7,19 @@ end (m^2/s); and the bed's configured vs measured layer interfaces (m). ``--at T
 the eroded mass, settlement and pit width at the sample nearest T seconds (e.g. the
 report's evaluation horizon).
 
-    python benchmarks/compare_layered.py results/two_layer results/two_layer_uniform --at 2.1
+    python -m leakdem.studies.layered results/two_layer results/two_layer_uniform --at 2.1
+    python -m leakdem.studies.layered results/two_layer results/two_layer_uniform --at 2.1 --out results/layered.md
+
+Reads each folder's ``bed.h5`` and ``cases/*.h5``. Prints one JSON line per bed and per
+case; ``--out`` also writes the same numbers as Markdown tables (a bed table and a case
+table, opening with the run output's date, revision, machine and command).
 """
+from __future__ import annotations
+
+import argparse
 import glob
 import json
-import sys
+import math
 from pathlib import Path
 
 import h5py
@@ -61,14 +69,87 @@ def case_summary(path, layer_of, at=None):
     return out
 
 
-args = sys.argv[1:]
-at = None
-if "--at" in args:
-    i = args.index("--at")
-    at = float(args[i + 1])
-    del args[i:i + 2]
-for folder in args:
-    bed, layer_of = bed_summary(folder)
-    print(folder, json.dumps(bed))
-    for path in sorted(glob.glob(f"{folder}/cases/*.h5")):
-        print("  ", Path(path).name, json.dumps(case_summary(path, layer_of, at)))
+def case_paths(folder) -> list[str]:
+    return sorted(glob.glob(f"{folder}/cases/*.h5"))
+
+
+def _revision(path) -> str:
+    with h5py.File(path, "r") as f:
+        return str(f.attrs.get("git_revision", ""))
+
+
+def _num(v, fmt) -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+
+
+def _pairs(d: dict | None, fmt="g") -> str:
+    return "-" if not d else ", ".join(f"{k} {format(v, fmt)}" for k, v in d.items())
+
+
+def markdown(summaries, command: str, revisions=()) -> list[str]:
+    """The bed and case tables of ``[(folder, bed summary, [(artefact name, case summary)])]``,
+    opening with the run output's header."""
+    from ..io import run_output_header
+    L = ["# Layered and uniform profiles, case by case", "", *run_output_header(command, revisions),
+         "| folder | particles | porosity | interfaces configured (m) | measured (m) | particles per layer |",
+         "|---|---|---|---|---|---|"]
+    for folder, bed, _ in summaries:
+        cfg_if, meas_if = bed.get("interfaces_config"), bed.get("interfaces_measured")
+        L.append(f"| {folder} | {bed['n_particles']} | {bed['porosity']:.4f} | "
+                 f"{'-' if cfg_if is None else ', '.join(format(v, 'g') for v in cfg_if)} | "
+                 f"{'-' if meas_if is None else ', '.join(format(v, 'g') for v in meas_if)} | "
+                 f"{_pairs(bed.get('particles_per_layer'), 'd')} |")
+    at = any(k.startswith("at_") for _, _, cases in summaries for _, c in cases for k in c)
+    head = ("| folder | artefact | case | gwl (m) | duration (s) | eroded (kg/m) | eroded grains | eroded by layer (kg/m) "
+            "| max settlement (m) | pit width (m) | pit depth (m) | inflow at end (m^2/s) | outflow at end (m^2/s) "
+            "| wall (s) |")
+    n = head.count("|") - 1
+    if at:
+        head += " read at (s) | eroded there (kg/m) | settlement there (m) | pit width there (m) |"
+        n += 4
+    L += ["", head, "|" + "---|" * n]
+    for folder, _, cases in summaries:
+        for name, c in cases:
+            row = (f"| {folder} | {name} | {c['case']} | {c['gwl']:g} | {c['duration_s']:g} | {c['eroded_mass']:g} | "
+                   f"{c['eroded_count']} | {_pairs(c.get('eroded_mass_by_layer'))} | {c['max_settlement']:g} | "
+                   f"{c['pit_width']:g} | {c['pit_depth']:g} | {c['inflow_end']:.4g} | {c['outflow_end']:.4g} | "
+                   f"{c['wall_s']:g} |")
+            if at:
+                key = next((k for k in c if k.startswith("at_")), None)
+                v = c.get(key) or {}
+                t = float(key[3:-1]) if key else None
+                row += (f" {_num(t, '.2f')} | {_num(v.get('eroded_mass'), 'g')} | "
+                        f"{_num(v.get('max_settlement'), 'g')} | {_num(v.get('pit_width'), 'g')} |")
+            L.append(row)
+    return L
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("folders", nargs="+", help="profile results folders (results/<profile>)")
+    ap.add_argument("--at", type=float, help="also read the eroded mass, settlement and pit width at the "
+                                             "sample nearest this time (s)")
+    ap.add_argument("--out", type=Path, help="also write the tables as Markdown to this file")
+    a = ap.parse_args(argv)
+    summaries, revisions = [], []
+    for folder in a.folders:
+        bed, layer_of = bed_summary(folder)
+        print(folder, json.dumps(bed))
+        revisions.append(_revision(Path(folder) / "bed.h5"))
+        cases = []
+        for path in case_paths(folder):
+            c = case_summary(path, layer_of, a.at)
+            print("  ", Path(path).name, json.dumps(c))
+            cases.append((Path(path).name, c))
+            revisions.append(_revision(path))
+        summaries.append((folder, bed, cases))
+    if a.out is not None:
+        command = ("python -m leakdem.studies.layered " + " ".join(map(str, a.folders))
+                   + ("" if a.at is None else f" --at {a.at:g}") + f" --out {a.out}")
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        a.out.write_text("\n".join(markdown(summaries, command, revisions)) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -198,10 +198,12 @@ def write_report(variants: list[Variant], out: Path, command: str) -> Path:
     lines.append("")
     out.write_text("\n".join(lines))
     with open(out.with_suffix(".csv"), "w", newline="") as f:
+        from ..io import run_output_fields
+        prov = run_output_fields()  # every row: the date, revision and machine of this table
         w = csv.DictWriter(f, fieldnames=["variant", "t_s", "packings", "inflow", "orifice_ratio", "re_mean",
-                                          "re_opening", "top_head"])
+                                          "re_opening", "top_head", *prov])
         w.writeheader()
-        w.writerows(water)
+        w.writerows({**r, **prov} for r in water)
     return out
 
 

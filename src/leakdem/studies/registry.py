@@ -40,6 +40,9 @@ class Study:
 
 
 D = "results/default"
+# The verification gallery's scenes (leakdem.verify.SCENES), each drawing results/verify/<scene>.png.
+VERIFY_SCENES = ("restitution", "incline", "darcy_layers", "potential_flow", "fluidisation", "silo", "trapdoor",
+                 "repose")
 _SMK = ("snakemake", "-j2")
 
 STUDIES: dict[str, Study] = {s.name: s for s in (
@@ -52,11 +55,11 @@ STUDIES: dict[str, Study] = {s.name: s for s in (
            RunOutput("peak_location.md", f"{D}/peak_location.md", "where the domain stress peak lies")),
           ("reproduction", "developers"), "leakdem.report", "nothing: the default workflow"),
     Study("default-run", "wall time, cost per part and noise floor of the default run",
-          ("python", "benchmarks/default_run_summary.py"),
-          (RunOutput("default_run.md", None, "the default run's record"),
-           RunOutput("default_run_amd.md", None, "the same on a second host")),
-          ("reproduction", "robustness", "tutorial/first-run"), "benchmarks/default_run_summary.py",
-          "a finished default run (make reproduce) and its benchmark files"),
+          _SMK + ("default_run",),
+          (RunOutput("default_run.md", f"{D}/default_run.md", "the default run's record"),
+           RunOutput("default_run_amd.md", None, "the same on a second host, at revision b74b10f")),
+          ("reproduction", "robustness", "tutorial/first-run"), "leakdem.studies.default_run (rule default_run)",
+          "a finished default run (make reproduce, which writes its wall seconds) and its benchmark files"),
     Study("convergence", "each knob that buys speed against its finest value, with the packings' noise floor",
           _SMK + ("convergence",),
           (RunOutput("convergence_default.md", f"{D}/convergence/convergence.md"),
@@ -85,30 +88,51 @@ STUDIES: dict[str, Study] = {s.name: s for s in (
     Study("shoulder-height", "how high the shoulder stress sits (C5)",
           _SMK + ("shoulder_height",),
           (RunOutput("shoulder_height.md", f"{D}/shoulder_height.md"),), ("reproduction",),
-          "benchmarks/shoulder_height.py (rule shoulder_height)", "the default run's baseline packings"),
-    Study("inlet", "the seepage inlet: head against flux at the top of the flow field",
-          ("python", "benchmarks/inlet_study.py"),
-          (RunOutput("inlet_study.md", f"{D}/inlet/inlet_study.md"),), ("layers",), "benchmarks/inlet_study.py",
-          "the default profile's bed"),
+          "leakdem.studies.shoulder_height (rule shoulder_height)", "the default run's baseline packings"),
+    Study("inlet", "the seepage inlet: the profile's own against the other inlets at the water table",
+          _SMK + ("inlet",),
+          (RunOutput("inlet_study.md", f"{D}/inlet/inlet_study.md"),), ("layers",), "leakdem.studies.inlet (rule inlet)",
+          "the profile's bed, calibration and first baseline packing"),
+    Study("mesh-convergence", "the fluid mesh per porosity method (centre, kernel) on a bed of its own at scale 5",
+          _SMK + ("mesh_convergence",),
+          (RunOutput("mesh_convergence.json", f"{D}/mesh_convergence/table.json"),), ("speed",),
+          "leakdem.studies.mesh_convergence (rule mesh_convergence)", "the profile's settings and calibration",
+          aliases=("mesh_convergence",)),
+    Study("layered", "the layered example against its uniform counterpart, case by case",
+          _SMK + ("layered",),
+          (RunOutput("layered.md", "results/layered.md"),), ("layers",), "leakdem.studies.layered (rule layered)",
+          "the cases of config/examples/two_layer.yaml and two_layer_uniform.yaml (each by its own "
+          "`snakemake -j2 --configfile`)"),
     Study("inflow-mesh", "the fluid mesh's own error in the inflow, on frozen packings",
           _SMK + ("inflow_mesh",),
-          (RunOutput("inflow_mesh.md", f"{D}/inflow_mesh.md"),), ("speed",), "benchmarks/inflow_mesh.py (rule inflow_mesh)",
+          (RunOutput("inflow_mesh.md", f"{D}/inflow_mesh.md"),), ("speed",), "leakdem.studies.inflow_mesh (rule inflow_mesh)",
           "the default run's case 2 and the convergence study's mesh variants"),
-    Study("jamming", "when the opening jams: the packings and openings measured",
-          ("python", "benchmarks/bench_crown_jam.py"),
-          (RunOutput("jamming.md", None), RunOutput("jamming_runs.csv", None), RunOutput("jamming_choices.csv", None)),
-          ("jamming",), "benchmarks/bench_crown_jam.py, benchmarks/bench_jamming.py", "the profile's calibration"),
-    Study("verify", "the verification scenes against their laws", ("leakdem", "verify"),
-          (RunOutput("verify.md", "results/verify/verify.md"),), ("verification",), "leakdem.verify", "nothing"),
+    Study("jamming", "when the opening jams: the crown opening over bed seeds, and the jamming width of a dry bed",
+          _SMK + ("crown_jam",),
+          (RunOutput("jamming.md", None, "the jamming page's record of the runs of 2026-12-15, on the model of its time"),
+           RunOutput("jamming_runs.csv", None), RunOutput("jamming_choices.csv", None),
+           RunOutput("jam.md", f"{D}/jamming/crown/jam.md", "the crown opening's table (snakemake -j2 crown_jam)"),
+           RunOutput("jamming_width.csv", "results/jamming/jamming.csv",
+                     "the dry bed's jamming width (snakemake -j2 jamming_width)")),
+          ("jamming",), "leakdem.studies.crown_jam (rule crown_jam), leakdem.studies.jamming_width (rule jamming_width)",
+          "the profile's config and calibration (crown_jam); nothing (jamming_width)"),
+    Study("grace-period", "SIGTERM to exit on a case with water: the grace period a batch system must give",
+          _SMK + ("grace_period",),
+          (RunOutput("grace_period.md", f"{D}/grace_period.md"),), ("robustness",),
+          "leakdem.studies.grace_period (rule grace_period)", "the profile's config, first bed and calibration"),
+    Study("verify", "the verification scenes against their laws", _SMK + ("verify",),
+          (RunOutput("verify.md", "results/verify/verify.md"),
+           *(RunOutput(f"verify_{scene}.png", f"results/verify/{scene}.png", f"the {scene} scene's plot")
+             for scene in VERIFY_SCENES)),
+          ("verification",), "leakdem.verify (rule verify)", "nothing"),
     Study("model-reading", "the paper's model read two ways: where the pipe sits, what drives the water",
-          ("leakdem", "model-reading", "--variant", "axis, onset flux (default)=results/default",
-           "--variant", "axis, fixed head=results/axis_head", "--variant", "crown, fixed head=results/crown_head",
-           "--variant", "axis, onset flux, Ergun (1 packing)=results/ergun", "--out", "results/model_reading.md"),
+          _SMK + ("model_reading",),
           (RunOutput("model_reading.md", "results/model_reading.md"),
            RunOutput("model_reading.csv", "results/model_reading.csv")),
-          ("reproduction",), "leakdem.studies.model_reading",
-          "the case targets of config/studies/axis_head.yaml and crown_head.yaml, and an Ergun case (leakdem case "
-          "with seepage.law ergun on the default's first bed) in results/ergun, beside the default"),
+          ("reproduction",), "leakdem.studies.model_reading (rule model_reading)",
+          "the default's cases beside those of config/studies/axis_head.yaml and crown_head.yaml (each by "
+          "`snakemake -j2 --configfile config/studies/<name>.yaml`) and an Ergun case (leakdem case with "
+          "seepage.law ergun on the default's first bed) in results/ergun"),
     Study("pfc-circles", "the stresses read on the paper's measurement circles",
           _SMK + ("pfc_circles",),
           (RunOutput("pfc_circles.md", f"{D}/pfc_circles.md"),
@@ -140,8 +164,9 @@ STUDIES: dict[str, Study] = {s.name: s for s in (
 
 
 def study(name: str) -> Study:
+    """The study of that name, of an alias, or of its Snakemake target's name (``_`` for ``-``)."""
     for s in STUDIES.values():
-        if name == s.name or name in s.aliases:
+        if name in (s.name, s.name.replace("-", "_")) or name in s.aliases:
             return s
     raise ConfigError("study", name, f"one of {', '.join(STUDIES)}")
 

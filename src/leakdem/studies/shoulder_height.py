@@ -1,6 +1,6 @@
 """How high the shoulder stress sits above the crown, read three ways (claim C5's height).
 
-    python benchmarks/shoulder_height.py [--out results/default/shoulder_height.md]
+    python -m leakdem.studies.shoulder_height [--out results/default/shoulder_height.md]
         [RUN.h5 ...]
 
 Without runs: the default profile's baseline packings (results/default/cases/W0.15_gwl4_r*.h5)
@@ -28,9 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
-from leakdem.report.claims.stress import SHOULDER_MIN_OFFSET_D, averaged_circles
-from leakdem.report.horizon import calibrated_horizon
-from leakdem.report.study import Missing, Run
+from ..io import run_output_header
+from ..report.claims.stress import SHOULDER_MIN_OFFSET_D, averaged_circles, paper_c5_heights
+from ..report.horizon import calibrated_horizon
+from ..report.study import Missing, Run
 
 FAR_FIELD_D = 3.0   # circles this many pipe diameters from the defect's vertical or farther: the far field
 
@@ -78,7 +79,6 @@ def default_runs(root: Path = Path("results/default")) -> list[Path]:
 def paper_heights_text(paths) -> str:
     """C5's heights (z 2.5 -> 2.0 m of the paper's box) in D above the crown of the first
     run's own geometry (leakdem.report.claims.stress.paper_c5_heights)."""
-    from leakdem.report.claims.stress import paper_c5_heights
     g = Run(paths[0]).geometry()
     D = float(g["pipe_diameter"])
     crown = float(g["pipe_z"]) + 0.5 * D
@@ -95,9 +95,11 @@ def main(argv=None) -> int:
         a.runs = default_runs()
         if not a.runs:
             ap.error("no runs given and none of the default profile's baseline or ladder runs exist")
+    runs = [Run(p) for p in a.runs]
+    command = "python -m leakdem.studies.shoulder_height " + " ".join(map(str, a.runs)) + f" --out {a.out}"
     L = ["# How high the shoulder stress sits (claim C5's height)", "",
-         "Measured with `python benchmarks/shoulder_height.py` on the runs below (the method: the script's "
-         "docstring). Heights in pipe diameters above the crown, of the shoulder window's largest circle "
+         *run_output_header(command, [r.attrs.get("git_revision", "") for r in runs]),
+         "Measured on the runs below (the method: the docstring of leakdem.studies.shoulder_height). Heights in pipe diameters above the crown, of the shoulder window's largest circle "
          "value (the claims' reading), of its excess over the far field at the same height, and of its ratio "
          f"to it; the far field is every circle {FAR_FIELD_D:g} pipe diameters or more from the defect's vertical. The "
          "window's lowest row is the floor. The paper: " + paper_heights_text(a.runs),
@@ -105,8 +107,7 @@ def main(argv=None) -> int:
          "|---|---|---|---|---|---|---|---|---|---|"]
     heights = {"max": [], "excess": [], "ratio": []}
     floor = math.nan
-    for path in a.runs:
-        run = Run(path)
+    for path, run in zip(a.runs, runs):
         if run.opening_jammed():
             L.append(f"| {path.stem} | {run.attrs.get('particle_scale', '-')} | jammed: left out | | | | | | | |")
             continue

@@ -100,7 +100,8 @@ def write_peak_location(study: Study, path, peak_rule: str = DEFAULT_PEAK_RULE):
     peak rule gives."""
     g = study.geometry()
     D = float(g["pipe_diameter"])
-    parts = ["# Where the peak vertical stress lies", "",
+    from .tables import _provenance_lines
+    parts = ["# Where the peak vertical stress lies", "", *_provenance_lines(study),
              "The paper's shoulder surge (77 kPa, Sec. 3.2.1, Figure 9) is about its domain-wide peak (76 kPa, "
              "Sec. 3.3.2, Figure 17): its domain peak lies at the shoulders above the pipe. Ours is located here in "
              "three definitions (leakdem.report.claims.peak_location):", "",
