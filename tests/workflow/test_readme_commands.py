@@ -50,6 +50,8 @@ keeps this list equal to what is parsed):
     snakemake -j2 change_ladder
     snakemake -j2 inflow_mesh
     snakemake -j2 shoulder_height
+    snakemake -j2 pfc_circles
+    snakemake -j2 default_run
     snakemake -j2 grace_period
     snakemake -j2 inlet
     snakemake -j2 mesh_convergence
