@@ -1,5 +1,6 @@
 """The frozen-packing inflow study's Richardson extrapolation (leakdem.studies.inflow_mesh)."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -45,3 +46,43 @@ def test_snapshots_are_picked_by_time(study):
     assert picked["0"]["name"] == "00" and picked["1.5"]["name"] == "03"
     assert picked["1.7"] is None                      # none saved within the tolerance
     assert picked["end"]["name"] == "04"
+
+
+class _Coupling:
+    """A stand-in coupling whose inflow is its first solve's, held after (the onset-flux
+    inlet's behaviour): a packing's own inflow is its mean radius times 1000."""
+
+    n_cells = 10
+
+    def __init__(self):
+        self.held = None
+
+    def update(self, x, z, r):
+        self.last = float(np.mean(r)) * 1000 if self.held is None else self.held
+        self.held = self.last
+
+    def boundary_fluxes(self):
+        return {"inflow_top": self.last, "outflow_defect": self.last, "imbalance": 0.0}
+
+
+class _Run:
+    path = Path("run.h5")
+
+    def snapshots(self):
+        return [{"t": 0.0, "name": "s0", "label": "onset"}, {"t": 3.0, "name": "s1", "label": "later"}]
+
+    def snapshot(self, name, *keys):
+        r = np.full(4, 0.001 if name == "s0" else 0.002)
+        return {"x": np.zeros(4), "z": np.zeros(4), "r": r}
+
+    def series(self, key):
+        return np.array([0.0, 3.0]) if key == "t" else np.array([1.0, 1.0])
+
+
+def test_under_the_onset_flux_inlet_each_packing_gets_its_own_solve(study):
+    # One coupling for every snapshot holds the onset's inflow: the later packing reads 1.0.
+    held = study.solve_artefact(_Run(), {1.0: _Coupling()}, [1.0], ["0", "3"])
+    assert [r["inflow"] for r in held] == [1.0, 1.0]
+    # A fresh coupling per solve reads each packing's own: 1.0, then 2.0.
+    own = study.solve_artefact(_Run(), {1.0: _Coupling()}, [1.0], ["0", "3"], fresh=lambda f: _Coupling())
+    assert [r["inflow"] for r in own] == pytest.approx([1.0, 2.0])

@@ -118,7 +118,10 @@ def pick_snapshots(snaps, requests):
     return out
 
 
-def solve_artefact(run, cps, factors, requests):
+def solve_artefact(run, cps, factors, requests, fresh=None):
+    """Solve each requested snapshot's packing on every mesh. ``fresh(f)``, where given, makes
+    a new coupling for each solve: under the onset-flux inlet a coupling holds the flux of
+    its first solve, so each packing gets its own onset solve (the head at the water table)."""
     picked = pick_snapshots(run.snapshots(), requests)
     ts, qs = run.series("t"), run.series("inflow")
     rows = []
@@ -130,11 +133,12 @@ def solve_artefact(run, cps, factors, requests):
         xyz = run.snapshot(s["name"], "x", "z", "r")
         record, record_jitter = float(np.interp(t, ts, qs)), jitter(ts, qs, t)
         for f in factors:
+            cp = fresh(f) if fresh is not None else cps[f]
             t0 = time.perf_counter()
-            cps[f].update(xyz["x"], xyz["z"], xyz["r"])
-            b = cps[f].boundary_fluxes()
+            cp.update(xyz["x"], xyz["z"], xyz["r"])
+            b = cp.boundary_fluxes()
             rows.append({"request": req, "t": t, "label": s.get("label", ""), "factor": f,
-                         "cells": cps[f].n_cells, "inflow": b["inflow_top"], "outflow": b["outflow_defect"],
+                         "cells": cp.n_cells, "inflow": b["inflow_top"], "outflow": b["outflow_defect"],
                          "imbalance": b["imbalance"], "seconds": time.perf_counter() - t0,
                          "record": record, "jitter": record_jitter})
             print(f"  {run.path.name}, t = {t:.2f} s, x{f:g}: inflow {b['inflow_top']:.4f} m^2/s, "
@@ -251,8 +255,12 @@ def main(argv=None):
             t0 = time.perf_counter()
             cps[f] = coupling_for(rc, a.case_name, runs[0].W_model, f, cache)
             print(f"mesh x{f:g}: {cps[f].n_cells} cells ({time.perf_counter() - t0:.1f} s to mesh)", flush=True)
+        # Under the onset-flux inlet a run's inflow is its onset's, held: each packing is
+        # solved with the onset's condition on a coupling of its own (see the table's note).
+        onset = rc.seepage.top_boundary == "onset_flux"
+        fresh = (lambda f: coupling_for(rc, a.case_name, runs[0].W_model, f, cache)) if onset else None
         for p, run in zip(a.case, runs):
-            by_artefact[p.name] = solve_artefact(run, cps, factors, a.times)
+            by_artefact[p.name] = solve_artefact(run, cps, factors, a.times, fresh)
     lines = ["# The fluid mesh's own error in the inflow (frozen packings)", "",
              *provenance(runs, _command(a)), "",
              f"Case {a.case_name}, particle_scale {rc.scene.particles.particle_scale:g}; each snapshot's packing "
@@ -261,6 +269,13 @@ def main(argv=None):
              f"three finest meshes, where they converge at an order in {ORDER_RANGE[0]:g}-{ORDER_RANGE[1]:g}. "
              "The coupled run's record: its own inflow at the snapshot's time (against the finest mesh on the "
              f"frozen packing) and its jitter about a quadratic trend within +-{JITTER_HALF_WINDOW:g} s."]
+    if onset:
+        lines += ["", "The profile's inlet is `onset_flux`: a run's inflow is the flux of its onset solve (the head "
+                  "at the water table), held for the rest of the run, so the coupled run's record is that held "
+                  "flux at every time, and its mesh error is the onset row's. Each later packing is solved here "
+                  "with the onset's condition on a coupling of its own: its row is what the water table would "
+                  "drive through that packing, and its mesh error is the mesh's error in the packing's "
+                  "conductance, not in the run's inflow."]
     for p, run in zip(a.case, runs):
         mesh = run.config().get("seepage", {})
         lines += ["", f"## {p.name}", "",
