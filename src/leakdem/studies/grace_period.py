@@ -160,8 +160,9 @@ def _run(a) -> int:
         s = max(r["stop_s"] for r in ok)
         L += ["", f"- Longest stop measured: {s:.2f} s; largest checkpoint {mb:.1f} MB, written in {w:.2f} s.",
               f"- Estimated at the paper's disks (particle_scale 1, about {n * ratio:,.0f} disks: x{ratio:.1f} the "
-              f"disks), not measured: checkpoint ~{mb * ratio:.0f} MB, its write ~{w * ratio:.0f} s; the stop adds "
-              "up to one seepage check's steps and a seepage solve to that write."]
+              f"disks), not measured: the checkpoint x{ratio:.1f} (~{mb * ratio:.0f} MB, its write ~{w * ratio:.2g} s) "
+              f"and the stop x{ratio:.1f} (~{s * ratio:.2g} s: the steps to the next safe one and a seepage solve "
+              "grow with the disks)."]
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text("\n".join(L) + "\n")
     print("\n".join(L))
