@@ -214,6 +214,7 @@ rule mesh_convergence:
     input:
         **CALIBRATION_INPUT,
     output:
+        f"{R}/mesh_convergence/mesh_convergence.md",
         f"{R}/mesh_convergence/table.json",
     threads: 1
     resources:

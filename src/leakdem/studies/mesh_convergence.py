@@ -15,7 +15,7 @@ Usage (from the repository's root: ``--profile`` and the schema it is validated 
 
 Reads the profile (``config/config.yaml`` by default; no results folder: the study makes
 its own bed). Writes under ``--out-dir``: ``configs/`` (``bed.yaml`` and one config per
-run), ``logs/``, ``bed.h5``, one ``<run>.h5`` per run and ``table.json`` (every row);
+run), ``logs/``, ``bed.h5``, one ``<run>.h5`` per run, ``mesh_convergence.md`` (the tables) and ``table.json`` (every row);
 prints the tables (Markdown). Runs whose artefact exists are not repeated;
 ``--table-only`` only tabulates.
 """
@@ -214,7 +214,9 @@ def main(argv=None) -> int:
         return 0
     from ..io import run_output_header
     header = run_output_header(command_line(a), revisions)
-    print("\n".join(table_lines(rows, case, a.particle_scale, header)))
+    text = "\n".join(table_lines(rows, case, a.particle_scale, header))
+    print(text)
+    (out / "mesh_convergence.md").write_text(text + "\n")
     (out / "table.json").write_text(json.dumps(rows, indent=1, default=float))
     return 0
 

@@ -95,7 +95,7 @@ STUDIES: dict[str, Study] = {s.name: s for s in (
           "the profile's bed, calibration and first baseline packing"),
     Study("mesh-convergence", "the fluid mesh per porosity method (centre, kernel) on a bed of its own at scale 5",
           _SMK + ("mesh_convergence",),
-          (RunOutput("mesh_convergence.json", f"{D}/mesh_convergence/table.json"),), ("speed",),
+          (RunOutput("mesh_convergence.md", f"{D}/mesh_convergence/mesh_convergence.md"),), ("speed",),
           "leakdem.studies.mesh_convergence (rule mesh_convergence)", "the profile's settings and calibration",
           aliases=("mesh_convergence",)),
     Study("layered", "the layered example against its uniform counterpart, case by case",
