@@ -71,3 +71,13 @@ def test_bad_settings_are_refused_by_name(tmp_path, capsys):
     with pytest.raises(SystemExit):
         gp.main(["--config", str(cfg), "--bed", str(bed), "--after", "-1"])
     assert "--after" in capsys.readouterr().err
+
+
+def test_the_disks_and_scale_come_from_the_bed_artefact(tmp_path):
+    # A bed at scale 5 (not the default's 3): the study reads what the artefact records.
+    import json
+    bed = tmp_path / "bed.h5"
+    with h5py.File(bed, "w") as f:
+        f["particles/id"] = np.arange(5869)
+        f.attrs["config_json"] = json.dumps({"particles": {"particle_scale": 5.0}})
+    assert gp.bed_facts(bed) == (5869, 5.0)

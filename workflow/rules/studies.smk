@@ -96,14 +96,16 @@ MODEL_READING_VARIANTS = {
 }
 
 
-def model_reading_cases(wildcards):
+def other_profile_cases(folder):
+    """The case artefacts of another profile's finished folder; where it has none, its
+    config.yaml, a missing input that Snakemake names with the folder."""
     import glob
-    files = CASE_FILES[:]
-    for label, folder in MODEL_READING_VARIANTS.items():
-        if folder != R:
-            found = sorted(glob.glob(f"{folder}/cases/*.h5"))
-            files += found or [f"{folder}/config.yaml"]  # missing: Snakemake names the variant's folder
-    return files
+    return sorted(glob.glob(f"{folder}/cases/*.h5")) or [f"{folder}/config.yaml"]
+
+
+def model_reading_cases(wildcards):
+    return CASE_FILES + [p for folder in MODEL_READING_VARIANTS.values() if folder != R
+                         for p in other_profile_cases(folder)]
 
 
 rule model_reading:
@@ -235,12 +237,7 @@ LAYERED_FOLDERS = ["results/two_layer", "results/two_layer_uniform"]
 
 
 def layered_inputs(wildcards):
-    import glob
-    files = []
-    for folder in LAYERED_FOLDERS:
-        # a folder not made yet is a missing input: Snakemake names it
-        files += [f"{folder}/bed.h5"] + (sorted(glob.glob(f"{folder}/cases/*.h5")) or [f"{folder}/config.yaml"])
-    return files
+    return [p for folder in LAYERED_FOLDERS for p in [f"{folder}/bed.h5", *other_profile_cases(folder)]]
 
 
 rule layered:

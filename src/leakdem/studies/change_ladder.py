@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import csv
 import datetime
+import io
 import math
 import os
 import re
@@ -221,10 +222,13 @@ def _g(x, fmt=".3f"):
     return "-" if x is None or not math.isfinite(x) else format(x, fmt)
 
 
-def _cell(v) -> str:
-    """A CSV cell: text with a comma or quote is quoted (the machine's name has one)."""
-    v = str(v)
-    return '"' + v.replace('"', '""') + '"' if ("," in v or '"' in v) else v
+def _csv_text(columns, rows) -> str:
+    """CSV text of ``rows`` (dicts) under ``columns``, as ``atomic_write_text`` writes it."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    return buf.getvalue()
 
 
 def write_outputs(by_rung: dict, summary: dict, pairs_text: dict, out_dir: Path, profile_scale: float,
@@ -245,18 +249,17 @@ def write_outputs(by_rung: dict, summary: dict, pairs_text: dict, out_dir: Path,
     from ..io import run_output_fields
     prov = run_output_fields()  # every row: the date, revision and machine of this table
     rows = [{**r, **prov} for r in rows]
-    prov_cells = ",".join(_cell(v) for v in prov.values())
     cols = list(rows[0]) if rows else ["pair", "quantity", "scale"]
-    text = ",".join(cols) + "\n" + "".join(",".join(_cell(r[c]) for c in cols) + "\n" for r in rows)
-    atomic_write_text(out_dir / "change_ladder.csv", text)
-    disc_lines = ["quantity,rel_error,source," + ",".join(prov)]
+    atomic_write_text(out_dir / "change_ladder.csv", _csv_text(cols, rows))
+    disc = []
     for (a, b, q), d in summary.items():
         if math.isfinite(d["rel_error"]):
             rungs = ", ".join(f"{s:g}" for s in d["extrapolated"]["rungs"])
-            disc_lines.append(f"{CHANGE_PREFIX}{q}:{pair_label(a, b)},{d['rel_error']!r},"
-                              f"\"change ladder: particle_scale {profile_scale:g} against the line through scales "
-                              f"{rungs} at 1\",{prov_cells}")
-    atomic_write_text(out_dir / "change_discretisation.csv", "\n".join(disc_lines) + "\n")
+            disc.append({"quantity": f"{CHANGE_PREFIX}{q}:{pair_label(a, b)}", "rel_error": float(d["rel_error"]),
+                         "source": f"change ladder: particle_scale {profile_scale:g} against the line through "
+                                   f"scales {rungs} at 1", **prov})
+    atomic_write_text(out_dir / "change_discretisation.csv",
+                      _csv_text(["quantity", "rel_error", "source", *prov], disc))
     md = _markdown(by_rung, summary, pairs_text, profile_scale, command, borrowed, revisions, borrowed_path)
     atomic_write_text(out_dir / "change_ladder.md", md)
     return {"csv": out_dir / "change_ladder.csv", "md": out_dir / "change_ladder.md",

@@ -87,9 +87,13 @@ def stop_once(cmd: list[str], work: Path, after_s: float, timeout_s: float = 600
     return row
 
 
-def _particles(bed: Path) -> int:
+def bed_facts(bed: Path) -> tuple[int, float]:
+    """``(disks, particle_scale)`` of a bed artefact, as it records them (its config)."""
+    import json
     with h5py.File(bed, "r") as f:
-        return int(f["particles/id"].shape[0])
+        n = int(f["particles/id"].shape[0])
+        cfg = json.loads(f.attrs.get("config_json", "{}"))
+    return n, float(cfg.get("particles", {}).get("particle_scale", float("nan")))
 
 
 def parser() -> argparse.ArgumentParser:
@@ -103,7 +107,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--after", type=float, nargs="+", default=[45.0, 90.0],
                     help="wall seconds after the start at which SIGTERM is sent, one repeat each")
     ap.add_argument("--scale", type=float, default=None,
-                    help="the profile's particle scale, for the estimate at scale 1 (default: read from the config)")
+                    help="the bed's particle scale, for the estimate at scale 1 (default: what the bed artefact records)")
     ap.add_argument("--out", type=Path, default=Path("results/default/grace_period.md"))
     return ap
 
@@ -127,9 +131,8 @@ def _check(a) -> None:
 
 
 def _run(a) -> int:
-    import yaml
-    scale = a.scale or float(yaml.safe_load(a.config.read_text())["particles"]["particle_scale"])
-    n = _particles(a.bed)
+    n, bed_scale = bed_facts(a.bed)
+    scale = a.scale or bed_scale
     rows = []
     for after in a.after:
         with tempfile.TemporaryDirectory(prefix="grace_") as tmp:
