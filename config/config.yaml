@@ -78,7 +78,7 @@ cases:
 
 # The speed/accuracy study (`snakemake -j2 convergence`, not part of the default target):
 # case 2 rerun with one knob at a time, each against its finest value; the baseline's
-# replicates (bed seeds 1-4: one packing in five jams this opening, docs/runs/jamming.md) give
+# replicates (bed seeds 1-4; how often an opening jams over bed seeds: docs/runs/jam.md) give
 # the noise floor. Every run is read at its own calibrated horizon, so it lasts half its
 # leakage duration (about 1.8 horizons).
 convergence:

@@ -15,9 +15,10 @@ particles:
 bed:
   stress_cell: 0.4      # m
 
-# The default run's calibrated micro-parameters (the calibration of the default profile
-# at scale 3 recorded in docs/runs/jamming.md; how it is done: docs/manual/calibration.md),
-# given directly so this profile runs no calibration.
+# The default profile's calibrated micro-parameters at scale 3, as its calibration gave them
+# on 2026-12-15 (the current default's own calibration is named in the header of
+# docs/runs/jam.md; how it is done: docs/manual/calibration.md), given directly so this
+# profile runs no calibration.
 contact:
   source: table2
   friction: 0.1865

@@ -35,7 +35,7 @@ def test_a_study_is_found_by_name_or_alias_and_a_wrong_name_is_refused(capsys):
     assert main(["study", "ladder", "--dry-run"]) == 0
     assert capsys.readouterr().out.strip() == "snakemake -j2 ladder"
     assert main(["study", "no-such-study"]) == 2
-    assert main(["study", "sleep"]) == 2  # made before its option was removed: nothing runs it
+    assert main(["study", "sleep"]) == 2  # a removed option's record is history, not a study
 
 
 def test_collect_copies_what_has_been_made_and_names_what_has_not(tmp_path):

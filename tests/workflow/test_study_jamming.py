@@ -190,6 +190,18 @@ def test_jam_md_opens_with_the_run_output_header(tmp_path):
     assert len(table) == 1 and "| 1/2 | 0.50 | 0.09-0.91 |" in table[0]
 
 
+def test_the_beds_not_the_settings_are_the_independent_draws():
+    # Seed 1 jams at both openings, seed 2 at neither: 2 of 4 runs jammed, but 1 of 2 beds,
+    # and the interval is the beds' (Wilson at n = 2), not the runs' (n = 4).
+    rows = [_jam_row(1, "jammed"), {**_jam_row(1, "jammed"), "W_paper_m": "0.17"},
+            _jam_row(2, "flowing"), {**_jam_row(2, "flowing"), "W_paper_m": "0.17"}]
+    (line,) = [ln for ln in crown_jam.per_bed_lines(rows) if ln.startswith("- ")]
+    lo, hi = wilson_formula(1, 2)
+    assert line == (f"- scale 3, table2: 1 of 2 beds jammed at one setting or more (Wilson 95 % {lo:.2f}-{hi:.2f}; "
+                    "seeds 1); 2 of 4 runs jammed")
+    assert f"{lo:.2f}-{hi:.2f}" != "{:.2f}-{:.2f}".format(*wilson_formula(2, 4))
+
+
 # ------------------------------------------------------------------ command lines
 
 @pytest.mark.parametrize("module, option", [("crown_jam", "--locked-in"), ("jamming_width", "--ratios")])

@@ -143,9 +143,9 @@ rule jamming_width:
 
 
 # The probability that the crown opening jams, over bed seeds: the profile's scene at scale 3
-# with its own (calibrated) material, the paper's three openings, dry and at GWL 4 m, five
-# beds (Table 2's material as published is the study's other --materials choice). Its beds
-# and meshes are outputs, so a new calibration rebuilds them.
+# with its own (calibrated) material and with Table 2's as published, the paper's three
+# openings, dry and at GWL 4 m, five beds each. Its beds and meshes are outputs, so a new
+# calibration rebuilds them.
 rule crown_jam:
     input:
         calibration=CALIBRATION,
@@ -163,7 +163,7 @@ rule crown_jam:
         f"{R}/logs/crown_jam.log",
     shell:
         ENV + " python -m leakdem.studies.crown_jam --profile {CFG} --calibration {input.calibration}"
-        " --scales 3 --materials calibrated --window 0.5 --out {R}/jamming/crown > {log} 2>&1"
+        " --scales 3 --materials table2 calibrated --window 0.5 --out {R}/jamming/crown > {log} 2>&1"
 
 
 # SIGTERM to exit on the profile's case with water: the grace period a batch system must

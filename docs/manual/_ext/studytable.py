@@ -25,7 +25,7 @@ class StudyOutputs(SphinxDirective):
             machine = own.get("machine", ("an image: its study's outputs name it" if path.suffix.lower() == ".png"
                                            else "not named in the file") if path.is_file() else "not made yet").replace("|", "/")
             what = f" ({o.what})" if o.what else ""
-            made = f"`{s.command_text}`" if s.command else s.note
+            made = f"`{s.command_text}`"
             pages = ", ".join(f"{{doc}}`{p}`" for p in s.pages)
             lines.append(f"| `{o.name}`{what} | {s.name} | {made} | {pages} | {machine} |")
         holder = nodes.container(classes=["study-outputs"])

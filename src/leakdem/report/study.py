@@ -152,7 +152,7 @@ class Run:
 
     def opening_jammed(self, window_s: float = JAM_WINDOW_S) -> bool:
         """Whether the opening jammed at once: no grain eroded in the second half of the
-        first ``window_s`` after the opening (docs/jamming.md: a grain that is not held
+        first ``window_s`` after the opening (docs/manual/jamming.md: a grain that is not held
         falls a diameter in ~0.1 s, so a quarter second without one is an arch that holds).
         A run shorter than the window is judged on its own length."""
         t = self.data("removed/t") if self.has("removed/t") else np.zeros(0)

@@ -32,7 +32,7 @@ def cmd_study(args) -> int:
     from .registry import STUDIES, collect, run_outputs, study
     if args.list:
         for s in STUDIES.values():
-            print(f"{s.name}: {s.summary}\n  run: {s.command_text or '-'}\n  reads: {s.reads or '-'}\n"
+            print(f"{s.name}: {s.summary}\n  run: {s.command_text}\n  reads: {s.reads or '-'}\n"
                   f"  code: {s.code}\n  writes: {', '.join('docs/runs/' + o.name for o in s.outputs)}")
         return 0
     if args.provenance:
@@ -57,8 +57,6 @@ def cmd_study(args) -> int:
     if not args.name:
         raise ConfigError("study", None, f"a study's name (one of {', '.join(STUDIES)}), --list or --collect")
     s = study(args.name)
-    if not s.command:
-        raise ConfigError("study", args.name, f"a study that can still be run ({s.note})")
     if args.dry_run:
         print(s.command_text)
         return 0

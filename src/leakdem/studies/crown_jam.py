@@ -38,7 +38,7 @@ weight alone; f above 1 locks more in. ``k0`` in the CSV is the bed's sigma_xx /
 (Love-Weber over the far field, |x - x_pipe| >= 1.5 m, 0.8 <= z <= 3.2 m) at the opening.
 
 Verdict of one run: ``jammed`` when no grain was eroded in the second half of the window
-(t > window / 2), else ``flowing``; docs/runs/jamming.md gives the measured results. Why: a grain over a W/d ~ 10 opening that is not held
+(t > window / 2), else ``flowing``; docs/runs/jam.md gives the measured results (the workflow target crown_jam). Why: a grain over a W/d ~ 10 opening that is not held
 falls one diameter in sqrt(2 d / g) ~ 0.1 s (scale 3) and the free discharge of such an
 opening is hundreds of grains per second, so half a second without a single grain is an
 arch that holds under its own overburden, not a lull in the flow. ``eroded_count`` tells
@@ -341,7 +341,27 @@ def write_md(rows: list[dict], path: Path, note: str, command: str = "python -m 
                      f"{k[5]:g} | {len(jam)}/{n} | {len(jam) / n:.2f} | {lo:.2f}-{hi:.2f} | {seeds} | "
                      f"{len(slow)}/{n} ({lo2:.2f}-{hi2:.2f}) | {mass} | "
                      f"{wall:.0f} |")
+    lines += ["", *per_bed_lines(rows)]
     path.write_text("\n".join(lines) + "\n")
+
+
+def per_bed_lines(rows: list[dict]) -> list[str]:
+    """Per scale and material, the beds that jammed at any of their settings. The settings
+    run on one bed are the same packing, not independent draws (a packing that holds an
+    arch on the crown jams at every opening), so the rows do not pool into a tighter
+    interval: the independent draws are the beds."""
+    beds = {}
+    for r in rows:
+        beds.setdefault((float(r["scale"]), r["material"]), {}).setdefault(r["seed"], []).append(r["verdict"] == "jammed")
+    out = ["Per bed (the independent draws: the settings on one bed share its packing, so the rows above do not "
+           "pool into a tighter interval):", ""]
+    for (scale, material), by_seed in sorted(beds.items()):
+        any_jam = sorted((s for s, v in by_seed.items() if any(v)), key=int)
+        lo, hi = wilson(len(any_jam), len(by_seed))
+        out.append(f"- scale {scale:g}, {material}: {len(any_jam)} of {len(by_seed)} beds jammed at one setting or more "
+                   f"(Wilson 95 % {lo:.2f}-{hi:.2f}; seeds {', '.join(any_jam) or '-'}); "
+                   f"{sum(map(sum, by_seed.values()))} of {sum(map(len, by_seed.values()))} runs jammed")
+    return out
 
 
 def parser() -> argparse.ArgumentParser:

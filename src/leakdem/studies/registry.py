@@ -21,7 +21,7 @@ class RunOutput:
 @dataclass(frozen=True)
 class Study:
     """A study: ``command`` runs it from the repository root (a Snakemake target or a
-    leakdem command; empty where it can no longer be run), ``reads`` says what it needs
+    leakdem command), ``reads`` says what it needs
     first, ``code`` where it lives, ``pages`` the manual pages that show its outputs."""
 
     name: str
@@ -31,12 +31,11 @@ class Study:
     pages: tuple[str, ...]
     code: str
     reads: str = ""
-    note: str = ""
     aliases: tuple[str, ...] = field(default_factory=tuple)
 
     @property
     def command_text(self) -> str:
-        return " ".join(self.command) if self.command else self.note
+        return " ".join(self.command)
 
 
 D = "results/default"
@@ -109,9 +108,8 @@ STUDIES: dict[str, Study] = {s.name: s for s in (
           "the default run's case 2 and the convergence study's mesh variants"),
     Study("jamming", "does the crown opening jam: its probability over bed seeds, per opening and water table",
           _SMK + ("crown_jam",),
-          (RunOutput("jamming.md", None, "the jamming page's record of the runs of 2026-12-15, on the model of its time"),
-           RunOutput("jamming_runs.csv", None), RunOutput("jamming_choices.csv", None),
-           RunOutput("jam.md", f"{D}/jamming/crown/jam.md", "the crown opening's table on the current model")),
+          (RunOutput("jam.md", f"{D}/jamming/crown/jam.md", "per setting: jammed beds and the Wilson interval"),
+           RunOutput("jam_runs.csv", f"{D}/jamming/crown/jam.csv", "one row per run")),
           ("jamming",), "leakdem.studies.crown_jam (rule crown_jam)", "the profile's config and calibration",
           aliases=("crown_jam", "crown-jam")),
     Study("jamming-width", "the opening width, in mean diameters, below which arches stop a dry bed's erosion",
@@ -159,9 +157,6 @@ STUDIES: dict[str, Study] = {s.name: s for s in (
            RunOutput("lammps_same_bed.csv", "docs/runs/lammps_same_bed.csv",
                      "written in place by benchmarks/lammps_same_bed.py")),
           ("speed",), "leakdem.bench, benchmarks/lammps_same_bed.py", "nothing (it caches its own beds)"),
-    Study("sleep", "sleeping bodies against the noise floor (the option is removed)", (),
-          (RunOutput("convergence_sleep_default.md", None), RunOutput("sleep_bias.md", None)), ("speed",),
-          "removed after revision 62e49f6", note="made before revision 62e49f6; the option is removed"),
 )}
 
 

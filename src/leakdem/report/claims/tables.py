@@ -332,7 +332,7 @@ def write_markdown(claims, path, title="Claims C1-C14", study: Study | None = No
     if study is not None and study.runs:
         parts += ["## Openings that jammed", "",
                   "A realisation jams when no grain leaves through the opening in the second half of the first "
-                  "0.5 s (docs/jamming.md). Jammed baseline replicates are kept out of the replicate spread "
+                  "0.5 s (docs/manual/jamming.md). Jammed baseline replicates are kept out of the replicate spread "
                   "(they are the other outcome, not noise of the flowing one) and counted here.", "",
                   "| case | W (cm) | GWL (m) | realisations (bed seeds) | jammed | seeds jammed |", "|---|---|---|---|---|---|"]
         parts += [f"| {r['case']} | {r['W_cm']:.0f} | {r['gwl_m']:g} | {r['realisations']} "
