@@ -95,6 +95,24 @@ def run_output_fields() -> dict:
             "machine": f"{os.cpu_count()} cores, {host_cpu()['cpu']}"}
 
 
+# The PNG text keys a figure's provenance is written under (tEXt chunks; matplotlib's
+# ``savefig(metadata=...)`` writes them and Pillow reads them back).
+PNG_KEYS = {"date": "leakdem date", "revision": "leakdem revision", "machine": "leakdem machine",
+            "command": "leakdem command"}
+
+
+def save_figure(fig, path, dpi: int, command: str | None = None) -> None:
+    """``fig.savefig`` for a run output: a PNG carries the date, revision and machine of the
+    run that drew it (and ``command``, where given) in its own file, as a Markdown or CSV
+    run output does in its text; other formats are written as matplotlib writes them."""
+    path = Path(path)
+    meta = None
+    if path.suffix.lower() == ".png":
+        fields = {**run_output_fields(), **({"command": command} if command else {})}
+        meta = {"Software": f"leakdem {__version__}", **{PNG_KEYS[k]: v for k, v in fields.items()}}
+    fig.savefig(path, dpi=dpi, metadata=meta)
+
+
 def run_output_header(command: str, computed_at=()) -> list[str]:
     """The lines every Markdown run output opens with: its date, the revision that wrote it
     (and those its artefacts were computed at), the machine and the command, as the
@@ -284,6 +302,13 @@ def carried_provenance(path) -> dict:
                 values = {r.get(key, "") for r in rows}
                 if rows and len(values) == 1 and "" not in values and None not in values:
                     out[key] = values.pop()
+        elif suffix == ".png":
+            from PIL import Image  # matplotlib's own dependency
+            with Image.open(path) as image:
+                text = dict(getattr(image, "text", {}) or {})
+            for key, png_key in PNG_KEYS.items():
+                if text.get(png_key):
+                    out[key] = str(text[png_key])
         elif suffix in (".md", ".txt"):
             for line in path.read_text(errors="replace").splitlines()[:40]:
                 m = _CARRIED_LINE.match(line)

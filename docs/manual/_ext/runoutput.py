@@ -266,7 +266,7 @@ class RunOutput(SphinxDirective):
         extras = [f"{k} {own[k]}" for k in ("date", "revision", "machine") if own.get(k)]
         if extras:
             em += nodes.Text("; the run's own record: " + ", ".join(extras))
-        if not own.get("machine") and path.suffix.lower() not in IMAGE_SUFFIXES:
+        if not own.get("machine"):
             em += nodes.Text("; the file names no machine")
         run_cmd = own.get("command") or command
         if run_cmd:

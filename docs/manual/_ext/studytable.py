@@ -22,8 +22,7 @@ class StudyOutputs(SphinxDirective):
         for s, o in registry.run_outputs():
             path = root / "docs" / "runs" / o.name
             own = carried_provenance(path) if path.is_file() else {}
-            machine = own.get("machine", ("an image: its study's outputs name it" if path.suffix.lower() == ".png"
-                                           else "not named in the file") if path.is_file() else "not made yet").replace("|", "/")
+            machine = own.get("machine", "not named in the file" if path.is_file() else "not made yet").replace("|", "/")
             what = f" ({o.what})" if o.what else ""
             made = f"`{s.command_text}`"
             pages = ", ".join(f"{{doc}}`{p}`" for p in s.pages)

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io import save_figure
+
 
 def plot_shear(shear_h5_path, png_path, dpi=150):
     """Draw Figure 5 from a ``leakdem-shear`` artefact into ``png_path``.
@@ -70,6 +72,6 @@ def plot_shear(shear_h5_path, png_path, dpi=150):
     fig.tight_layout()
     png_path = Path(png_path)
     png_path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png_path, dpi=dpi)
+    save_figure(fig, png_path, dpi)
     plt.close(fig)
     return png_path

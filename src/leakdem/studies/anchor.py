@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
+from ..io import save_figure
 from ..report.study import Missing, Run, _attrs
 
 __all__ = ["CheckpointRun", "open_anchor", "anchor_curves", "predict", "compare", "envelope", "onset",
@@ -381,7 +382,7 @@ def _plot(cmp, path, meta):
         ax.set_ylabel(f"{label} ({'kPa' if unit == 'Pa' else unit})")
         ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, 110)
     plt.close(fig)
 
 

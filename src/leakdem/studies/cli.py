@@ -44,10 +44,9 @@ def cmd_study(args) -> int:
                 print(f"{o.name}: not made yet (study {s.name})")
                 continue
             own = carried_provenance(path)
-            image = path.suffix.lower() in (".png", ".svg", ".jpg")
-            unnamed += not own.get("machine") and not image
+            unnamed += not own.get("machine")
             print(f"{o.name}: study {s.name}; date {own.get('date', '-')}, revision {own.get('revision', '-')}, "
-                  f"machine {own.get('machine', 'an image: its study names it' if image else 'NOT NAMED')}")
+                  f"machine {own.get('machine', 'NOT NAMED')}")
         print(f"study --provenance: {unnamed} run outputs name no machine")
         return 0
     if args.collect:

@@ -47,6 +47,7 @@ import numpy as np
 
 from ..config import section_from_dict
 from ..errors import ConfigError
+from ..io import save_figure
 
 __all__ = ["ConvergenceConfig", "Variant", "plan_variants", "read_run", "summarise", "write_outputs",
            "METRICS", "RESULTS", "KNOBS"]
@@ -495,7 +496,7 @@ def _plot(df, noise, conv, path):
     fig.suptitle(f"Cost against error (dashed: {100 * conv.tolerance:.0f} % tolerance; grey: replicate spread; "
                  f"a result the run lost at {LOST_PERCENT:g} %)")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, 120)
     plt.close(fig)
 
 

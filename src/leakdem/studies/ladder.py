@@ -40,6 +40,7 @@ import numpy as np
 
 from ..config import section_from_dict
 from ..errors import ConfigError
+from ..io import save_figure
 from .convergence import Variant, add_study_arguments, parse_runs
 
 __all__ = ["LadderConfig", "plan_ladder", "plan_change_ladder", "change_run_name", "MIN_RUN_S", "plan_anchor", "anchor_name", "read_ladder_run", "fit_time_exponent", "extrapolate",
@@ -678,7 +679,7 @@ def _plot(runs, summary, path):
         ax.set_ylabel(f"spread between rungs, {label}")
         ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, 110)
     plt.close(fig)
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io import save_figure
 from ..naming import parse_case_key
 from ..report.study import Missing, Run
 
@@ -160,6 +161,6 @@ def plot_sweep(rows: list[dict], path) -> Path:
                  fontsize=10)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, 120)
     plt.close(fig)
     return path

@@ -6,6 +6,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from ..io import save_figure  # noqa: E402
+
 RHO = 2650.0   # kg/m3: quartz grains
 G = 9.81
 
@@ -16,5 +18,5 @@ def figure(*args, **kw):
 
 def save(fig, path):
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, 110)
     plt.close(fig)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...io import save_figure
 from ..horizon import DEFAULT_PEAK_RULE, Horizon, horizons
 from ..study import Missing, Study
 from .core import FRAGILITY, Evaluation
@@ -95,6 +96,6 @@ def plot_against_horizon(study: Study, path, n: int = 15, disc: Discretisation |
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, 110)
     plt.close(fig)
     return path

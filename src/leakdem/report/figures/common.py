@@ -12,8 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..study import Missing, Run, Study
 from ... import defects
+from ...io import save_figure
+from ..study import Missing, Run, Study
 
 FIGURES = ("fig04_model", "fig05_shear", "fig06_flow_field", "fig07_displacement_maps",
            "fig09_stress_maps", "fig10_contact_rose", "fig11_force_chains",
@@ -91,7 +92,7 @@ def _save(fig, path):
     _wrap_titles(fig)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
+    save_figure(fig, path, DPI)
     _plt().close(fig)
     return path
 
