@@ -57,8 +57,9 @@ def run_gallery(out_dir, quick=False, scenes=None, seed=1, log=None):
     from ..io import run_output_header
     command = (f"leakdem verify --out {out_dir}" + (" --quick" if quick else "")
                + (f" --scenes {','.join(names)}" if scenes else "") + (f" --seed {seed}" if seed != 1 else ""))
+    threads = numba.get_num_threads()
     header = (f"# leakdem verify ({setting} setting, seed {seed})\n\n" + "\n".join(run_output_header(command))
-              + f"\nWall time {total:.0f} s on {numba.get_num_threads()} engine threads: "
+              + f"\nWall time {total:.0f} s on {threads} engine thread{'' if threads == 1 else 's'}: "
               + ", ".join(f"{n} {w:.0f} s" for n, w in walls.items()) + ".")
     write_table(rows, out_dir, header)
     return rows, walls
