@@ -56,6 +56,7 @@ keeps this list equal to what is parsed):
     snakemake -j2 inlet
     snakemake -j2 mesh_convergence
     snakemake -j2 crown_jam
+    snakemake -j2 crown_jam_choices
     snakemake -j2 jamming_width
     snakemake -j2 verify
     snakemake -j2 anchor

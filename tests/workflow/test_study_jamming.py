@@ -202,6 +202,14 @@ def test_the_beds_not_the_settings_are_the_independent_draws():
     assert f"{lo:.2f}-{hi:.2f}" != "{:.2f}-{:.2f}".format(*wilson_formula(2, 4))
 
 
+def test_the_choices_run_one_at_a_time_against_the_reference():
+    got = crown_jam.one_at_a_time(["same", "mu=0,mu_r=0"], [0.0, 0.1], [1.0, 0.999, 1.002])
+    assert got == [("same", 0.0, 1.0), ("mu=0,mu_r=0", 0.0, 1.0), ("same", 0.1, 1.0),
+                   ("same", 0.0, 0.999), ("same", 0.0, 1.002)]  # 5 settings, not the 12 of a full product
+    assert crown_jam.one_at_a_time(["same"], [0.0], [1.0]) == [("same", 0.0, 1.0)]
+    assert crown_jam.one_at_a_time(["same", "same"], [0.0], [1.0]) == [("same", 0.0, 1.0)]  # no setting twice
+
+
 # ------------------------------------------------------------------ command lines
 
 @pytest.mark.parametrize("module, option", [("crown_jam", "--locked-in"), ("jamming_width", "--ratios")])

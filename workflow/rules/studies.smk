@@ -166,6 +166,33 @@ rule crown_jam:
         " --scales 3 --materials table2 calibrated --window 0.5 --out {R}/jamming/crown > {log} 2>&1"
 
 
+# Which modelling choice the paper leaves open moves the crown opening's jamming: the
+# middle opening with the calibrated material on the same five beds, dry and at GWL 4 m,
+# each choice changed alone against the reference (sharp edges, the disks' own contact law
+# on the pipe, the bed as generated): frictionless disk-pipe contacts, a 0.1 m pipe wall
+# with radial faces, the stress locked in by the compaction released (radii x0.999) or
+# added (x1.002).
+rule crown_jam_choices:
+    input:
+        calibration=CALIBRATION,
+    output:
+        md=f"{R}/jamming/choices/jam.md",
+        csv=f"{R}/jamming/choices/jam.csv",
+        series=f"{R}/jamming/choices/jam_series.csv",
+        beds=directory(f"{R}/jamming/choices/beds"),
+        work=directory(f"{R}/jamming/choices/work"),
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=90,
+    log:
+        f"{R}/logs/crown_jam_choices.log",
+    shell:
+        ENV + " python -m leakdem.studies.crown_jam --profile {CFG} --calibration {input.calibration}"
+        " --scales 3 --materials calibrated --widths 0.15 --window 0.5 --pipe same mu=0,mu_r=0"
+        " --wall 0 0.1 --locked-in 1 0.999 1.002 --out {R}/jamming/choices > {log} 2>&1"
+
+
 # SIGTERM to exit on the profile's case with water: the grace period a batch system must
 # give (docs/manual/robustness.md). One engine thread; two stops, from scratch each.
 rule grace_period:

@@ -4,8 +4,8 @@ and water table.
 
     NUMBA_NUM_THREADS=1 python -m leakdem.studies.crown_jam \
         [--scales 3] [--materials table2 calibrated] [--widths 0.13 0.15 0.17] \
-        [--gwls 0 4] [--seeds 1 2 3 4 5] [--window 0.5] [--pipe same] [--wall 0] \
-        [--locked-in 1] [--calibration results/jam/calibration.h5] [--out results/jam]
+        [--gwls 0 4] [--seeds 1 2 3 4 5] [--window 0.5] [--pipe same ...] [--wall 0 ...] \
+        [--locked-in 1 ...] [--calibration results/jam/calibration.h5] [--out results/jam]
 
 Scene: the default profile (config/config.yaml: the paper's 8 m x 4 m box and 1 m pipe),
 with the particle scale given and the opening scaled with the particles as the default
@@ -37,6 +37,11 @@ radius) releases the stress locked in by the compaction, so the contact forces c
 weight alone; f above 1 locks more in. ``k0`` in the CSV is the bed's sigma_xx / sigma_zz
 (Love-Weber over the far field, |x - x_pipe| >= 1.5 m, 0.8 <= z <= 3.2 m) at the opening.
 
+Several values of ``--pipe``, ``--wall`` and ``--locked-in`` run the choices one at a
+time (``one_at_a_time``): the first value of each is the reference, and each other value
+is run with the other two at their references, so every row beside the reference row
+reads one choice (the target ``crown_jam_choices``).
+
 Verdict of one run: ``jammed`` when no grain was eroded in the second half of the window
 (t > window / 2), else ``flowing``; docs/runs/jam.md gives the measured results (the workflow target crown_jam). Why: a grain over a W/d ~ 10 opening that is not held
 falls one diameter in sqrt(2 d / g) ~ 0.1 s (scale 3) and the free discharge of such an
@@ -58,6 +63,7 @@ from __future__ import annotations
 import argparse
 import copy
 import csv
+import itertools
 import logging
 import math
 import os
@@ -195,6 +201,20 @@ def lock_in(sim, factor: float, tol: float, max_steps: int = 100_000) -> float:
     sim.p.x0[:] = sim.p.x
     sim.p.z0[:] = sim.p.z
     return float(ratio)
+
+
+def one_at_a_time(pipes: list[str], walls: list[float], locked_ins: list[float]) -> list[tuple]:
+    """The settings of the modelling choices to run: the first value of each option is the
+    reference, and each other value is run with the other two choices at their references
+    (one choice changed at a time, so each row beside the reference reads one choice)."""
+    ref = (pipes[0], walls[0], locked_ins[0])
+    out = [ref]
+    for i, values in enumerate((pipes, walls, locked_ins)):
+        for v in values[1:]:
+            setting = ref[:i] + (v,) + ref[i + 1:]
+            if setting not in out:
+                out.append(setting)
+    return out
 
 
 def one_run(cfg: dict, W: float, gwl: float, bed: Path, pipe, work: Path, mesh_root: Path,
@@ -373,9 +393,12 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--gwls", type=float, nargs="+", default=[0.0, 4.0], help="water tables (m; 0 = dry)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
     ap.add_argument("--window", type=float, default=0.5, help="simulated seconds per run")
-    ap.add_argument("--pipe", default="same", help="'same' or 'mu=<a>,mu_r=<b>' for the disk-pipe contacts")
-    ap.add_argument("--wall", type=float, default=0.0, help="pipe wall thickness at the opening (m; 0 = sharp arc)")
-    ap.add_argument("--locked-in", type=float, default=1.0, help="radius factor applied and re-equilibrated before the opening")
+    ap.add_argument("--pipe", nargs="+", default=["same"],
+                    help="'same' or 'mu=<a>,mu_r=<b>' for the disk-pipe contacts (several: see one_at_a_time)")
+    ap.add_argument("--wall", type=float, nargs="+", default=[0.0],
+                    help="pipe wall thickness at the opening (m; 0 = sharp arc)")
+    ap.add_argument("--locked-in", type=float, nargs="+", default=[1.0],
+                    help="radius factor applied and re-equilibrated before the opening")
     ap.add_argument("--calibration", type=Path, default=Path("results/jam/calibration.h5"))
     ap.add_argument("--out", type=Path, default=Path("results/jam"))
     ap.add_argument("--stop-at", default=None, help="local time HH:MM after which no new run starts")
@@ -387,9 +410,10 @@ def main(argv=None) -> int:
     args = sys.argv[1:] if argv is None else list(argv)
     a = ap.parse_args(args)
     try:
-        pipe = parse_pipe(a.pipe)
+        pipes = {text: parse_pipe(text) for text in a.pipe}
     except ValueError as exc:
         ap.error(str(exc))
+    settings = one_at_a_time(a.pipe, a.wall, a.locked_in)
     command = " ".join(["python -m leakdem.studies.crown_jam", shlex.join(args)]).strip()
     logging.getLogger("leakdem.scenes.case").setLevel(logging.ERROR)
     a.out.mkdir(parents=True, exist_ok=True)
@@ -436,36 +460,35 @@ def main(argv=None) -> int:
                 cfg = base_config(a.profile, scale, mu, mu_r, seed, a.window)
                 bed = bed_path(a.out, scale, mat, seed)
                 bed_wall = None
-                for W in a.widths:
-                    for gwl in a.gwls:
-                        row = {"scale": scale, "material": mat, "mu": mu, "mu_r": mu_r, "pipe": a.pipe,
-                               "wall_m": a.wall, "locked_in": a.locked_in,
-                               "W_paper_m": W, "gwl_m": gwl, "seed": seed, "window_s": a.window}
-                        if key_of(row) in done:
-                            continue
-                        if stop is not None and time.localtime()[3:5] >= stop:
-                            print(f"stop time {a.stop_at} reached: not starting more runs", flush=True)
-                            finish()
-                            return 0
-                        if bed_wall is None:
-                            bed_wall = ensure_bed(bed, cfg)
-                        with tempfile.TemporaryDirectory() as tmp:
-                            r = one_run(cfg, W, gwl, bed, pipe, Path(tmp), mesh_root, a.wall, a.locked_in)
-                        st, sm = r.pop("series")
-                        row.update(r)
-                        row["bed_wall_s"] = bed_wall
-                        bed_wall = 0.0
-                        w.writerow({**{k: fmt(row[k]) for k in COLUMNS}, **fields})
-                        fh.flush()
-                        for t_, m_ in zip(st, sm):
-                            sw.writerow([scale, mat, a.pipe, W, gwl, seed, f"{t_:.4g}", f"{m_:.6g}"] + prov)
-                        sfh.flush()
-                        done.add(key_of(row))
-                        print(f"s{scale:g} {mat:10s} pipe {a.pipe} wall {a.wall:g} radii x{a.locked_in:g} "
-                              f"(K0 {r['k0']:.3f}) W {W:.2f} ({r['W_over_d']:.1f} d) gwl {gwl:g} "
-                              f"seed {seed}: {r['eroded_count']:5d} grains ({r['eroded_mass_kg_per_m']:7.1f} kg/m), "
-                              f"last {r['t_last_s']:.3f} s, {r['eroded_last_half']} in 2nd half -> {r['verdict']} "
-                              f"({r['wall_s']:.0f} s)", flush=True)
+                for (pipe_text, wall, locked_in), W, gwl in itertools.product(settings, a.widths, a.gwls):
+                    row = {"scale": scale, "material": mat, "mu": mu, "mu_r": mu_r, "pipe": pipe_text,
+                           "wall_m": wall, "locked_in": locked_in,
+                           "W_paper_m": W, "gwl_m": gwl, "seed": seed, "window_s": a.window}
+                    if key_of(row) in done:
+                        continue
+                    if stop is not None and time.localtime()[3:5] >= stop:
+                        print(f"stop time {a.stop_at} reached: not starting more runs", flush=True)
+                        finish()
+                        return 0
+                    if bed_wall is None:
+                        bed_wall = ensure_bed(bed, cfg)
+                    with tempfile.TemporaryDirectory() as tmp:
+                        r = one_run(cfg, W, gwl, bed, pipes[pipe_text], Path(tmp), mesh_root, wall, locked_in)
+                    st, sm = r.pop("series")
+                    row.update(r)
+                    row["bed_wall_s"] = bed_wall
+                    bed_wall = 0.0
+                    w.writerow({**{k: fmt(row[k]) for k in COLUMNS}, **fields})
+                    fh.flush()
+                    for t_, m_ in zip(st, sm):
+                        sw.writerow([scale, mat, pipe_text, W, gwl, seed, f"{t_:.4g}", f"{m_:.6g}"] + prov)
+                    sfh.flush()
+                    done.add(key_of(row))
+                    print(f"s{scale:g} {mat:10s} pipe {pipe_text} wall {wall:g} radii x{locked_in:g} "
+                          f"(K0 {r['k0']:.3f}) W {W:.2f} ({r['W_over_d']:.1f} d) gwl {gwl:g} "
+                          f"seed {seed}: {r['eroded_count']:5d} grains ({r['eroded_mass_kg_per_m']:7.1f} kg/m), "
+                          f"last {r['t_last_s']:.3f} s, {r['eroded_last_half']} in 2nd half -> {r['verdict']} "
+                          f"({r['wall_s']:.0f} s)", flush=True)
     finish()
     print((a.out / "jam.md").read_text())
     return 0
