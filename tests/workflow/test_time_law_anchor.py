@@ -115,6 +115,10 @@ def test_an_anchor_on_the_line_passes_and_one_off_it_fails(no_peak_rule, tmp_pat
     on_text = (tmp_path / "on" / "anchor.md").read_text()
     assert f"- eroded mass: above every run at 0 of {n} samples, below every run at {n}." in on_text
     assert "## Onset of erosion" in text and "| 1 (anchor) | 1 |" in text
+    # It names its run as every run output does: date, revision, machine and command.
+    from leakdem.io import carried_provenance, run_output_fields
+    assert carried_provenance(tmp_path / "off" / "anchor.md") == {**run_output_fields(), "command": "leakdem anchor"}
+    assert carried_provenance(tmp_path / "off" / "anchor.png") == run_output_fields()
 
 
 def test_an_unfinished_anchor_is_read_from_its_newest_checkpoint(tmp_path):

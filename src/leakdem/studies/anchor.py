@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import warnings
 from pathlib import Path
 
@@ -271,7 +272,9 @@ def write_anchor(cmp: dict, out_dir, meta: dict) -> dict:
     prov = run_output_fields()  # every row: the date, revision and machine of this table
     pd.DataFrame([{**r, **prov} for r in rows]).to_csv(out / "anchor.csv", index=False)
     verdicts = {}
+    from ..io import run_output_header
     L = ["# The anchor at the paper's disks", "",
+         *run_output_header(meta.get("command", "leakdem anchor"), meta.get("revisions", ())),
          f"Case {meta['case']} at particle scale {meta['scale']:g} ({meta.get('n_particles', '-')} disks), "
          f"first packing, {'finished' if meta['finished'] else 'not finished: read from its newest checkpoint'}; "
          f"paper time reached {meta['t_reached']:.2f} s of {meta['duration']:g} s "
@@ -406,7 +409,7 @@ def add_anchor_parser(sub) -> None:
 
 def cmd_anchor(args) -> int:
     import yaml
-    from .ladder import LadderConfig, plan_anchor, plan_ladder, read_ladder_run
+    from .ladder import LadderConfig, _command, plan_anchor, plan_ladder, read_ladder_run
     from .time_law import fit_by_collapse
     config = yaml.safe_load(args.config.read_text())
     lad = LadderConfig.from_dict(config.get("ladder"))
@@ -425,7 +428,9 @@ def cmd_anchor(args) -> int:
     t = anchor.series("t")
     meta = {"case": lad.case, "scale": lad.anchor_particle_scale, "finished": finished,
             "t_reached": float(t[-1]) * lad.anchor_particle_scale ** 1.5, "duration": lad.anchor_paper_duration,
-            "profile_scale": profile_scale}
+            "profile_scale": profile_scale, "command": _command(sys.argv),
+            "revisions": [anchor.attrs.get("git_revision", "")] + [r["_run"].attrs.get("git_revision", "")
+                                                                   for r in runs if "_run" in r]}
     if finished:
         a = anchor.attrs
         cpu = ""
