@@ -170,6 +170,24 @@ def test_crown_jam_csv_gets_the_columns_and_an_older_file_is_carried_over(tmp_pa
     assert other.read_text() == "a,b\n1,2\n"
 
 
+def test_a_series_file_of_before_the_choices_gets_their_columns_blank(tmp_path):
+    # jam_series.csv keys each run by its setting; one written before the wall and radii
+    # columns is carried over with them blank (its runs' setting is not known), while a
+    # runs table lacking them is still refused.
+    cols = crown_jam.SERIES_COLUMNS + crown_jam.PROVENANCE
+    old_cols = [c for c in crown_jam.SERIES_COLUMNS if c not in crown_jam.SERIES_ADDED]
+    old = tmp_path / "jam_series.csv"
+    with open(old, "w", newline="") as fh:
+        csv.writer(fh).writerows([old_cols, ["3", "table2", "same", "0.15", "0", "1", "0.1", "2.5"]])
+    crown_jam.open_append(old, cols, crown_jam.PROVENANCE + crown_jam.SERIES_ADDED).close()
+    (row,) = crown_jam.read_rows(old)
+    assert list(row) == cols and row["wall_m"] == row["locked_in"] == "" and row["t_s"] == "0.1"
+    runs = tmp_path / "jam.csv"
+    runs.write_text(",".join(c for c in crown_jam.COLUMNS if c != "wall_m") + "\n")
+    with pytest.raises(ValueError, match="lacks wall_m"):
+        crown_jam.open_append(runs, crown_jam.COLUMNS + crown_jam.PROVENANCE)
+
+
 def test_jam_md_opens_with_the_run_output_header(tmp_path):
     rows = [_jam_row(1, "jammed", "1111111aaaa"), _jam_row(2, "flowing", "2222222bbbb")]
     cal = tmp_path / "calibration.h5"

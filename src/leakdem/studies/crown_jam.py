@@ -50,7 +50,8 @@ arch that holds under its own overburden, not a lull in the flow. ``eroded_count
 an arch that formed at once (a handful of grains) from one that formed after a flow.
 
 Writes ``jam.csv`` (one row per run; a run already there is skipped, so a stopped study
-continues where it stopped), ``jam_series.csv`` (eroded mass against time per run) and
+continues where it stopped), ``jam_series.csv`` (eroded mass against time per run, keyed
+by the run's setting: scale, material, pipe, wall, radii factor, opening, water, seed) and
 ``jam.md`` (per setting: jammed / beds with the Wilson 95 % interval of the probability).
 Every CSV row ends in the ``date``, ``revision`` and ``machine`` of the run that wrote it
 (``leakdem.io.run_output_fields``; a file written before these columns existed gets them,
@@ -92,7 +93,11 @@ TRICKLE = 5
 KEY = ("scale", "material", "pipe", "wall_m", "locked_in", "W_paper_m", "gwl_m", "seed", "window_s")
 # Every row of both CSV files ends in these (leakdem.io.run_output_fields).
 PROVENANCE = ["date", "revision", "machine"]
-SERIES_COLUMNS = ["scale", "material", "pipe", "W_paper_m", "gwl_m", "seed", "t_s", "eroded_mass_kg_per_m"]
+SERIES_COLUMNS = ["scale", "material", "pipe", "wall_m", "locked_in", "W_paper_m", "gwl_m", "seed", "t_s",
+                  "eroded_mass_kg_per_m"]
+# Series columns a file written before them lacks: blank on its old rows (their setting is
+# not known; the runs' own rows in jam.csv always had them).
+SERIES_ADDED = ["wall_m", "locked_in"]
 
 
 def wilson(k: int, n: int, z: float = 1.96):
@@ -282,12 +287,12 @@ def read_rows(path: Path) -> list[dict]:
         return list(csv.DictReader(fh))
 
 
-def open_append(path: Path, columns: list[str]):
+def open_append(path: Path, columns: list[str], added: list[str] = PROVENANCE):
     """Open a CSV file to append rows of ``columns``: a new or empty file gets the header;
-    a file whose header is ``columns`` without some trailing provenance columns (written
-    before they existed) is rewritten once with the full header, its rows blank there. A
-    header lacking any other column is refused (a file of another study). Returns the
-    open file, to close by the caller."""
+    a file whose header is ``columns`` without some of the ``added`` columns (the
+    provenance, by default: written before they existed) is rewritten once with the full
+    header, its rows blank there. A header lacking any other column is refused (a file of
+    another study). Returns the open file, to close by the caller."""
     if path.exists() and path.stat().st_size > 0:
         with open(path, newline="") as fh:
             reader = csv.reader(fh)
@@ -295,7 +300,7 @@ def open_append(path: Path, columns: list[str]):
             old = list(reader)
         if header != columns:
             missing = [c for c in columns if c not in header]
-            if any(c not in PROVENANCE for c in missing):
+            if any(c not in added for c in missing):
                 raise ValueError(f"{path} has the columns of another study (it lacks {', '.join(missing)}): "
                                  "move it away or give another --out")
             tmp = path.with_name(f".{path.name}.tmp")
@@ -433,7 +438,7 @@ def main(argv=None) -> int:
     mesh_root = a.out / "work"
     try:
         fh = open_append(csv_path, COLUMNS + PROVENANCE)
-        sfh = open_append(series_path, SERIES_COLUMNS + PROVENANCE)
+        sfh = open_append(series_path, SERIES_COLUMNS + PROVENANCE, PROVENANCE + SERIES_ADDED)
     except ValueError as exc:
         ap.error(str(exc))
     rows = read_rows(csv_path)
@@ -481,7 +486,8 @@ def main(argv=None) -> int:
                     w.writerow({**{k: fmt(row[k]) for k in COLUMNS}, **fields})
                     fh.flush()
                     for t_, m_ in zip(st, sm):
-                        sw.writerow([scale, mat, pipe_text, W, gwl, seed, f"{t_:.4g}", f"{m_:.6g}"] + prov)
+                        sw.writerow([scale, mat, pipe_text, fmt(wall), fmt(locked_in), W, gwl, seed, f"{t_:.4g}",
+                                     f"{m_:.6g}"] + prov)
                     sfh.flush()
                     done.add(key_of(row))
                     print(f"s{scale:g} {mat:10s} pipe {pipe_text} wall {wall:g} radii x{locked_in:g} "
