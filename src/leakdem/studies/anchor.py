@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
-from ..io import save_figure
+from ..io import run_output_fields, run_output_header, save_figure
 from ..report.study import Missing, Run, _attrs
 
 __all__ = ["CheckpointRun", "open_anchor", "anchor_curves", "predict", "compare", "envelope", "onset",
@@ -268,11 +268,9 @@ def write_anchor(cmp: dict, out_dir, meta: dict) -> dict:
                 row[f"runs_min_{q}"], row[f"runs_max_{q}"] = float(e["lo"][k]), float(e["hi"][k])
                 row[f"runs_n_{q}"], row[f"runs_at_or_above_{q}"] = int(e["n"][k]), int(e["at_or_above"][k])
         rows.append(row)
-    from ..io import run_output_fields
     prov = run_output_fields()  # every row: the date, revision and machine of this table
     pd.DataFrame([{**r, **prov} for r in rows]).to_csv(out / "anchor.csv", index=False)
     verdicts = {}
-    from ..io import run_output_header
     L = ["# The anchor at the paper's disks", "",
          *run_output_header(meta.get("command", "leakdem anchor"), meta.get("revisions", ())),
          f"Case {meta['case']} at particle scale {meta['scale']:g} ({meta.get('n_particles', '-')} disks), "
